@@ -1,0 +1,1 @@
+"""Benchmark problems, the benchmark runner, its evaluation store and its analysis."""

@@ -1,0 +1,1 @@
+"""Optimisers for expensive black-box problems behind one ask/tell interface."""

@@ -1,0 +1,106 @@
+"""Performance indices of a deployment, paper section V.A.
+
+Expanded area ratio, eq. (12):  w = St / S0, with St the area of the polygon through the four
+    pilot masses (neighbour to neighbour, projected on the xy plane, normal to the deployment
+    axis oz) and S0 = side_length**2 the net's own area. Evaluated every time step in the
+    kernel.
+Effective working distance:  de = db - da, where da is the forward distance at which w first
+    rises above ``w_open`` (0.6, the paper's "industrial requirement") and db the distance at
+    which it next falls below it; both are interpolated linearly within the time step. The
+    forward distance is the z coordinate of the centre of mass of the whole system (knots and
+    pilot masses): without external forces it moves at the constant speed the launch gives
+    it, which is what "flight distance" means in Figs. 19-25.
+    A net still open when the run stops at ``t_max`` gets de = distance at the end - da, a
+    lower bound, flagged by ``de_censored``. A diverged run has de = NaN and says so.
+
+This module turns the kernel's summary vector and time series into the metrics dict that
+``Deployment.metrics`` holds.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from tethernet_gym import kernels as K
+
+END_REASONS = {
+    K.END_W_BELOW: "w_below_end",
+    K.END_T_MAX: "t_max",
+    K.END_DIVERGED: "diverged",
+}
+
+TIMESERIES_COLUMNS = {
+    K.C_T: "t",
+    K.C_DISTANCE: "distance",
+    K.C_W: "w",
+    K.C_MAX_TENSION: "max_tension",
+    K.C_PILOT_VXY: "pilot_vxy",
+    K.C_PILOT_VZ: "pilot_vz",
+    K.C_PILOT_VR: "pilot_vr",
+    K.C_KINETIC: "kinetic_energy",
+    K.C_ELASTIC: "elastic_energy",
+    K.C_DISSIPATED: "dissipated_energy",
+    K.C_RELEASED: "released_energy",
+    K.C_EXTERNAL_WORK: "external_work",
+    K.C_BROKEN: "broken_fraction",
+}
+
+
+def timeseries_frame(samples: np.ndarray) -> pd.DataFrame:
+    """The sampled kernel output as a DataFrame with named columns."""
+    return pd.DataFrame({name: samples[:, col] for col, name in TIMESERIES_COLUMNS.items()})
+
+
+def rebound_speed(series: pd.DataFrame) -> float:
+    """Largest mean pilot speed in the xy plane once the pilots first move back inwards.
+
+    The paper's Fig. 22 reads 14.14 -> 0 -> 11.20 m/s without bands: the pilots are stopped by
+    the taut net and thrown back. The rebound starts when their mean radial velocity first
+    turns negative; 0 when it never does.
+    """
+    inward = np.flatnonzero(series["pilot_vr"].to_numpy() < 0.0)
+    if inward.size == 0:
+        return 0.0
+    return float(series["pilot_vxy"].to_numpy()[inward[0]:].max())
+
+
+def deployment_metrics(summary: np.ndarray, series: pd.DataFrame) -> dict:
+    """The metrics dict of INTERFACES.md (SI units) from one run's summary and time series."""
+    end_code = int(summary[K.S_END_CODE])
+    diverged = end_code == K.END_DIVERGED
+    opened = summary[K.S_OPENED] > 0
+    closed = summary[K.S_CLOSED] > 0
+    distance_end = float(summary[K.S_DISTANCE_END])
+    if diverged:
+        de = math.nan
+    elif not opened:
+        de = 0.0
+    elif closed:
+        de = float(summary[K.S_CLOSE_DISTANCE] - summary[K.S_OPEN_DISTANCE])
+    else:
+        de = distance_end - float(summary[K.S_OPEN_DISTANCE])
+    return {
+        "de": de,
+        "w_max": float(summary[K.S_W_MAX]),
+        "flight_distance": distance_end,
+        "max_tension": float(summary[K.S_MAX_TENSION]),
+        "max_tension_distance": float(summary[K.S_MAX_TENSION_DISTANCE]),
+        "t_end": float(summary[K.S_T_END]),
+        "steps": int(summary[K.S_STEPS]),
+        "end_reason": END_REASONS.get(end_code, "t_max"),
+        "diverged": bool(diverged),
+        "de_censored": bool(opened and not closed and not diverged),
+        "open_distance": float(summary[K.S_OPEN_DISTANCE]) if opened else math.nan,
+        "close_distance": float(summary[K.S_CLOSE_DISTANCE]) if closed else math.nan,
+        "open_time": float(summary[K.S_OPEN_TIME]) if opened else math.nan,
+        "close_time": float(summary[K.S_CLOSE_TIME]) if closed else math.nan,
+        "w_max_distance": float(summary[K.S_W_MAX_DISTANCE]),
+        "max_tension_time": float(summary[K.S_MAX_TENSION_TIME]),
+        "initial_pilot_vxy": float(series["pilot_vxy"].iloc[0]),
+        "rebound_pilot_vxy": rebound_speed(series),
+        "final_pilot_vz": float(series["pilot_vz"].iloc[-1]),
+        "broken_fraction": float(series["broken_fraction"].iloc[-1]),
+    }

@@ -1,0 +1,373 @@
+"""Run deployments: ``simulate`` (one design) and ``simulate_batch`` (many, across the cores).
+
+Data flows one way: a :class:`~tethernet_gym.config.NetConfig` and a design vector become the
+kernel's arrays here (:class:`KernelInputs`), the kernel integrates them, and
+:class:`Deployment` wraps what comes back (metrics, time series, net shapes).
+
+Start (DESIGN.md section 3): the folded net is the flat net scaled down to ``stowed_size``,
+at rest in the z = 0 plane, every thread slack; the pilot masses sit at ``launcher_radius``
+on their corners' axes and leave at ``launch_speed`` and ``launch_angle_deg`` from oz. That
+start is exactly symmetric; round-off then breaks the symmetry over time, deterministically
+(no fastmath, a fixed order of operations), so the same inputs give the same bits, alone or in
+a batch. ``start_noise`` with ``seed`` adds reproducible Gaussian noise for ensembles.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from tethernet_gym import kernels as K
+from tethernet_gym.bands import BandGeometry
+from tethernet_gym.config import EARTH_MU, ConfigError, NetConfig
+from tethernet_gym.metrics import deployment_metrics, timeseries_frame
+from tethernet_gym.presets import resolve_config
+from tethernet_gym.topology import NetTopology, build_topology
+
+
+class DesignError(ValueError):
+    """A design vector of the wrong length or with impossible values."""
+
+
+def validate_design(design: Any, cfg: NetConfig) -> np.ndarray:
+    """The design as a float array of the right length, or a DesignError naming the problem."""
+    try:
+        x = np.asarray(design, dtype=float)
+    except (TypeError, ValueError):
+        raise DesignError(f"design: cannot read {design!r} as numbers") from None
+    if x.ndim != 1 or x.shape[0] != cfg.design_length:
+        raise DesignError(
+            f"design: expected {cfg.design_length} values (ceil((n_knots - 1) / 2) for "
+            f"n_knots={cfg.n_knots}, band_layout={cfg.band_layout!r}), got shape {x.shape}"
+        )
+    bad = np.flatnonzero(~np.isfinite(x))
+    if bad.size:
+        raise DesignError(f"design[{bad[0]}]={x[bad[0]]!r}: stiffness must be finite")
+    neg = np.flatnonzero(x < 0)
+    if neg.size:
+        raise DesignError(f"design[{neg[0]}]={x[neg[0]]!r}: stiffness must be >= 0")
+    return x
+
+
+@lru_cache(maxsize=32)
+def _cached_topology(cfg: NetConfig) -> NetTopology:
+    return build_topology(cfg)
+
+
+def band_stitches(cfg: NetConfig, topo: NetTopology, design: np.ndarray):
+    """Per-stitch rest length, break length, stiffness and damping, each (n_bands, N_xi)."""
+    rest_rows, break_rows = [], []
+    for seg in np.unique(topo.band_segment_rest):
+        geo = BandGeometry(cfg.band_start_ratio * seg, cfg.band_end_ratio * seg,
+                           cfg.n_stitches, cfg.stitch_lag)
+        rest_rows.append((seg, geo.stitch_rest_lengths, geo.stitch_break_lengths))
+    s_rest = np.empty((topo.n_bands, cfg.n_stitches))
+    s_break = np.empty_like(s_rest)
+    for seg, rest, brk in rest_rows:
+        sel = topo.band_segment_rest == seg
+        s_rest[sel] = rest
+        s_break[sel] = brk
+    ks = design[topo.band_class] * cfg.stiffness_unit
+    s_k = np.repeat(ks[:, None], cfg.n_stitches, axis=1)
+    s_c = s_k * cfg.band_damping_time
+    return s_rest, s_break, s_k, s_c
+
+
+def field_terms(cfg: NetConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(T, g) of the external field: acceleration T r + g at position r.
+
+    ``tidal``: eq. (8) in the launcher's free-falling, non-rotating frame leaves only the
+    tidal difference, T = (mu / R^3) (3 R_hat R_hat^T - I), about 5e-9 s^-2 on a
+    geostationary orbit: 1e-6 m/s^2 at 100 m, a fraction of a millimetre over a deployment.
+    It is computed anyway, because it is what eq. (8) says. ``uniform``: T = 0, g as given.
+    """
+    matrix = np.zeros((3, 3))
+    accel = np.zeros(3)
+    if cfg.gravity_model == "tidal":
+        r_hat = np.asarray(cfg.radial_direction, dtype=float)
+        r_hat = r_hat / np.linalg.norm(r_hat)
+        matrix = EARTH_MU / cfg.orbit_radius**3 * (3.0 * np.outer(r_hat, r_hat) - np.eye(3))
+    elif cfg.gravity_model == "uniform":
+        accel = np.asarray(cfg.gravity_vector, dtype=float)
+    return matrix, accel
+
+
+def launch_state(cfg: NetConfig, topo: NetTopology) -> tuple[np.ndarray, np.ndarray]:
+    """Positions and velocities at launch (stowed net, pilots leaving at v0 and alpha)."""
+    pos = topo.stowed_positions.copy()
+    if cfg.start_noise > 0:
+        rng = np.random.default_rng(cfg.seed)
+        n_knots = topo.n_nodes - 4
+        pos[:n_knots] += rng.normal(0.0, cfg.start_noise, size=(n_knots, 3))
+    vel = np.zeros_like(pos)
+    alpha = math.radians(cfg.launch_angle_deg)
+    radial = topo.flat_positions[topo.pilots].copy()
+    radial[:, 2] = 0.0
+    radial /= np.linalg.norm(radial, axis=1, keepdims=True)
+    vel[topo.pilots] = cfg.launch_speed * (
+        math.sin(alpha) * radial + math.cos(alpha) * np.array([0.0, 0.0, 1.0])
+    )
+    return pos, vel
+
+
+def stable_time_step(cfg: NetConfig, design: Any | None = None) -> float:
+    """The largest stable time step of velocity Verlet for this net (s).
+
+    The stiffest vibration of the taut net bounds it: omega_max is the square root of the
+    largest eigenvalue of M^-1/2 K M^-1/2, K the stiffness of every thread (and every stitch
+    of the design) taut along its flat-net direction; velocity Verlet is stable for
+    omega_max dt < 2, reduced by damping to 2 (sqrt(1 + zeta^2) - zeta).
+    """
+    topo = _cached_topology(cfg)
+    x = np.zeros(cfg.design_length) if design is None else validate_design(design, cfg)
+    _, _, s_k, _ = band_stitches(cfg, topo, x)
+    del topo
+    return _time_step_bound(cfg, round(float(s_k.sum(axis=1).max(initial=0.0)), 9))
+
+
+@lru_cache(maxsize=64)
+def _time_step_bound(cfg: NetConfig, band_stiffness: float) -> float:
+    topo = _cached_topology(cfg)
+    pos = topo.flat_positions
+    n = topo.n_nodes
+    kmat = np.zeros((3 * n, 3 * n))
+    pairs = [(topo.element_nodes, topo.element_stiffness)]
+    if band_stiffness > 0:
+        pairs.append((topo.band_nodes, np.full(topo.n_bands, band_stiffness)))
+    for nodes, stiff in pairs:
+        for (i, j), k in zip(nodes, stiff, strict=True):
+            u = pos[j] - pos[i]
+            u /= np.linalg.norm(u)
+            block = k * np.outer(u, u)
+            si, sj = slice(3 * i, 3 * i + 3), slice(3 * j, 3 * j + 3)
+            kmat[si, si] += block
+            kmat[sj, sj] += block
+            kmat[si, sj] -= block
+            kmat[sj, si] -= block
+    inv_sqrt_m = np.repeat(1.0 / np.sqrt(topo.masses), 3)
+    scaled = kmat * inv_sqrt_m[:, None] * inv_sqrt_m[None, :]
+    omega = math.sqrt(max(np.linalg.eigvalsh(scaled)[-1], 0.0))
+    zeta = cfg.thread_damping_ratio
+    return 2.0 / omega * (math.sqrt(1.0 + zeta * zeta) - zeta)
+
+
+@dataclass(eq=False)
+class KernelInputs:
+    """The arrays one call of the kernel needs, for a batch of runs of one net."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    s_rest: np.ndarray
+    s_break: np.ndarray
+    s_k: np.ndarray
+    s_c: np.ndarray
+    params: np.ndarray
+    field_matrix: np.ndarray
+    field_accel: np.ndarray
+    n_samples: int
+    n_snapshots: int
+
+
+def _check_time_step(cfg: NetConfig, topo: NetTopology, s_k: np.ndarray) -> None:
+    del topo
+    bound = _time_step_bound(cfg, round(float(s_k.sum(axis=-1).max(initial=0.0)), 9))
+    if cfg.dt > bound:
+        raise ConfigError(
+            f"dt={cfg.dt!r}: above the stability bound {bound:.3g} s of velocity Verlet for "
+            f"this net (stiffest element, damping ratio {cfg.thread_damping_ratio}); "
+            f"use dt <= {bound:.3g}"
+        )
+
+
+def prepare(cfg: NetConfig, designs: np.ndarray,
+            launches: list[NetConfig] | None = None) -> KernelInputs:
+    """Kernel inputs for ``designs`` (R, d); ``launches`` may give each run its own config
+    (launch conditions, start noise, band constants) on the same net."""
+    topo = _cached_topology(cfg)
+    runs = launches if launches is not None else [cfg] * len(designs)
+    pos, vel, s_rest, s_break, s_k, s_c = [], [], [], [], [], []
+    for run_cfg, x in zip(runs, designs, strict=True):
+        p, v = launch_state(run_cfg, topo)
+        r, b, k, c = band_stitches(run_cfg, topo, x)
+        pos.append(p)
+        vel.append(v)
+        s_rest.append(r)
+        s_break.append(b)
+        s_k.append(k)
+        s_c.append(c)
+    s_k_arr = np.asarray(s_k)
+    _check_time_step(cfg, topo, s_k_arr)
+    max_steps = int(round(cfg.t_max / cfg.dt))
+    sample_every = max(1, int(round(cfg.sample_interval / cfg.dt)))
+    snapshot_every = int(round(cfg.snapshot_interval / cfg.dt)) if cfg.snapshot_interval else 0
+    field_matrix, field_accel = field_terms(cfg)
+    g = float(np.linalg.norm(field_accel))
+    params = np.zeros(K.N_PARAMS)
+    params[K.P_DT] = cfg.dt
+    params[K.P_MAX_STEPS] = max_steps
+    params[K.P_SAMPLE_EVERY] = sample_every
+    params[K.P_SNAPSHOT_EVERY] = snapshot_every
+    params[K.P_NET_AREA] = topo.net_area
+    params[K.P_W_OPEN] = cfg.w_open
+    params[K.P_W_END] = cfg.w_end
+    params[K.P_W_ARM] = cfg.w_arm
+    params[K.P_SPEED_LIMIT] = cfg.divergence_speed_factor * (cfg.launch_speed + g * cfg.t_max)
+    params[K.P_HAS_DRAG] = float(cfg.air_density > 0 and topo.drag_area.max() > 0)
+    params[K.P_HAS_FIELD] = float(np.any(field_matrix) or np.any(field_accel))
+    return KernelInputs(
+        pos=np.ascontiguousarray(pos), vel=np.ascontiguousarray(vel),
+        s_rest=np.ascontiguousarray(s_rest), s_break=np.ascontiguousarray(s_break),
+        s_k=np.ascontiguousarray(s_k_arr), s_c=np.ascontiguousarray(s_c),
+        params=params, field_matrix=field_matrix, field_accel=field_accel,
+        n_samples=max_steps // sample_every + 2,
+        n_snapshots=(max_steps // snapshot_every + 2) if snapshot_every else 0,
+    )
+
+
+@dataclass(eq=False)
+class Snapshots:
+    """Net shapes stored every ``snapshot_interval``: positions, tensions, broken stitches."""
+
+    t: np.ndarray  # (S,)
+    positions: np.ndarray  # (S, n_nodes, 3)
+    tensions: np.ndarray  # (S, n_elements), N
+    broken_stitches: np.ndarray  # (S, n_bands), count per band
+
+
+@dataclass(eq=False)
+class Deployment:
+    """The outcome of one deployment.
+
+    ``metrics`` holds the keys of INTERFACES.md (``de``, ``w_max``, ``flight_distance``,
+    ``max_tension``, ``max_tension_distance``, ``t_end``, ``steps``, ``end_reason``,
+    ``diverged``) and more; ``timeseries`` the columns ``t``, ``distance``, ``w``,
+    ``max_tension``, ``pilot_vxy``, ``pilot_vz`` and the energy ledger.
+    """
+
+    design: np.ndarray
+    config: NetConfig
+    metrics: dict
+    timeseries: pd.DataFrame
+    snapshots: Snapshots | None = None
+    final_positions: np.ndarray | None = None
+    final_velocities: np.ndarray | None = None
+    wall_time_s: float = math.nan
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def topology(self) -> NetTopology:
+        return _cached_topology(self.config)
+
+    @property
+    def preset(self) -> str:
+        return self.config.name
+
+
+def _run(cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None,
+         parallel: bool) -> list[Deployment]:
+    topo = _cached_topology(cfg)
+    inp = prepare(cfg, designs, launches)
+    runs = len(designs)
+    samples = np.empty((runs, inp.n_samples, K.N_COLUMNS))
+    snap_pos = np.empty((runs, inp.n_snapshots, topo.n_nodes, 3))
+    snap_tension = np.empty((runs, inp.n_snapshots, topo.n_elements))
+    snap_broken = np.empty((runs, inp.n_snapshots, topo.n_bands), dtype=np.int64)
+    summary = np.zeros((runs, K.N_SUMMARY))
+    shared = (topo.masses, 0.5 * (launches or [cfg])[0].air_density * topo.drag_area,
+              topo.element_nodes, topo.element_rest, topo.element_stiffness,
+              topo.element_damping, topo.band_nodes)
+    tic = time.perf_counter()
+    if parallel and runs > 1:
+        K.run_batch(inp.pos, inp.vel, *shared, inp.s_rest, inp.s_break, inp.s_k, inp.s_c,
+                    topo.pilots, inp.params, inp.field_matrix, inp.field_accel,
+                    samples, snap_pos, snap_tension, snap_broken, summary)
+    else:
+        for r in range(runs):
+            K.run_deployment(inp.pos[r], inp.vel[r], *shared, inp.s_rest[r], inp.s_break[r],
+                             inp.s_k[r], inp.s_c[r], topo.pilots, inp.params,
+                             inp.field_matrix, inp.field_accel, samples[r], snap_pos[r],
+                             snap_tension[r], snap_broken[r], summary[r])
+    wall = (time.perf_counter() - tic) / runs
+    out = []
+    dt_snap = cfg.snapshot_interval
+    for r in range(runs):
+        ns = int(summary[r, K.S_N_SAMPLES])
+        series = timeseries_frame(samples[r, :ns])
+        nsnap = int(summary[r, K.S_N_SNAPSHOTS])
+        snaps = None
+        if nsnap:
+            t_snap = np.minimum(np.arange(nsnap) * dt_snap, summary[r, K.S_T_END])
+            snaps = Snapshots(t_snap, snap_pos[r, :nsnap].copy(), snap_tension[r, :nsnap].copy(),
+                              snap_broken[r, :nsnap].copy())
+        out.append(Deployment(
+            design=np.asarray(designs[r], dtype=float).copy(),
+            config=launches[r] if launches is not None else cfg,
+            metrics=deployment_metrics(summary[r], series),
+            timeseries=series,
+            snapshots=snaps,
+            final_positions=inp.pos[r].copy(),
+            final_velocities=inp.vel[r].copy(),
+            wall_time_s=wall,
+        ))
+    return out
+
+
+def simulate(design: Any, preset: str | NetConfig = "chen2019", **overrides: Any) -> Deployment:
+    """Deploy the net of ``preset`` (with ``overrides``) carrying the bands of ``design``.
+
+    ``design`` holds the stitch stiffness of each band class of eq. (13), in units of
+    ``stiffness_unit`` N/m; all zeros is the uncontrolled net.
+    """
+    cfg = resolve_config(preset, overrides)
+    x = validate_design(design, cfg)
+    return _run(cfg, x[None, :], None, parallel=False)[0]
+
+
+def simulate_batch(designs: Any, preset: str | NetConfig = "chen2019",
+                   **overrides: Any) -> list[Deployment]:
+    """``simulate`` for many designs of one net, run in parallel across the cores.
+
+    Each design gives the same bits as it would alone.
+    """
+    cfg = resolve_config(preset, overrides)
+    arr = np.asarray(designs, dtype=float) if len(designs) else np.zeros((0, cfg.design_length))
+    if arr.ndim != 2:
+        raise DesignError(f"designs: expected a 2-D array (n, {cfg.design_length}), "
+                          f"got shape {arr.shape}")
+    xs = np.stack([validate_design(x, cfg) for x in arr]) if len(arr) else arr
+    if len(xs) == 0:
+        return []
+    return _run(cfg, xs, None, parallel=True)
+
+
+def simulate_launches(designs: Any, configs: list[NetConfig]) -> list[Deployment]:
+    """Run design r under ``configs[r]``, all on one net (same topology and numerics).
+
+    The configs may differ in launch conditions, start noise and band constants; the batch
+    runs in parallel like ``simulate_batch``. Used by the robust and randomised environments.
+    """
+    if not configs:
+        return []
+    base = configs[0]
+    for c in configs[1:]:
+        if _net_key(c) != _net_key(base):
+            raise ConfigError("simulate_launches: every config must describe the same net "
+                              "(topology, masses, threads and numerics)")
+    xs = np.stack([validate_design(x, c) for x, c in zip(designs, configs, strict=True)])
+    return _run(base, xs, list(configs), parallel=True)
+
+
+_PER_RUN_FIELDS = ("launch_speed", "launch_angle_deg", "start_noise", "seed", "stiffness_unit",
+                   "band_damping_time", "band_start_ratio", "band_end_ratio", "stitch_lag",
+                   "name")
+
+
+def _net_key(cfg: NetConfig) -> tuple:
+    d = cfg.to_dict()
+    return tuple(sorted((k, v) for k, v in d.items() if k not in _PER_RUN_FIELDS))
