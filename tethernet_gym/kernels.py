@@ -164,7 +164,8 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
             if brk:
                 s_broken[b, k] = True
                 released += e_rel
-                n_new_broken += 1
+                if s_k[b, k] > 0.0:
+                    n_new_broken += 1
             elif f > 0.0:
                 fb += f
                 p_diss += (f - s_k[b, k] * (ln - s_rest[b, k])) * rate
@@ -249,7 +250,12 @@ def run_deployment(pos, vel, mass, drag_factor,
     speed_limit2 = params[P_SPEED_LIMIT] ** 2
     has_drag = params[P_HAS_DRAG] > 0.0
     has_field = params[P_HAS_FIELD] > 0.0
-    total_stitches = max(n_b * n_st, 1)
+    total_stitches = 0
+    for b in range(n_b):
+        for k in range(n_st):
+            if s_k[b, k] > 0.0:
+                total_stitches += 1
+    total_stitches = max(total_stitches, 1)
 
     total_mass = 0.0
     for i in range(n):

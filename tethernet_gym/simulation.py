@@ -48,10 +48,10 @@ def validate_design(design: Any, cfg: NetConfig) -> np.ndarray:
         )
     bad = np.flatnonzero(~np.isfinite(x))
     if bad.size:
-        raise DesignError(f"design[{bad[0]}]={x[bad[0]]!r}: stiffness must be finite")
+        raise DesignError(f"design[{bad[0]}]={float(x[bad[0]])!r}: stiffness must be finite")
     neg = np.flatnonzero(x < 0)
     if neg.size:
-        raise DesignError(f"design[{neg[0]}]={x[neg[0]]!r}: stiffness must be >= 0")
+        raise DesignError(f"design[{neg[0]}]={float(x[neg[0]])!r}: stiffness must be >= 0")
     return x
 
 
