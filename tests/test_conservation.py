@@ -1,0 +1,95 @@
+"""Conservation laws of the net: momentum, angular momentum, energy and the energy ledger."""
+
+import numpy as np
+import pytest
+
+import tethernet_gym as tg
+
+FREE = dict(gravity_model="none", snapshot_interval=0.0)
+
+
+def _momenta(run):
+    topo = run.topology
+    from tethernet_gym.simulation import launch_state
+
+    p0, v0 = launch_state(run.config, topo)
+    m = topo.masses[:, None]
+    return (m * v0).sum(0), (m * run.final_velocities).sum(0), \
+        (m * np.cross(p0, v0)).sum(0), (m * np.cross(run.final_positions, run.final_velocities)).sum(0)
+
+
+@pytest.mark.parametrize("design", ["zeros", "xstar"])
+def test_momentum_and_angular_momentum_conserved_to_round_off(design, x_star):
+    x = np.zeros(5) if design == "zeros" else x_star
+    run = tg.simulate(x, **FREE)
+    P0, P1, L0, L1 = _momenta(run)
+    scale = np.abs(P0).max()
+    np.testing.assert_allclose(P1, P0, rtol=0, atol=1e-11 * scale * run.metrics["steps"] ** 0.5)
+    # central pair forces conserve angular momentum too
+    lscale = np.abs(run.topology.masses[:, None] * run.final_positions).sum() * 20.0
+    np.testing.assert_allclose(L1, L0, rtol=0, atol=1e-10 * lscale)
+
+
+def test_centre_of_mass_moves_at_the_launch_momentum_speed():
+    run = tg.simulate(np.zeros(5), **FREE)
+    cfg, topo = run.config, run.topology
+    # the launched mass is each pilot plus the half of its riser lumped into it
+    launched = topo.masses[topo.pilots].sum()
+    v_com = launched * cfg.launch_speed * np.cos(np.radians(cfg.launch_angle_deg))
+    v_com /= topo.masses.sum()
+    assert topo.masses.sum() == pytest.approx(cfg.total_mass, rel=1e-12)
+    ts = run.timeseries
+    np.testing.assert_allclose(ts["distance"], v_com * ts["t"], rtol=1e-9, atol=1e-9)
+
+
+def _ledger(run):
+    ts = run.timeseries
+    total = (ts.kinetic_energy + ts.elastic_energy + ts.dissipated_energy + ts.released_energy
+             - ts.external_work)
+    return total.to_numpy()
+
+
+def test_energy_conserved_without_damping_and_bands():
+    run = tg.simulate(np.zeros(5), thread_damping_ratio=0.0, **FREE)
+    e = _ledger(run)
+    assert run.timeseries.elastic_energy.max() > 0.02 * e[0]  # threads really were loaded
+    assert np.abs(e - e[0]).max() / e[0] < 5e-3
+
+
+def test_energy_ledger_balances_with_damping_and_bands(x_star):
+    run = tg.simulate(x_star, **FREE)
+    ts = run.timeseries
+    e = _ledger(run)
+    assert ts.released_energy.iloc[-1] > 0 and ts.dissipated_energy.iloc[-1] > 0
+    assert np.abs(e - e[0]).max() / e[0] < 1e-2
+
+
+def test_released_energy_is_what_the_broken_stitches_held(x_star):
+    """Each stitch breaks holding about Ks lsmax^2 / 2 (a little more: one step's overshoot)."""
+    run = tg.simulate(x_star, **FREE)
+    cfg, topo = run.config, run.topology
+    from tethernet_gym.bands import BandGeometry
+
+    lsmax = BandGeometry(cfg.band_start_ratio * cfg.mesh_length, cfg.band_end_ratio *
+                         cfg.mesh_length, cfg.n_stitches, cfg.stitch_lag).max_stitch_stretch
+    ks = x_star[topo.band_class] * cfg.stiffness_unit
+    broken = run.snapshots if run.snapshots is not None else None
+    assert broken is None  # snapshots off here; count from the kernel's own broken fraction
+    n_broken = run.metrics["broken_fraction"] * cfg.n_stitches * topo.n_bands
+    expected_max = 0.5 * ks.max() * lsmax**2 * n_broken
+    released = run.timeseries.released_energy.iloc[-1]
+    assert 0 < released <= 1.2 * expected_max
+    assert released >= 0.5 * ks.min() * lsmax**2 * n_broken * 0.99
+
+
+def test_zero_design_is_a_net_without_bands():
+    with_zero_bands = tg.simulate(np.zeros(5), snapshot_interval=0.0)
+    r = with_zero_bands.timeseries
+    assert r.released_energy.iloc[-1] == 0.0
+    assert with_zero_bands.metrics["broken_fraction"] == 0.0
+    # identical to a run whose stitches are infinitely far from ever engaging
+    far = tg.simulate(np.full(5, 1.0), band_start_ratio=50.0, band_end_ratio=60.0,
+                      snapshot_interval=0.0)
+    pd_equal = (far.timeseries[["w", "distance", "max_tension"]].to_numpy()
+                == r[["w", "distance", "max_tension"]].to_numpy())
+    assert pd_equal.all()
