@@ -67,11 +67,11 @@ UNKNOWNS = (
     Unknown("thread_EA", 1.0e3, 1.0e5, log=True),
     Unknown("diagonal_EA", 1.0e3, 2.0e5, log=True),
     Unknown("riser_EA", 1.0e3, 2.0e5, log=True),
-    Unknown("thread_damping_ratio", 0.003, 0.5, log=True),
+    Unknown("thread_damping_ratio", 0.003, 1.0, log=True),
     Unknown("band_start_ratio", 0.0, 0.9),
     Unknown("band_span", 0.05, 1.0),  # band_end_ratio = start + span * (1.2 - start)
     Unknown("stiffness_unit", 0.1, 100.0, log=True),
-    Unknown("band_damping_time", 1.0e-4, 0.3, log=True),
+    Unknown("band_damping_time", 1.0e-3, 10.0, log=True),
 )
 
 # (metric, target, tolerance): the loss adds (log(value / target) / log(1 + tolerance))^2.
@@ -119,8 +119,9 @@ def _term(value: float, target: float, tol: float) -> float:
 
 
 def loss(cfg: tg.NetConfig, members: int, noise: float, max_omega_dt: float) -> tuple[float, dict]:
-    bound = tg.stable_time_step(cfg, X_STAR)
-    omega_dt = 2.0 * cfg.dt / bound  # omega_max dt, ignoring the small damping correction
+    # every design of the box must be stable at the preset dt, so check its upper corner
+    bound = tg.stable_time_step(cfg, tg.design_bounds(cfg)[1])
+    omega_dt = 2.0 * cfg.dt / bound  # omega_max dt (with the damping correction)
     penalty = 100.0 * max(0.0, omega_dt / max_omega_dt - 1.0) ** 2
     if omega_dt >= 1.9:
         return 1e3 + omega_dt, {"omega_dt": omega_dt}

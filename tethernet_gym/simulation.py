@@ -62,7 +62,7 @@ def _cached_topology(cfg: NetConfig) -> NetTopology:
 
 def band_stitches(cfg: NetConfig, topo: NetTopology, design: np.ndarray):
     """Per-stitch rest length, break length, stiffness and damping, each (n_bands, N_xi)."""
-    rest_rows, break_rows = [], []
+    rest_rows = []
     for seg in np.unique(topo.band_segment_rest):
         geo = BandGeometry(cfg.band_start_ratio * seg, cfg.band_end_ratio * seg,
                            cfg.n_stitches, cfg.stitch_lag)
@@ -116,45 +116,64 @@ def launch_state(cfg: NetConfig, topo: NetTopology) -> tuple[np.ndarray, np.ndar
     return pos, vel
 
 
-def stable_time_step(cfg: NetConfig, design: Any | None = None) -> float:
-    """The largest stable time step of velocity Verlet for this net (s).
+def _max_taut_stitches(cfg: NetConfig) -> int:
+    """How many stitches of a band can be taut at once: those with l0k < L < l0k + lsmax,
+    spaced a * lsmax apart, so at most floor(1 / a) + 1 (and never more than N_xi)."""
+    return min(cfg.n_stitches, int(math.floor(1.0 / cfg.stitch_lag + 1e-12)) + 1)
 
-    The stiffest vibration of the taut net bounds it: omega_max is the square root of the
-    largest eigenvalue of M^-1/2 K M^-1/2, K the stiffness of every thread (and every stitch
-    of the design) taut along its flat-net direction; velocity Verlet is stable for
-    omega_max dt < 2, reduced by damping to 2 (sqrt(1 + zeta^2) - zeta).
+
+def stable_time_step(cfg: NetConfig, design: Any | None = None) -> float:
+    """The largest stable time step of velocity Verlet for this net and design (s).
+
+    With K and C the stiffness and damping matrices of every thread taut along its flat-net
+    direction (and, for each band, the most stitches that can be taut at once), omega^2 and
+    gamma are the largest eigenvalues of M^-1/2 K M^-1/2 and M^-1/2 C M^-1/2. An explicit
+    scheme for x'' + gamma x' + omega^2 x = 0 is stable for
+    dt < 2 / (gamma / 2 + sqrt(omega^2 + gamma^2 / 4)): 2 / omega without damping,
+    2 / gamma for a pure damper. Taking the worst omega and the worst gamma together makes the
+    bound a little conservative.
     """
     topo = _cached_topology(cfg)
     x = np.zeros(cfg.design_length) if design is None else validate_design(design, cfg)
-    _, _, s_k, _ = band_stitches(cfg, topo, x)
-    del topo
-    return _time_step_bound(cfg, round(float(s_k.sum(axis=1).max(initial=0.0)), 9))
+    _, _, s_k, s_c = band_stitches(cfg, topo, x)
+    return _bound_for(cfg, s_k, s_c)
+
+
+def _bound_for(cfg: NetConfig, s_k: np.ndarray, s_c: np.ndarray) -> float:
+    taut = _max_taut_stitches(cfg)
+    k_band = float(s_k.max(initial=0.0)) * taut
+    c_band = float(s_c.max(initial=0.0)) * taut
+    return _time_step_bound(cfg, round(k_band, 9), round(c_band, 9))
 
 
 @lru_cache(maxsize=64)
-def _time_step_bound(cfg: NetConfig, band_stiffness: float) -> float:
+def _time_step_bound(cfg: NetConfig, band_stiffness: float, band_damping: float) -> float:
     topo = _cached_topology(cfg)
     pos = topo.flat_positions
     n = topo.n_nodes
     kmat = np.zeros((3 * n, 3 * n))
-    pairs = [(topo.element_nodes, topo.element_stiffness)]
-    if band_stiffness > 0:
-        pairs.append((topo.band_nodes, np.full(topo.n_bands, band_stiffness)))
-    for nodes, stiff in pairs:
-        for (i, j), k in zip(nodes, stiff, strict=True):
+    cmat = np.zeros((3 * n, 3 * n))
+    nodes = [topo.element_nodes]
+    coeffs = [(topo.element_stiffness, topo.element_damping)]
+    if band_stiffness > 0 or band_damping > 0:
+        nodes.append(topo.band_nodes)
+        coeffs.append((np.full(topo.n_bands, band_stiffness), np.full(topo.n_bands, band_damping)))
+    for pairs, (stiff, damp) in zip(nodes, coeffs, strict=True):
+        for (i, j), k, c in zip(pairs, stiff, damp, strict=True):
             u = pos[j] - pos[i]
-            u /= np.linalg.norm(u)
-            block = k * np.outer(u, u)
+            uu = np.outer(u, u) / float(u @ u)
             si, sj = slice(3 * i, 3 * i + 3), slice(3 * j, 3 * j + 3)
-            kmat[si, si] += block
-            kmat[sj, sj] += block
-            kmat[si, sj] -= block
-            kmat[sj, si] -= block
+            for mat, coef in ((kmat, k), (cmat, c)):
+                block = coef * uu
+                mat[si, si] += block
+                mat[sj, sj] += block
+                mat[si, sj] -= block
+                mat[sj, si] -= block
     inv_sqrt_m = np.repeat(1.0 / np.sqrt(topo.masses), 3)
-    scaled = kmat * inv_sqrt_m[:, None] * inv_sqrt_m[None, :]
-    omega = math.sqrt(max(np.linalg.eigvalsh(scaled)[-1], 0.0))
-    zeta = cfg.thread_damping_ratio
-    return 2.0 / omega * (math.sqrt(1.0 + zeta * zeta) - zeta)
+    scale = inv_sqrt_m[:, None] * inv_sqrt_m[None, :]
+    omega2 = max(float(np.linalg.eigvalsh(kmat * scale)[-1]), 0.0)
+    gamma = max(float(np.linalg.eigvalsh(cmat * scale)[-1]), 0.0)
+    return 2.0 / (0.5 * gamma + math.sqrt(omega2 + 0.25 * gamma * gamma))
 
 
 @dataclass(eq=False)
@@ -174,14 +193,12 @@ class KernelInputs:
     n_snapshots: int
 
 
-def _check_time_step(cfg: NetConfig, topo: NetTopology, s_k: np.ndarray) -> None:
-    del topo
-    bound = _time_step_bound(cfg, round(float(s_k.sum(axis=-1).max(initial=0.0)), 9))
+def _check_time_step(cfg: NetConfig, s_k: np.ndarray, s_c: np.ndarray) -> None:
+    bound = _bound_for(cfg, s_k, s_c)
     if cfg.dt > bound:
         raise ConfigError(
             f"dt={cfg.dt!r}: above the stability bound {bound:.3g} s of velocity Verlet for "
-            f"this net (stiffest element, damping ratio {cfg.thread_damping_ratio}); "
-            f"use dt <= {bound:.3g}"
+            f"this net and design (stiffest and most damped element); use dt <= {bound:.3g}"
         )
 
 
@@ -202,7 +219,7 @@ def prepare(cfg: NetConfig, designs: np.ndarray,
         s_k.append(k)
         s_c.append(c)
     s_k_arr = np.asarray(s_k)
-    _check_time_step(cfg, topo, s_k_arr)
+    _check_time_step(cfg, s_k_arr, np.asarray(s_c))
     max_steps = int(round(cfg.t_max / cfg.dt))
     sample_every = max(1, int(round(cfg.sample_interval / cfg.dt)))
     snapshot_every = int(round(cfg.snapshot_interval / cfg.dt)) if cfg.snapshot_interval else 0
