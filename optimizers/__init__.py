@@ -1,1 +1,41 @@
-"""Optimisers for expensive black-box problems behind one ask/tell interface."""
+"""Optimisers for expensive black-box problems behind one ask/tell interface.
+
+    >>> import numpy as np, optimizers
+    >>> def sphere(X):
+    ...     return np.sum(X**2, axis=1)
+    >>> res = optimizers.minimize(sphere, ([-1, -1], [1, 1]), budget=20, optimizer="random")
+    >>> res.nfev, list(res.history.columns[:4])
+    (20, ['eval_index', 'batch_index', 'x', 'f'])
+
+``minimize`` drives any optimiser; ``get`` gives the ask/tell object itself (pycma style: the
+optimiser never calls the objective); ``available`` lists the names. See docs/optimizers.md.
+"""
+
+from optimizers.base import AskTellOptimizer, Recommendation, check_bounds
+from optimizers.minimization import minimize
+from optimizers.problems import (
+    Problem,
+    ProblemEnv,
+    env_problem,
+    from_pymoo,
+    tethernet_problem,
+)
+from optimizers.registry import available, get, register
+from optimizers.result import HISTORY_COLUMNS, OptimizeResult
+
+__all__ = [
+    "HISTORY_COLUMNS",
+    "AskTellOptimizer",
+    "OptimizeResult",
+    "Problem",
+    "ProblemEnv",
+    "Recommendation",
+    "available",
+    "check_bounds",
+    "env_problem",
+    "from_pymoo",
+    "get",
+    "minimize",
+    "register",
+    "tethernet_problem",
+]
