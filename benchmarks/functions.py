@@ -8,7 +8,7 @@ Domains are those of the surrogate-assisted optimisation literature (e.g. GPEME,
 |---|---|---|---|
 | ellipsoid | sum_i i x_i^2 | [-5.12, 5.12] | 0 at 0 |
 | rosenbrock | sum_i 100 (x_{i+1} - x_i^2)^2 + (1 - x_i)^2 | [-2.048, 2.048] | 0 at 1 |
-| ackley | -20 exp(-0.2 sqrt(mean x^2)) - exp(mean cos 2 pi x) + 20 + e | [-32.768, 32.768] | 0 at 0 |
+| ackley | -20 exp(-0.2 sqrt(mean x^2)) - exp(mean cos 2 pi x) + 20 + e | [-32.768, 32.768] | 0 |
 | griewank | 1 + sum x^2 / 4000 - prod cos(x_i / sqrt(i)) | [-600, 600] | 0 at 0 |
 | rastrigin | 10 d + sum x^2 - 10 cos(2 pi x) | [-5.12, 5.12] | 0 at 0 |
 | sphere | sum x^2 | [-100, 100] | 0 at 0 (JADE's f1) |
@@ -103,8 +103,9 @@ def get_function(name: str) -> TestFunction:
             f"{', '.join(FUNCTIONS)} (e.g. 'ellipsoid-10d')"
         )
     family, d = match.group(1), int(match.group(2))
-    if d < 1 or (family == "rosenbrock" and d < 2):
-        raise ValueError(f"problem: {name!r}: dimension must be >= {2 if family == 'rosenbrock' else 1}")
+    d_min = 2 if family == "rosenbrock" else 1
+    if d < d_min:
+        raise ValueError(f"problem: {name!r}: dimension must be >= {d_min}")
     fun, half, loc = _FUNCTIONS[family]
     return TestFunction(fun=fun, bounds=(np.full(d, -half), np.full(d, half)),
                         name=f"{family}-{d}d", f_opt=0.0, x_opt=np.full(d, loc))
