@@ -1,0 +1,200 @@
+"""RBFBS on the 20-D test functions at the GPEME protocol, beside the published numbers.
+
+Protocol of the published table (Liu, Zhang and Gielen, "A Gaussian process surrogate model
+assisted evolutionary algorithm for medium scale expensive optimization problems" (GPEME),
+IEEE TEVC 18(2), 2014): 20-D Ellipsoid, Rosenbrock, Ackley, Griewank, 500 evaluations, median
+best value over the runs (30 runs there). We run ``rbfbs`` with its paper defaults, and our own
+``cmaes`` baseline as a sanity check of the protocol, over ``--seeds`` seeds (10 by default).
+
+Every run is written on its own, atomically (temporary file, then ``os.replace``), to
+``OUT/runs/OPTIMIZER_PROBLEM_seedS.json`` with its best-so-far trace; a run whose file exists is
+not repeated, so the script resumes after being killed. The tables are rebuilt from the run
+files at the end (``--report-only`` rebuilds them without running anything).
+
+    python -m benchmarks.published_comparison               # full: 2 workers, background
+    python -m benchmarks.published_comparison --quick       # 5-D, 80 evaluations, 2 seeds
+
+Writes ``OUT/published_comparison.md`` and ``.csv`` (``OUT`` = results/optimizers, or
+results/optimizers/quick with ``--quick``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import os
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+#: Published medians at 20-D, 500 evaluations (GPEME paper, Table of its comparison).
+PUBLISHED = {
+    "ellipsoid": {"GPEME": 0.32, "CMA-ES": 150.0},
+    "rosenbrock": {"GPEME": 127.0, "CMA-ES": 303.0},
+    "ackley": {"GPEME": 3.77, "CMA-ES": 15.9},
+    "griewank": {"GPEME": 1.17, "CMA-ES": 50.9},
+}
+FAMILIES = tuple(PUBLISHED)
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run_one(optimizer: str, problem: str, seed: int, budget: int, path: str) -> str:
+    """One run, written atomically to ``path``; module-level so that it pickles."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    import optimizers
+    from benchmarks.functions import get_function
+
+    fun = get_function(problem)
+    t0 = time.perf_counter()
+    res = optimizers.minimize(fun, budget=budget, optimizer=optimizer, seed=seed)
+    wall = time.perf_counter() - t0
+    f = res.history["f"].to_numpy(dtype=float)
+    trace = np.minimum.accumulate(np.where(np.isfinite(f), f, np.inf))
+    per_batch = res.history.groupby("batch_index")["optimizer_seconds"].sum()
+    record = {
+        "optimizer": optimizer, "problem": problem, "seed": seed, "budget": budget,
+        "best_f": float(res.fun), "nfev": int(res.nfev), "wall_seconds": wall,
+        "optimizer_seconds": float(res.optimizer_seconds),
+        "max_batch_optimizer_seconds": float(per_batch.max()),
+        "best_so_far": trace.tolist(),
+    }
+    _atomic_write(Path(path), json.dumps(record))
+    return path
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _load_runs(out: Path) -> list[dict]:
+    runs = []
+    for p in sorted((out / "runs").glob("*.json")):
+        try:
+            runs.append(json.loads(p.read_text()))
+        except json.JSONDecodeError:  # a torn file cannot exist (atomic), but be safe
+            continue
+    return runs
+
+
+def write_report(out: Path, dim: int, budget: int) -> str:
+    import pandas as pd
+
+    runs = [r for r in _load_runs(out) if r["budget"] == budget]
+    if not runs:
+        return "no runs yet"
+    df = pd.DataFrame(runs)
+    rows = []
+    for (opt, problem), g in df.groupby(["optimizer", "problem"]):
+        family = problem.split("-")[0]
+        best = g["best_f"].to_numpy()
+        row = {
+            "problem": problem, "optimizer": opt, "runs": len(g),
+            "median": float(np.median(best)), "q25": float(np.quantile(best, 0.25)),
+            "q75": float(np.quantile(best, 0.75)), "min": float(best.min()),
+            "max": float(best.max()),
+            "median_wall_s": float(g["wall_seconds"].median()),
+            "median_optimizer_s": float(g["optimizer_seconds"].median()),
+        }
+        if family in PUBLISHED and dim == 20 and budget == 500:
+            row["published_GPEME"] = PUBLISHED[family]["GPEME"]
+            row["published_CMA-ES"] = PUBLISHED[family]["CMA-ES"]
+            row["beats_CMA-ES"] = bool(row["median"] < PUBLISHED[family]["CMA-ES"])
+            row["beats_GPEME"] = bool(row["median"] < PUBLISHED[family]["GPEME"])
+        rows.append(row)
+    table = pd.DataFrame(rows).sort_values(["optimizer", "problem"])
+    table.to_csv(out / "published_comparison.csv", index=False)
+
+    lines = [
+        "# RBFBS at the GPEME protocol",
+        "",
+        f"{dim}-D, {budget} evaluations per run, best value found (median over seeds). "
+        "Written by `benchmarks/published_comparison.py`"
+        + (" --quick (not the published protocol)." if dim != 20 or budget != 500 else "."),
+        "Published numbers: median of 30 runs, from the GPEME paper (Liu et al., IEEE TEVC "
+        "2014). `cmaes` is our pycma baseline (sigma0 = 1/4 of the box, random x0), run as a "
+        "check of the protocol.",
+        "",
+        "| problem | optimizer | runs | median | q25 | q75 | min | max | GPEME | CMA-ES (pub.) |"
+        " beats CMA-ES | beats GPEME | median s/run |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in table.to_dict("records"):
+        pub_g = f"{r['published_GPEME']:.4g}" if "published_GPEME" in r else "-"
+        pub_c = f"{r['published_CMA-ES']:.4g}" if "published_CMA-ES" in r else "-"
+        bc = {True: "yes", False: "**no**"}.get(r.get("beats_CMA-ES"), "")
+        bg = {True: "yes", False: "no"}.get(r.get("beats_GPEME"), "")
+        lines.append(
+            f"| {r['problem']} | {r['optimizer']} | {r['runs']} | {r['median']:.4g} | "
+            f"{r['q25']:.4g} | {r['q75']:.4g} | {r['min']:.4g} | {r['max']:.4g} | "
+            f"{pub_g} | {pub_c} | {bc} | {bg} | {r['median_wall_s']:.1f} |"
+        )
+    rb = table[table["optimizer"] == "rbfbs"]
+    if "beats_GPEME" in rb and len(rb):
+        short = rb[~rb["beats_GPEME"].astype(bool)]
+        lines += ["", "## Verdict", ""]
+        lost_c = rb[~rb["beats_CMA-ES"].astype(bool)]
+        lines.append("RBFBS beats the published CMA-ES median on "
+                     f"{len(rb) - len(lost_c)} of {len(rb)} functions"
+                     + (f" (not on: {', '.join(lost_c['problem'])})." if len(lost_c) else "."))
+        if len(short):
+            lines.append("RBFBS falls short of GPEME on: " + ", ".join(
+                f"{r['problem']} (median {r['median']:.3g} vs {r['published_GPEME']:.3g})"
+                for r in short.to_dict("records")) + ".")
+        else:
+            lines.append("RBFBS's median is at or below GPEME's on every function.")
+    text = "\n".join(lines) + "\n"
+    _atomic_write(out / "published_comparison.md", text)
+    return text
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 (default 10)")
+    parser.add_argument("--optimizers", default="rbfbs,cmaes")
+    parser.add_argument("--workers", type=int, default=2, help="process pool size (default 2)")
+    parser.add_argument("--quick", action="store_true",
+                        help="5-D, 80 evaluations, 2 seeds, into OUT/quick: a smoke test")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "optimizers")
+    parser.add_argument("--report-only", action="store_true")
+    parser.add_argument("--nice", type=int, default=10, help="niceness of the workers")
+    args = parser.parse_args(argv)
+
+    dim, budget, seeds, out = 20, 500, args.seeds, args.out
+    if args.quick:
+        dim, budget, seeds, out = 5, 80, min(args.seeds, 2), args.out / "quick"
+    if not args.report_only:
+        todo = []
+        for opt in args.optimizers.split(","):
+            for family in FAMILIES:
+                for seed in range(seeds):
+                    problem = f"{family}-{dim}d"
+                    path = out / "runs" / f"{opt}_{problem}_seed{seed}.json"
+                    if not path.exists():
+                        todo.append((opt, problem, seed, budget, str(path)))
+        print(f"{len(todo)} runs to do into {out}", file=sys.stderr)
+        os.environ["OMP_NUM_THREADS"] = "1"
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+        os.environ["MKL_NUM_THREADS"] = "1"
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(args.workers, mp_context=ctx, initializer=os.nice,
+                                 initargs=(args.nice,)) as pool:
+            futures = [pool.submit(_run_one, *t) for t in todo]
+            for i, fut in enumerate(as_completed(futures), 1):
+                print(f"[{i}/{len(todo)}] {Path(fut.result()).name}", file=sys.stderr, flush=True)
+    print(write_report(out, dim, budget))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
