@@ -1,0 +1,37 @@
+"""Problem names: tethernet-v0, tethernet-PRESET and the test functions NAME-dD."""
+
+import numpy as np
+import pytest
+
+from benchmarks.problems import canonical_name, describe, get_problem, parse_problems
+
+
+def test_test_function_names():
+    assert parse_problems(" Ellipsoid-10d, ackley-3d ") == ("ellipsoid-10d", "ackley-3d")
+    problem = get_problem("rosenbrock-4d")
+    assert problem.dim == 4 and float(problem(np.ones((1, 4)))[0]) == 0.0
+    info = describe("griewank-7d")
+    assert info.dim == 7 and info.f_opt == 0.0 and info.configuration["kind"] == "test-function"
+
+
+def test_tethernet_names_and_configuration():
+    info = describe("tethernet-v0")
+    assert info.f_opt is None and info.dim == 5
+    assert info.configuration["preset"] == "chen2019"
+    assert "config" in info.configuration and len(info.key) == 16
+    problem = get_problem("TetherNet-v0")
+    assert problem.name == "tethernet-v0" and problem.dim == 5
+    assert canonical_name("tethernet-chen2019-coarse") == "tethernet-chen2019-coarse"
+    assert describe("tethernet-chen2019-coarse").key != info.key
+
+
+@pytest.mark.parametrize("bad", ["", "nosuch-3d", "ellipsoid", "ellipsoid-0d", "tethernet-v1",
+                                 "tethernet-nopreset", 3])
+def test_unknown_problems_are_value_errors(bad):
+    with pytest.raises(ValueError, match="problem"):
+        parse_problems([bad]) if not isinstance(bad, str) or bad else parse_problems(bad)
+
+
+def test_repeated_problem_is_refused():
+    with pytest.raises(ValueError, match="more than once"):
+        parse_problems("sphere-2d,SPHERE-2d")
