@@ -513,21 +513,26 @@ def _run_here(specs: list[RunSpec], out: Path, retries: int, bar: _Progress,
 def _run_on_executors(specs: list[RunSpec], out: Path, factory: Callable[[], cf.Executor],
                       retries: int, store: Store, bar: _Progress,
                       on_done: Callable[[RunSpec], None], failures: dict[str, str]) -> None:
-    """Runs as tasks of an executor; a broken executor (a dead process) is replaced and the
-    runs it was holding are submitted again."""
+    """Runs as tasks of an executor. A run that fails is submitted again (up to ``retries``
+    times); a broken executor (a process pool whose worker died) is replaced and every run it
+    was holding is submitted again to the new one."""
     attempts: dict[str, int] = {}
     queue = list(specs)
     started = time.time()
     while queue:
         executor = factory()
         futures: dict[cf.Future, RunSpec] = {}
-        for spec in queue:
+
+        def submit(spec: RunSpec) -> None:
             attempts[spec.run_id] = attempts.get(spec.run_id, 0) + 1
-            futures[executor.submit(execute_run, spec, out)] = spec
+            futures[executor.submit(execute_run, spec, out)] = spec  # noqa: B023 - same loop
+
+        for spec in queue:
+            submit(spec)
         queue = []
         broken = False
         try:
-            while futures:
+            while futures and not broken:
                 done, _ = cf.wait(futures, timeout=0.5, return_when=cf.FIRST_COMPLETED)
                 for future in done:
                     spec = futures.pop(future)
@@ -539,22 +544,23 @@ def _run_on_executors(specs: list[RunSpec], out: Path, factory: Callable[[], cf.
                             continue
                         broken |= isinstance(exc, cf.process.BrokenProcessPool)
                         message = _describe(exc)
-                        if attempts[spec.run_id] <= retries:
-                            bar.write(f"tethernet-bench: run {spec.run_id} failed ({message}); "
-                                      "retrying")
-                            queue.append(spec)
-                        else:
+                        if attempts[spec.run_id] > retries:
                             failures[spec.run_id] = message
                             bar.write(f"tethernet-bench: run {spec.run_id} failed ({message}); "
                                       "giving up")
+                        else:
+                            bar.write(f"tethernet-bench: run {spec.run_id} failed ({message}); "
+                                      "retrying")
+                            if broken:
+                                queue.append(spec)
+                            else:
+                                submit(spec)
                         continue
                     on_done(spec)
                 running = [s.run_id for s in futures.values()]
                 bar.set_running(store.running_rows(running, since=started))
-                if broken:
-                    break  # the other futures of a broken pool fail too: requeue them now
         finally:
-            if broken:
+            if broken:  # the other futures of a broken pool fail too: run them again
                 queue.extend(futures.values())
             executor.shutdown(wait=not broken, cancel_futures=True)
 

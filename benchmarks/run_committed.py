@@ -1,0 +1,102 @@
+"""The committed benchmark, ``results/benchmark/``, from one command.
+
+    python -m benchmarks.run_committed                 # run (resumable), report, summarise
+    python -m benchmarks.run_committed --report-only   # rebuild report and README.md only
+
+It is exactly::
+
+    tethernet-bench run --problems tethernet-v0,ellipsoid-10d,rosenbrock-10d,ackley-10d,\
+griewank-10d,rastrigin-10d --optimizers rbfbs,nsga2,cmaes,ppo,random,optuna-tpe \
+--budgets 50,100,200 --seeds 10 --workers 2 --out results/benchmark
+    tethernet-bench report results/benchmark
+
+followed by ``results/benchmark/README.md``: the TetherNet-v0 budget table, its convergence
+figure and one sentence per budget naming the winner and how sure the tests are. Killed, it
+resumes where it stopped when started again (every evaluation is in the store). On a shared
+machine run it in the background at low priority:
+``nohup nice -n 10 python -m benchmarks.run_committed > results/benchmark.log 2>&1 &``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from benchmarks import cli
+from benchmarks.store import write_text_atomic
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "results" / "benchmark"
+PROBLEMS = ("tethernet-v0", "ellipsoid-10d", "rosenbrock-10d", "ackley-10d", "griewank-10d",
+            "rastrigin-10d")
+OPTIMIZERS = ("rbfbs", "nsga2", "cmaes", "ppo", "random", "optuna-tpe")
+BUDGETS = (50, 100, 200)
+SEEDS = 10
+
+
+def run_arguments(out: Path, workers: int) -> list[str]:
+    return ["run", "--problems", ",".join(PROBLEMS), "--optimizers", ",".join(OPTIMIZERS),
+            "--budgets", ",".join(map(str, BUDGETS)), "--seeds", str(SEEDS),
+            "--workers", str(workers), "--out", str(out)]
+
+
+def write_summary(out: Path) -> str:
+    """``out/README.md``: the TetherNet-v0 result in a few lines, with its figure."""
+    from benchmarks import report
+
+    tables = out / "tables"
+    budget = pd.read_csv(tables / "budget_table.csv")
+    winners = pd.read_csv(tables / "winners.csv")
+    runs = pd.read_csv(out / "runs.csv")
+    config = __import__("json").loads((out / "config.json").read_text())
+    tn = "tethernet-v0"
+    lines = ["# Committed benchmark: TetherNet-v0 and the 10-D test functions", "",
+             "Produced by `python -m benchmarks.run_committed` (see docs/benchmarks.md), "
+             f"tethernet-gym {config.get('package_version', '')}, fingerprint "
+             f"`{config['fingerprint'][:16]}`. Every evaluation is in `evaluations.parquet`; "
+             "`index.html` has every table and figure.", ""]
+    if tn in set(budget["problem"]):
+        part = runs[runs["problem"] == tn]
+        lines += [f"## {tn}: best -de (m) found, median [q25, q75] over the seeds", "",
+                  report.markdown_table(report.budget_pivot(budget, tn)), "",
+                  "(The value minimised is -de, so lower is better; * marks the lowest "
+                  "median.)", "", f"![convergence on {tn}](figures/convergence_{tn}.png)", "",
+                  "## Who wins, and how sure the tests are", ""]
+        lines += [f"- {s}" for s in winners[winners["problem"] == tn]["sentence"]]
+        lines += ["", f"{len(part)} runs, {int(part['n_evals'].sum())} simulations; median "
+                  f"wall time of a run {part['wall_seconds'].median():.0f} s, of which the "
+                  f"optimiser's own time {part['optimizer_seconds'].median():.1f} s.", ""]
+    others = winners[winners["problem"] != tn]
+    if len(others):
+        lines += ["## The 10-D test functions", "",
+                  report.markdown_table(others[["problem", "budget", "best", "median", "beats",
+                                                "not_beaten"]]), ""]
+    text = "\n".join(lines)
+    write_text_atomic(out / "README.md", text)
+    return text
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.run_committed",
+                                     description=__doc__.split("\n")[0])
+    parser.add_argument("--out", type=Path, default=OUT, help=f"default {OUT}")
+    parser.add_argument("--workers", type=int, default=2, help="process pool size (default 2)")
+    parser.add_argument("--report-only", action="store_true",
+                        help="do not run anything; rebuild the report and README.md")
+    args = parser.parse_args(argv)
+    if not args.report_only:
+        code = cli.main(run_arguments(args.out, args.workers))
+        if code != 0:
+            return code
+    code = cli.main(["report", str(args.out)])
+    if code != 0:
+        return code
+    print(write_summary(args.out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
