@@ -52,7 +52,9 @@ class Unknown:
     def from_unit(self, u: float) -> float:
         u = min(max(u, 0.0), 1.0)
         if self.log:
-            return float(math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low))))
+            return float(
+                math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low)))
+            )
         return float(self.low + u * (self.high - self.low))
 
     def to_unit(self, v: float) -> float:
@@ -101,8 +103,15 @@ def config_from_unit(u: np.ndarray, base: tg.NetConfig) -> tg.NetConfig:
 def ensemble_metrics(cfg: tg.NetConfig, design: np.ndarray, members: int, noise: float) -> dict:
     configs = [cfg.replace(start_noise=noise, seed=s + 1) for s in range(members)]
     runs = simulate_launches([design] * members, configs)
-    keys = ("de", "flight_distance", "max_tension", "max_tension_distance",
-            "rebound_pilot_vxy", "final_pilot_vz", "w_max")
+    keys = (
+        "de",
+        "flight_distance",
+        "max_tension",
+        "max_tension_distance",
+        "rebound_pilot_vxy",
+        "final_pilot_vz",
+        "w_max",
+    )
     out = {}
     for k in keys:
         vals = np.array([r.metrics[k] for r in runs], dtype=float)
@@ -172,10 +181,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.x0:
             start.update(json.loads(Path(args.x0).read_text())["parameters"])
         start["band_span"] = (start["band_end_ratio"] - start["band_start_ratio"]) / (
-            1.2 - start["band_start_ratio"])
+            1.2 - start["band_start_ratio"]
+        )
         u0 = [min(max(k.to_unit(start[k.name]), 0.02), 0.98) for k in UNKNOWNS]
-        es = cma.CMAEvolutionStrategy(u0, 0.2, {"bounds": [0, 1], "seed": args.seed,
-                                                "maxfevals": args.budget, "verbose": -9})
+        es = cma.CMAEvolutionStrategy(
+            u0, 0.2, {"bounds": [0, 1], "seed": args.seed, "maxfevals": args.budget, "verbose": -9}
+        )
         best = {"loss": math.inf}
     tic = time.time()
     while not es.stop() and es.countevals < args.budget:
@@ -189,14 +200,20 @@ def main(argv: list[str] | None = None) -> int:
                 params = {k: getattr(cfg, k) for k in (x.name for x in UNKNOWNS) if hasattr(cfg, k)}
                 params["band_end_ratio"] = cfg.band_end_ratio
                 best = {"loss": f, "parameters": params, "info": info}
-                print(f"[{es.countevals:5d} evals, {time.time() - tic:6.0f} s] loss {f:.3f} "
-                      f"de0={info.get('uncontrolled', {}).get('de', float('nan')):.2f} "
-                      f"de*={info.get('controlled', {}).get('de', float('nan')):.2f}",
-                      file=sys.stderr, flush=True)
+                print(
+                    f"[{es.countevals:5d} evals, {time.time() - tic:6.0f} s] loss {f:.3f} "
+                    f"de0={info.get('uncontrolled', {}).get('de', float('nan')):.2f} "
+                    f"de*={info.get('controlled', {}).get('de', float('nan')):.2f}",
+                    file=sys.stderr,
+                    flush=True,
+                )
         es.tell(pop, fits)
         _atomic_write(ckpt, pickle.dumps({"es": es, "best": best}))
-    payload = {"command": "python -m benchmarks.calibrate_chen2019 " + " ".join(argv or sys.argv[1:]),
-               "evaluations": es.countevals, **best}
+    payload = {
+        "command": "python -m benchmarks.calibrate_chen2019 " + " ".join(argv or sys.argv[1:]),
+        "evaluations": es.countevals,
+        **best,
+    }
     _atomic_write(args.out / "chen2019.json", json.dumps(payload, indent=2).encode())
     print(json.dumps(payload, indent=2))
     return 0

@@ -84,8 +84,17 @@ def test_band_never_pushes_and_broken_stitches_stay_broken():
     assert broken[-1] == int((g.stitch_break_lengths <= L.max() + 1e-12).sum())
 
 
-@pytest.mark.parametrize("bad", [dict(LN_m=0.005), dict(n_stitches=0), dict(a=0.0),
-                                 dict(a=1.5), dict(Ks_N_per_m=-1.0), dict(L0_m=float("nan"))])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        dict(LN_m=0.005),
+        dict(n_stitches=0),
+        dict(a=0.0),
+        dict(a=1.5),
+        dict(Ks_N_per_m=-1.0),
+        dict(L0_m=float("nan")),
+    ],
+)
 def test_impossible_band_is_a_value_error(bad):
     with pytest.raises(ValueError):
         TensileConfig().replace(**bad)

@@ -14,8 +14,12 @@ def _momenta(run):
 
     p0, v0 = launch_state(run.config, topo)
     m = topo.masses[:, None]
-    return (m * v0).sum(0), (m * run.final_velocities).sum(0), \
-        (m * np.cross(p0, v0)).sum(0), (m * np.cross(run.final_positions, run.final_velocities)).sum(0)
+    return (
+        (m * v0).sum(0),
+        (m * run.final_velocities).sum(0),
+        (m * np.cross(p0, v0)).sum(0),
+        (m * np.cross(run.final_positions, run.final_velocities)).sum(0),
+    )
 
 
 @pytest.mark.parametrize("design", ["zeros", "xstar"])
@@ -44,8 +48,13 @@ def test_centre_of_mass_moves_at_the_launch_momentum_speed():
 
 def _ledger(run):
     ts = run.timeseries
-    total = (ts.kinetic_energy + ts.elastic_energy + ts.dissipated_energy + ts.released_energy
-             - ts.external_work)
+    total = (
+        ts.kinetic_energy
+        + ts.elastic_energy
+        + ts.dissipated_energy
+        + ts.released_energy
+        - ts.external_work
+    )
     return total.to_numpy()
 
 
@@ -70,8 +79,12 @@ def test_released_energy_is_what_the_broken_stitches_held(x_star):
     cfg, topo = run.config, run.topology
     from tethernet_gym.bands import BandGeometry
 
-    lsmax = BandGeometry(cfg.band_start_ratio * cfg.mesh_length, cfg.band_end_ratio *
-                         cfg.mesh_length, cfg.n_stitches, cfg.stitch_lag).max_stitch_stretch
+    lsmax = BandGeometry(
+        cfg.band_start_ratio * cfg.mesh_length,
+        cfg.band_end_ratio * cfg.mesh_length,
+        cfg.n_stitches,
+        cfg.stitch_lag,
+    ).max_stitch_stretch
     ks = x_star[topo.band_class] * cfg.stiffness_unit
     broken = run.snapshots if run.snapshots is not None else None
     assert broken is None  # snapshots off here; count from the kernel's own broken fraction
@@ -88,8 +101,11 @@ def test_zero_design_is_a_net_without_bands():
     assert r.released_energy.iloc[-1] == 0.0
     assert with_zero_bands.metrics["broken_fraction"] == 0.0
     # identical to a run whose stitches are infinitely far from ever engaging
-    far = tg.simulate(np.full(5, 1.0), band_start_ratio=50.0, band_end_ratio=60.0,
-                      snapshot_interval=0.0)
-    pd_equal = (far.timeseries[["w", "distance", "max_tension"]].to_numpy()
-                == r[["w", "distance", "max_tension"]].to_numpy())
+    far = tg.simulate(
+        np.full(5, 1.0), band_start_ratio=50.0, band_end_ratio=60.0, snapshot_interval=0.0
+    )
+    pd_equal = (
+        far.timeseries[["w", "distance", "max_tension"]].to_numpy()
+        == r[["w", "distance", "max_tension"]].to_numpy()
+    )
     assert pd_equal.all()

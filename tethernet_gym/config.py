@@ -200,9 +200,7 @@ def _coerce(cfg: NetConfig, key: str, value: Any) -> Any:
                 raise TypeError
             return value
     except (TypeError, ValueError):
-        raise ConfigError(
-            f"{key}: expected a value like {current!r}, got {value!r}"
-        ) from None
+        raise ConfigError(f"{key}: expected a value like {current!r}, got {value!r}") from None
     return value
 
 
@@ -221,20 +219,46 @@ def _validate(c: NetConfig) -> None:
     need(c.diagonals in DIAGONAL_LAYOUTS, "diagonals", f"must be one of {DIAGONAL_LAYOUTS}")
     need(c.band_layout in BAND_LAYOUTS, "band_layout", f"must be one of {BAND_LAYOUTS}")
     need(c.gravity_model in GRAVITY_MODELS, "gravity_model", f"must be one of {GRAVITY_MODELS}")
-    for key in ("side_length", "riser_length", "stowed_size", "pilot_mass", "net_mass",
-                "thread_EA", "diagonal_EA", "riser_EA", "launch_speed", "dt", "t_max",
-                "orbit_radius", "sample_interval", "stiffness_unit"):
+    for key in (
+        "side_length",
+        "riser_length",
+        "stowed_size",
+        "pilot_mass",
+        "net_mass",
+        "thread_EA",
+        "diagonal_EA",
+        "riser_EA",
+        "launch_speed",
+        "dt",
+        "t_max",
+        "orbit_radius",
+        "sample_interval",
+        "stiffness_unit",
+    ):
         need(getattr(c, key) > 0, key, "must be positive")
-    for key in ("launcher_radius", "thread_damping_ratio", "band_damping_time", "air_density",
-                "pilot_drag_area", "thread_diameter", "thread_drag_coefficient",
-                "snapshot_interval", "start_noise"):
+    for key in (
+        "launcher_radius",
+        "thread_damping_ratio",
+        "band_damping_time",
+        "air_density",
+        "pilot_drag_area",
+        "thread_diameter",
+        "thread_drag_coefficient",
+        "snapshot_interval",
+        "start_noise",
+    ):
         need(getattr(c, key) >= 0, key, "must be >= 0")
-    need(c.stowed_size < c.side_length, "stowed_size", "the stowed net must be smaller than the net")
+    need(
+        c.stowed_size < c.side_length, "stowed_size", "the stowed net must be smaller than the net"
+    )
     need(isinstance(c.n_stitches, int) and c.n_stitches >= 1, "n_stitches", "N_xi must be >= 1")
     need(0 < c.stitch_lag <= 1, "stitch_lag", "a must lie in (0, 1]")
     need(c.band_start_ratio >= 0, "band_start_ratio", "L0 must be >= 0")
-    need(c.band_end_ratio > c.band_start_ratio, "band_end_ratio",
-         f"a band needs LN > L0 (band_start_ratio={c.band_start_ratio!r})")
+    need(
+        c.band_end_ratio > c.band_start_ratio,
+        "band_end_ratio",
+        f"a band needs LN > L0 (band_start_ratio={c.band_start_ratio!r})",
+    )
     need(0 <= c.launch_angle_deg <= 90, "launch_angle_deg", "alpha must lie in [0, 90] degrees")
     need(0 < c.w_end < c.w_arm, "w_end", f"need 0 < w_end < w_arm={c.w_arm!r}")
     need(c.w_open > 0, "w_open", "must be positive")

@@ -101,9 +101,28 @@ def _stitch_force(length, rate, rest, brk, stiff, damp, broken):
 
 
 @njit(cache=True, inline="always")
-def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
-            b_nodes, s_rest, s_break, s_k, s_c, s_broken,
-            drag_factor, mass, field_matrix, field_accel, has_drag, has_field):
+def _forces(
+    pos,
+    vel,
+    force,
+    e_nodes,
+    e_rest,
+    e_k,
+    e_c,
+    tension,
+    b_nodes,
+    s_rest,
+    s_break,
+    s_k,
+    s_c,
+    s_broken,
+    drag_factor,
+    mass,
+    field_matrix,
+    field_accel,
+    has_drag,
+    has_field,
+):
     """Fill ``force``; return (max thread tension, dissipation power, released energy,
     external power, number of stitches that broke now)."""
     n = pos.shape[0]
@@ -127,8 +146,11 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
             tension[e] = 0.0
             continue
         ln = math.sqrt(l2)
-        rate = (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
-                + dz * (vel[j, 2] - vel[i, 2])) / ln
+        rate = (
+            dx * (vel[j, 0] - vel[i, 0])
+            + dy * (vel[j, 1] - vel[i, 1])
+            + dz * (vel[j, 2] - vel[i, 2])
+        ) / ln
         elastic = e_k[e] * (ln - r0)
         f = elastic + e_c[e] * rate
         if f < 0.0:
@@ -155,12 +177,16 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
         if l2 <= s_rest[b, 0] * s_rest[b, 0]:
             continue  # shorter than every stitch's rest length (the first is the shortest)
         ln = math.sqrt(l2)
-        rate = (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
-                + dz * (vel[j, 2] - vel[i, 2])) / ln
+        rate = (
+            dx * (vel[j, 0] - vel[i, 0])
+            + dy * (vel[j, 1] - vel[i, 1])
+            + dz * (vel[j, 2] - vel[i, 2])
+        ) / ln
         fb = 0.0
         for k in range(n_st):
-            f, e_rel, brk = _stitch_force(ln, rate, s_rest[b, k], s_break[b, k],
-                                          s_k[b, k], s_c[b, k], s_broken[b, k])
+            f, e_rel, brk = _stitch_force(
+                ln, rate, s_rest[b, k], s_break[b, k], s_k[b, k], s_c[b, k], s_broken[b, k]
+            )
             if brk:
                 s_broken[b, k] = True
                 released += e_rel
@@ -185,12 +211,24 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
             fz = 0.0
             if has_field:
                 m = mass[i]
-                fx = m * (field_accel[0] + field_matrix[0, 0] * pos[i, 0]
-                          + field_matrix[0, 1] * pos[i, 1] + field_matrix[0, 2] * pos[i, 2])
-                fy = m * (field_accel[1] + field_matrix[1, 0] * pos[i, 0]
-                          + field_matrix[1, 1] * pos[i, 1] + field_matrix[1, 2] * pos[i, 2])
-                fz = m * (field_accel[2] + field_matrix[2, 0] * pos[i, 0]
-                          + field_matrix[2, 1] * pos[i, 1] + field_matrix[2, 2] * pos[i, 2])
+                fx = m * (
+                    field_accel[0]
+                    + field_matrix[0, 0] * pos[i, 0]
+                    + field_matrix[0, 1] * pos[i, 1]
+                    + field_matrix[0, 2] * pos[i, 2]
+                )
+                fy = m * (
+                    field_accel[1]
+                    + field_matrix[1, 0] * pos[i, 0]
+                    + field_matrix[1, 1] * pos[i, 1]
+                    + field_matrix[1, 2] * pos[i, 2]
+                )
+                fz = m * (
+                    field_accel[2]
+                    + field_matrix[2, 0] * pos[i, 0]
+                    + field_matrix[2, 1] * pos[i, 1]
+                    + field_matrix[2, 2] * pos[i, 2]
+                )
             if has_drag and drag_factor[i] > 0.0:
                 sp = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)
                 fx -= drag_factor[i] * sp * vel[i, 0]
@@ -224,11 +262,30 @@ def _com_z(pos, mass, total_mass):
 
 
 @njit(cache=True)
-def run_deployment(pos, vel, mass, drag_factor,
-                   e_nodes, e_rest, e_k, e_c,
-                   b_nodes, s_rest, s_break, s_k, s_c,
-                   pilots, params, field_matrix, field_accel,
-                   samples, snap_pos, snap_tension, snap_broken, summary):
+def run_deployment(
+    pos,
+    vel,
+    mass,
+    drag_factor,
+    e_nodes,
+    e_rest,
+    e_k,
+    e_c,
+    b_nodes,
+    s_rest,
+    s_break,
+    s_k,
+    s_c,
+    pilots,
+    params,
+    field_matrix,
+    field_accel,
+    samples,
+    snap_pos,
+    snap_tension,
+    snap_broken,
+    summary,
+):
     """Integrate one deployment from (pos, vel) in place; fill samples, snapshots, summary.
 
     ``s_rest``, ``s_break``, ``s_k``, ``s_c`` are (n_bands, N_xi) arrays of every stitch's
@@ -268,8 +325,27 @@ def run_deployment(pos, vel, mass, drag_factor,
     s_broken = np.zeros((n_b, n_st), dtype=np.bool_)
 
     t_peak, p_diss, released, p_ext, n_brk = _forces(
-        pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, b_nodes, s_rest, s_break, s_k,
-        s_c, s_broken, drag_factor, mass, field_matrix, field_accel, has_drag, has_field)
+        pos,
+        vel,
+        force,
+        e_nodes,
+        e_rest,
+        e_k,
+        e_c,
+        tension,
+        b_nodes,
+        s_rest,
+        s_break,
+        s_k,
+        s_c,
+        s_broken,
+        drag_factor,
+        mass,
+        field_matrix,
+        field_accel,
+        has_drag,
+        has_field,
+    )
     dissipated = 0.0
     released_total = released
     external_work = 0.0
@@ -315,15 +391,21 @@ def run_deployment(pos, vel, mass, drag_factor,
             for e in range(n_el):
                 i = e_nodes[e, 0]
                 j = e_nodes[e, 1]
-                ln = math.sqrt((pos[j, 0] - pos[i, 0]) ** 2 + (pos[j, 1] - pos[i, 1]) ** 2
-                               + (pos[j, 2] - pos[i, 2]) ** 2)
+                ln = math.sqrt(
+                    (pos[j, 0] - pos[i, 0]) ** 2
+                    + (pos[j, 1] - pos[i, 1]) ** 2
+                    + (pos[j, 2] - pos[i, 2]) ** 2
+                )
                 if ln > e_rest[e]:
                     elastic += 0.5 * e_k[e] * (ln - e_rest[e]) ** 2
             for b in range(n_b):
                 i = b_nodes[b, 0]
                 j = b_nodes[b, 1]
-                ln = math.sqrt((pos[j, 0] - pos[i, 0]) ** 2 + (pos[j, 1] - pos[i, 1]) ** 2
-                               + (pos[j, 2] - pos[i, 2]) ** 2)
+                ln = math.sqrt(
+                    (pos[j, 0] - pos[i, 0]) ** 2
+                    + (pos[j, 1] - pos[i, 1]) ** 2
+                    + (pos[j, 2] - pos[i, 2]) ** 2
+                )
                 for k in range(n_st):
                     if not s_broken[b, k] and ln > s_rest[b, k]:
                         elastic += 0.5 * s_k[b, k] * (ln - s_rest[b, k]) ** 2
@@ -387,9 +469,27 @@ def run_deployment(pos, vel, mass, drag_factor,
         p_diss_old = p_diss
         p_ext_old = p_ext
         t_peak, p_diss, released, p_ext, n_brk = _forces(
-            pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, b_nodes, s_rest, s_break,
-            s_k, s_c, s_broken, drag_factor, mass, field_matrix, field_accel, has_drag,
-            has_field)
+            pos,
+            vel,
+            force,
+            e_nodes,
+            e_rest,
+            e_k,
+            e_c,
+            tension,
+            b_nodes,
+            s_rest,
+            s_break,
+            s_k,
+            s_c,
+            s_broken,
+            drag_factor,
+            mass,
+            field_matrix,
+            field_accel,
+            has_drag,
+            has_field,
+        )
         for i in range(n):
             a = 0.5 * dt * inv_mass[i]
             vel[i, 0] += a * force[i, 0]
@@ -451,21 +551,60 @@ def run_deployment(pos, vel, mass, drag_factor,
 
 
 @njit(cache=True, parallel=True)
-def run_batch(pos, vel, mass, drag_factor,
-              e_nodes, e_rest, e_k, e_c,
-              b_nodes, s_rest, s_break, s_k, s_c,
-              pilots, params, field_matrix, field_accel,
-              samples, snap_pos, snap_tension, snap_broken, summary):
+def run_batch(
+    pos,
+    vel,
+    mass,
+    drag_factor,
+    e_nodes,
+    e_rest,
+    e_k,
+    e_c,
+    b_nodes,
+    s_rest,
+    s_break,
+    s_k,
+    s_c,
+    pilots,
+    params,
+    field_matrix,
+    field_accel,
+    samples,
+    snap_pos,
+    snap_tension,
+    snap_broken,
+    summary,
+):
     """``run_deployment`` for every run r of a batch; arrays indexed by run on axis 0.
 
     Runs share the net (masses, threads, bands' node pairs, parameters) and differ in their
     initial state and stitch properties.
     """
     for r in prange(pos.shape[0]):
-        run_deployment(pos[r], vel[r], mass, drag_factor, e_nodes, e_rest, e_k, e_c,
-                       b_nodes, s_rest[r], s_break[r], s_k[r], s_c[r], pilots, params,
-                       field_matrix, field_accel, samples[r], snap_pos[r], snap_tension[r],
-                       snap_broken[r], summary[r])
+        run_deployment(
+            pos[r],
+            vel[r],
+            mass,
+            drag_factor,
+            e_nodes,
+            e_rest,
+            e_k,
+            e_c,
+            b_nodes,
+            s_rest[r],
+            s_break[r],
+            s_k[r],
+            s_c[r],
+            pilots,
+            params,
+            field_matrix,
+            field_accel,
+            samples[r],
+            snap_pos[r],
+            snap_tension[r],
+            snap_broken[r],
+            summary[r],
+        )
 
 
 @njit(cache=True)
@@ -483,8 +622,9 @@ def band_force_series(length, rate, s_rest, s_break, s_k, s_c, force, broken_cou
         fb = 0.0
         el = 0.0
         for k in range(n_st):
-            f, _, brk = _stitch_force(length[t], rate[t], s_rest[k], s_break[k], s_k[k],
-                                      s_c[k], broken[k])
+            f, _, brk = _stitch_force(
+                length[t], rate[t], s_rest[k], s_break[k], s_k[k], s_c[k], broken[k]
+            )
             if brk:
                 broken[k] = True
                 nb += 1

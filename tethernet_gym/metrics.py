@@ -64,7 +64,7 @@ def rebound_speed(series: pd.DataFrame) -> float:
     inward = np.flatnonzero(series["pilot_vr"].to_numpy() < 0.0)
     if inward.size == 0:
         return 0.0
-    return float(series["pilot_vxy"].to_numpy()[inward[0]:].max())
+    return float(series["pilot_vxy"].to_numpy()[inward[0] :].max())
 
 
 def deployment_metrics(summary: np.ndarray, series: pd.DataFrame) -> dict:

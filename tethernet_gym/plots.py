@@ -29,11 +29,22 @@ def tensile_curve(result: TensileResult, measured=None, ax=None):
     c = result.curve
     ax.plot(c["elongation_m"] * 1e3, c["force_N"], label="model, eqs. (1)-(5)")
     if measured is not None:
-        ax.plot(measured["elongation_m"] * 1e3, measured["force_N"], ".", ms=2, alpha=0.6,
-                label="measured")
+        ax.plot(
+            measured["elongation_m"] * 1e3,
+            measured["force_N"],
+            ".",
+            ms=2,
+            alpha=0.6,
+            label="measured",
+        )
     s = result.summary
-    ax.axhline(s["mean_force_N"], ls="--", lw=0.8, color="k",
-               label=f"mean over the stroke {s['mean_force_N']:.2f} N")
+    ax.axhline(
+        s["mean_force_N"],
+        ls="--",
+        lw=0.8,
+        color="k",
+        label=f"mean over the stroke {s['mean_force_N']:.2f} N",
+    )
     ax.set_xlabel("band length L_AB (mm)")
     ax.set_ylabel("force (N)")
     ax.set_title("EDB tensile test")
@@ -77,8 +88,11 @@ def peak_tension(runs: Runs, ax=None):
     for name, run in runs.items():
         ts = run.timeseries
         m = run.metrics
-        ax.plot(ts["distance"], ts["max_tension"],
-                label=f"{name}: peak {m['max_tension']:.1f} N at {m['max_tension_distance']:.1f} m")
+        ax.plot(
+            ts["distance"],
+            ts["max_tension"],
+            label=f"{name}: peak {m['max_tension']:.1f} N at {m['max_tension_distance']:.1f} m",
+        )
     ax.set_xlabel("flight distance (m)")
     ax.set_ylabel("largest internal force (N)")
     ax.legend()
@@ -92,8 +106,9 @@ def _segments(run: Deployment, k: int) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([pos[nodes[:, 0]], pos[nodes[:, 1]]], axis=1), run.snapshots.tensions[k]
 
 
-def draw_net(ax, run: Deployment, k: int, *, cmap="viridis", vmax: float | None = None,
-             offset_z: float = 0.0):
+def draw_net(
+    ax, run: Deployment, k: int, *, cmap="viridis", vmax: float | None = None, offset_z: float = 0.0
+):
     """Draw snapshot ``k`` of ``run`` on a 3-D axis: threads coloured by tension, pilots as
     dots, bands with broken stitches in red."""
     segs, tension = _segments(run, k)
@@ -136,8 +151,9 @@ def net_shapes(run: Deployment, distances: Sequence[float] | None = None, title:
         ax.set_xlim(-r, r)
         ax.set_ylim(-r, r)
         ax.set_zlim(-r / 2, r / 2)
-        ax.set_title(f"{d_snap[k]:.1f} m, w = {np.interp(snaps.t[k], ts['t'], ts['w']):.2f}",
-                     fontsize=9)
+        ax.set_title(
+            f"{d_snap[k]:.1f} m, w = {np.interp(snaps.t[k], ts['t'], ts['w']):.2f}", fontsize=9
+        )
         ax.view_init(elev=20, azim=-60)
         ax.set_box_aspect((1, 1, 0.5))
     if title:

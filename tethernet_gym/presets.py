@@ -42,13 +42,17 @@ def get_preset(name: str) -> NetConfig:
         ) from None
 
 
-def resolve_config(preset: str | NetConfig, overrides: Mapping[str, Any] | None = None) -> NetConfig:
+def resolve_config(
+    preset: str | NetConfig, overrides: Mapping[str, Any] | None = None
+) -> NetConfig:
     """A preset name or config, with overrides applied."""
     cfg = preset if isinstance(preset, NetConfig) else get_preset(preset)
     return cfg.replace(**overrides) if overrides else cfg
 
 
-def design_bounds(preset: str | NetConfig = "chen2019", **overrides: Any) -> tuple[np.ndarray, np.ndarray]:
+def design_bounds(
+    preset: str | NetConfig = "chen2019", **overrides: Any
+) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper) of the design vector: stitch stiffness in units of ``stiffness_unit``."""
     cfg = resolve_config(preset, overrides)
     d = cfg.design_length

@@ -64,8 +64,9 @@ def band_stitches(cfg: NetConfig, topo: NetTopology, design: np.ndarray):
     """Per-stitch rest length, break length, stiffness and damping, each (n_bands, N_xi)."""
     rest_rows = []
     for seg in np.unique(topo.band_segment_rest):
-        geo = BandGeometry(cfg.band_start_ratio * seg, cfg.band_end_ratio * seg,
-                           cfg.n_stitches, cfg.stitch_lag)
+        geo = BandGeometry(
+            cfg.band_start_ratio * seg, cfg.band_end_ratio * seg, cfg.n_stitches, cfg.stitch_lag
+        )
         rest_rows.append((seg, geo.stitch_rest_lengths, geo.stitch_break_lengths))
     s_rest = np.empty((topo.n_bands, cfg.n_stitches))
     s_break = np.empty_like(s_rest)
@@ -149,31 +150,46 @@ def _bound_for(cfg: NetConfig, s_k: np.ndarray, s_c: np.ndarray) -> float:
 @lru_cache(maxsize=64)
 def _time_step_bound(cfg: NetConfig, band_stiffness: float, band_damping: float) -> float:
     topo = _cached_topology(cfg)
-    pos = topo.flat_positions
-    n = topo.n_nodes
-    kmat = np.zeros((3 * n, 3 * n))
-    cmat = np.zeros((3 * n, 3 * n))
-    nodes = [topo.element_nodes]
-    coeffs = [(topo.element_stiffness, topo.element_damping)]
+    pairs = [topo.element_nodes]
+    stiff = [topo.element_stiffness]
+    damp = [topo.element_damping]
     if band_stiffness > 0 or band_damping > 0:
-        nodes.append(topo.band_nodes)
-        coeffs.append((np.full(topo.n_bands, band_stiffness), np.full(topo.n_bands, band_damping)))
-    for pairs, (stiff, damp) in zip(nodes, coeffs, strict=True):
-        for (i, j), k, c in zip(pairs, stiff, damp, strict=True):
-            u = pos[j] - pos[i]
-            uu = np.outer(u, u) / float(u @ u)
-            si, sj = slice(3 * i, 3 * i + 3), slice(3 * j, 3 * j + 3)
-            for mat, coef in ((kmat, k), (cmat, c)):
-                block = coef * uu
-                mat[si, si] += block
-                mat[sj, sj] += block
-                mat[si, sj] -= block
-                mat[sj, si] -= block
-    inv_sqrt_m = np.repeat(1.0 / np.sqrt(topo.masses), 3)
-    scale = inv_sqrt_m[:, None] * inv_sqrt_m[None, :]
-    omega2 = max(float(np.linalg.eigvalsh(kmat * scale)[-1]), 0.0)
-    gamma = max(float(np.linalg.eigvalsh(cmat * scale)[-1]), 0.0)
+        pairs.append(topo.band_nodes)
+        stiff.append(np.full(topo.n_bands, band_stiffness))
+        damp.append(np.full(topo.n_bands, band_damping))
+    nodes = np.vstack(pairs)
+    inv_sqrt_m = 1.0 / np.sqrt(topo.masses)
+    u = topo.flat_positions[nodes[:, 1]] - topo.flat_positions[nodes[:, 0]]
+    uu = np.einsum("ea,eb->eab", u, u) / np.einsum("ea,ea->e", u, u)[:, None, None]
+    omega2 = _largest_eigenvalue(nodes, np.concatenate(stiff), uu, inv_sqrt_m)
+    gamma = _largest_eigenvalue(nodes, np.concatenate(damp), uu, inv_sqrt_m)
     return 2.0 / (0.5 * gamma + math.sqrt(omega2 + 0.25 * gamma * gamma))
+
+
+def _largest_eigenvalue(
+    nodes: np.ndarray, coef: np.ndarray, uu: np.ndarray, inv_sqrt_m: np.ndarray
+) -> float:
+    """Largest eigenvalue of M^-1/2 A M^-1/2, A assembled from axial two-node elements."""
+    from scipy.sparse import coo_matrix  # noqa: PLC0415
+    from scipy.sparse.linalg import eigsh  # noqa: PLC0415
+
+    if not np.any(coef):
+        return 0.0
+    n = inv_sqrt_m.shape[0]
+    i3 = 3 * nodes[:, 0][:, None] + np.arange(3)
+    j3 = 3 * nodes[:, 1][:, None] + np.arange(3)
+    rows, cols, vals = [], [], []
+    blocks = coef[:, None, None] * uu
+    for a, b, sign in ((i3, i3, 1.0), (j3, j3, 1.0), (i3, j3, -1.0), (j3, i3, -1.0)):
+        rows.append(np.repeat(a, 3, axis=1).ravel())
+        cols.append(np.tile(b, (1, 3)).ravel())
+        vals.append(sign * blocks.ravel())
+    r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+    w = np.repeat(inv_sqrt_m, 3)
+    mat = coo_matrix((v * w[r] * w[c], (r, c)), shape=(3 * n, 3 * n)).tocsr()
+    # a fixed start vector keeps the bound (and its error message) deterministic
+    value = eigsh(mat, k=1, which="LA", v0=np.ones(3 * n), return_eigenvectors=False)[0]
+    return max(float(value), 0.0)
 
 
 @dataclass(eq=False)
@@ -202,8 +218,9 @@ def _check_time_step(cfg: NetConfig, s_k: np.ndarray, s_c: np.ndarray) -> None:
         )
 
 
-def prepare(cfg: NetConfig, designs: np.ndarray,
-            launches: list[NetConfig] | None = None) -> KernelInputs:
+def prepare(
+    cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None = None
+) -> KernelInputs:
     """Kernel inputs for ``designs`` (R, d); ``launches`` may give each run its own config
     (launch conditions, start noise, band constants) on the same net."""
     topo = _cached_topology(cfg)
@@ -238,10 +255,15 @@ def prepare(cfg: NetConfig, designs: np.ndarray,
     params[K.P_HAS_DRAG] = float(cfg.air_density > 0 and topo.drag_area.max() > 0)
     params[K.P_HAS_FIELD] = float(np.any(field_matrix) or np.any(field_accel))
     return KernelInputs(
-        pos=np.ascontiguousarray(pos), vel=np.ascontiguousarray(vel),
-        s_rest=np.ascontiguousarray(s_rest), s_break=np.ascontiguousarray(s_break),
-        s_k=np.ascontiguousarray(s_k_arr), s_c=np.ascontiguousarray(s_c),
-        params=params, field_matrix=field_matrix, field_accel=field_accel,
+        pos=np.ascontiguousarray(pos),
+        vel=np.ascontiguousarray(vel),
+        s_rest=np.ascontiguousarray(s_rest),
+        s_break=np.ascontiguousarray(s_break),
+        s_k=np.ascontiguousarray(s_k_arr),
+        s_c=np.ascontiguousarray(s_c),
+        params=params,
+        field_matrix=field_matrix,
+        field_accel=field_accel,
         n_samples=max_steps // sample_every + 2,
         n_snapshots=(max_steps // snapshot_every + 2) if snapshot_every else 0,
     )
@@ -286,8 +308,9 @@ class Deployment:
         return self.config.name
 
 
-def _run(cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None,
-         parallel: bool) -> list[Deployment]:
+def _run(
+    cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None, parallel: bool
+) -> list[Deployment]:
     topo = _cached_topology(cfg)
     inp = prepare(cfg, designs, launches)
     runs = len(designs)
@@ -296,20 +319,55 @@ def _run(cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None,
     snap_tension = np.empty((runs, inp.n_snapshots, topo.n_elements))
     snap_broken = np.empty((runs, inp.n_snapshots, topo.n_bands), dtype=np.int64)
     summary = np.zeros((runs, K.N_SUMMARY))
-    shared = (topo.masses, 0.5 * (launches or [cfg])[0].air_density * topo.drag_area,
-              topo.element_nodes, topo.element_rest, topo.element_stiffness,
-              topo.element_damping, topo.band_nodes)
+    shared = (
+        topo.masses,
+        0.5 * (launches or [cfg])[0].air_density * topo.drag_area,
+        topo.element_nodes,
+        topo.element_rest,
+        topo.element_stiffness,
+        topo.element_damping,
+        topo.band_nodes,
+    )
     tic = time.perf_counter()
     if parallel and runs > 1:
-        K.run_batch(inp.pos, inp.vel, *shared, inp.s_rest, inp.s_break, inp.s_k, inp.s_c,
-                    topo.pilots, inp.params, inp.field_matrix, inp.field_accel,
-                    samples, snap_pos, snap_tension, snap_broken, summary)
+        K.run_batch(
+            inp.pos,
+            inp.vel,
+            *shared,
+            inp.s_rest,
+            inp.s_break,
+            inp.s_k,
+            inp.s_c,
+            topo.pilots,
+            inp.params,
+            inp.field_matrix,
+            inp.field_accel,
+            samples,
+            snap_pos,
+            snap_tension,
+            snap_broken,
+            summary,
+        )
     else:
         for r in range(runs):
-            K.run_deployment(inp.pos[r], inp.vel[r], *shared, inp.s_rest[r], inp.s_break[r],
-                             inp.s_k[r], inp.s_c[r], topo.pilots, inp.params,
-                             inp.field_matrix, inp.field_accel, samples[r], snap_pos[r],
-                             snap_tension[r], snap_broken[r], summary[r])
+            K.run_deployment(
+                inp.pos[r],
+                inp.vel[r],
+                *shared,
+                inp.s_rest[r],
+                inp.s_break[r],
+                inp.s_k[r],
+                inp.s_c[r],
+                topo.pilots,
+                inp.params,
+                inp.field_matrix,
+                inp.field_accel,
+                samples[r],
+                snap_pos[r],
+                snap_tension[r],
+                snap_broken[r],
+                summary[r],
+            )
     wall = (time.perf_counter() - tic) / runs
     out = []
     dt_snap = cfg.snapshot_interval
@@ -320,18 +378,24 @@ def _run(cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None,
         snaps = None
         if nsnap:
             t_snap = np.minimum(np.arange(nsnap) * dt_snap, summary[r, K.S_T_END])
-            snaps = Snapshots(t_snap, snap_pos[r, :nsnap].copy(), snap_tension[r, :nsnap].copy(),
-                              snap_broken[r, :nsnap].copy())
-        out.append(Deployment(
-            design=np.asarray(designs[r], dtype=float).copy(),
-            config=launches[r] if launches is not None else cfg,
-            metrics=deployment_metrics(summary[r], series),
-            timeseries=series,
-            snapshots=snaps,
-            final_positions=inp.pos[r].copy(),
-            final_velocities=inp.vel[r].copy(),
-            wall_time_s=wall,
-        ))
+            snaps = Snapshots(
+                t_snap,
+                snap_pos[r, :nsnap].copy(),
+                snap_tension[r, :nsnap].copy(),
+                snap_broken[r, :nsnap].copy(),
+            )
+        out.append(
+            Deployment(
+                design=np.asarray(designs[r], dtype=float).copy(),
+                config=launches[r] if launches is not None else cfg,
+                metrics=deployment_metrics(summary[r], series),
+                timeseries=series,
+                snapshots=snaps,
+                final_positions=inp.pos[r].copy(),
+                final_velocities=inp.vel[r].copy(),
+                wall_time_s=wall,
+            )
+        )
     return out
 
 
@@ -346,8 +410,9 @@ def simulate(design: Any, preset: str | NetConfig = "chen2019", **overrides: Any
     return _run(cfg, x[None, :], None, parallel=False)[0]
 
 
-def simulate_batch(designs: Any, preset: str | NetConfig = "chen2019",
-                   **overrides: Any) -> list[Deployment]:
+def simulate_batch(
+    designs: Any, preset: str | NetConfig = "chen2019", **overrides: Any
+) -> list[Deployment]:
     """``simulate`` for many designs of one net, run in parallel across the cores.
 
     Each design gives the same bits as it would alone.
@@ -355,8 +420,9 @@ def simulate_batch(designs: Any, preset: str | NetConfig = "chen2019",
     cfg = resolve_config(preset, overrides)
     arr = np.asarray(designs, dtype=float) if len(designs) else np.zeros((0, cfg.design_length))
     if arr.ndim != 2:
-        raise DesignError(f"designs: expected a 2-D array (n, {cfg.design_length}), "
-                          f"got shape {arr.shape}")
+        raise DesignError(
+            f"designs: expected a 2-D array (n, {cfg.design_length}), got shape {arr.shape}"
+        )
     xs = np.stack([validate_design(x, cfg) for x in arr]) if len(arr) else arr
     if len(xs) == 0:
         return []
@@ -374,15 +440,26 @@ def simulate_launches(designs: Any, configs: list[NetConfig]) -> list[Deployment
     base = configs[0]
     for c in configs[1:]:
         if _net_key(c) != _net_key(base):
-            raise ConfigError("simulate_launches: every config must describe the same net "
-                              "(topology, masses, threads and numerics)")
+            raise ConfigError(
+                "simulate_launches: every config must describe the same net "
+                "(topology, masses, threads and numerics)"
+            )
     xs = np.stack([validate_design(x, c) for x, c in zip(designs, configs, strict=True)])
     return _run(base, xs, list(configs), parallel=True)
 
 
-_PER_RUN_FIELDS = ("launch_speed", "launch_angle_deg", "start_noise", "seed", "stiffness_unit",
-                   "band_damping_time", "band_start_ratio", "band_end_ratio", "stitch_lag",
-                   "name")
+_PER_RUN_FIELDS = (
+    "launch_speed",
+    "launch_angle_deg",
+    "start_noise",
+    "seed",
+    "stiffness_unit",
+    "band_damping_time",
+    "band_start_ratio",
+    "band_end_ratio",
+    "stitch_lag",
+    "name",
+)
 
 
 def _net_key(cfg: NetConfig) -> tuple:

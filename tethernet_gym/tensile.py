@@ -64,7 +64,8 @@ class TensileConfig:
         if self.end_length <= self.initial_length_m:
             raise ConfigError(
                 f"final_length_m={self.end_length!r}: must exceed initial_length_m="
-                f"{self.initial_length_m!r}")
+                f"{self.initial_length_m!r}"
+            )
 
     @property
     def end_length(self) -> float:
@@ -80,8 +81,9 @@ class TensileConfig:
         known = {f.name for f in dataclasses.fields(self)}
         unknown = sorted(set(overrides) - known)
         if unknown:
-            raise ConfigError(f"unknown tensile key {unknown[0]!r}; known keys: "
-                              f"{', '.join(sorted(known))}")
+            raise ConfigError(
+                f"unknown tensile key {unknown[0]!r}; known keys: {', '.join(sorted(known))}"
+            )
         clean = {}
         for k, v in overrides.items():
             if k == "n_stitches":
@@ -134,12 +136,20 @@ def stitch_arrays(cfg: TensileConfig) -> tuple[np.ndarray, np.ndarray, np.ndarra
     """Rest length, break length, stiffness and damping of each stitch, eqs. (1)-(2)."""
     geo = cfg.geometry()
     n = geo.n_stitches
-    return (geo.stitch_rest_lengths, geo.stitch_break_lengths,
-            np.full(n, cfg.Ks_N_per_m), np.full(n, cfg.Cs_Ns_per_m))
+    return (
+        geo.stitch_rest_lengths,
+        geo.stitch_break_lengths,
+        np.full(n, cfg.Ks_N_per_m),
+        np.full(n, cfg.Cs_Ns_per_m),
+    )
 
 
-def run_tensile(cfg: TensileConfig | None = None, *, elongation: np.ndarray | None = None,
-                time_s: np.ndarray | None = None) -> TensileResult:
+def run_tensile(
+    cfg: TensileConfig | None = None,
+    *,
+    elongation: np.ndarray | None = None,
+    time_s: np.ndarray | None = None,
+) -> TensileResult:
     """Pull a band; by default at constant speed over ``initial_length_m`` -> ``end_length``.
 
     ``elongation`` (with ``time_s``) imposes any measured length history instead, so the model
@@ -162,8 +172,16 @@ def run_tensile(cfg: TensileConfig | None = None, *, elongation: np.ndarray | No
     force = np.empty_like(elongation)
     broken = np.empty(elongation.shape[0], dtype=np.int64)
     elastic = np.empty_like(elongation)
-    band_force_series(elongation, np.ascontiguousarray(rate), s_rest, s_break, s_k, s_c,
-                      force, broken, elastic)
-    curve = pd.DataFrame({"time_s": time_s, "elongation_m": elongation, "force_N": force,
-                          "broken_stitches": broken, "elastic_energy_J": elastic})
+    band_force_series(
+        elongation, np.ascontiguousarray(rate), s_rest, s_break, s_k, s_c, force, broken, elastic
+    )
+    curve = pd.DataFrame(
+        {
+            "time_s": time_s,
+            "elongation_m": elongation,
+            "force_N": force,
+            "broken_stitches": broken,
+            "elastic_energy_J": elastic,
+        }
+    )
     return TensileResult(cfg, curve)

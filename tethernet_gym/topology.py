@@ -193,16 +193,20 @@ def build_topology(cfg: NetConfig) -> NetTopology:
     diag = _diagonal_segments(n, cfg.diagonals)
     risers = np.column_stack([corners, pilots])
     nodes = np.vstack([grid, diag, risers]).astype(np.int64)
-    kind = np.concatenate([
-        np.where(is_contour, CONTOUR, INNER),
-        np.full(len(diag), DIAGONAL),
-        np.full(4, RISER),
-    ]).astype(np.int64)
-    rest = np.concatenate([
-        np.full(len(grid), h),
-        np.full(len(diag), h * np.sqrt(2.0)),
-        np.full(4, cfg.riser_length),
-    ])
+    kind = np.concatenate(
+        [
+            np.where(is_contour, CONTOUR, INNER),
+            np.full(len(diag), DIAGONAL),
+            np.full(4, RISER),
+        ]
+    ).astype(np.int64)
+    rest = np.concatenate(
+        [
+            np.full(len(grid), h),
+            np.full(len(diag), h * np.sqrt(2.0)),
+            np.full(4, cfg.riser_length),
+        ]
+    )
     ea = np.select(
         [kind == RISER, kind == DIAGONAL], [cfg.riser_EA, cfg.diagonal_EA], cfg.thread_EA
     )

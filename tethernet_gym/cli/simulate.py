@@ -10,24 +10,48 @@ import numpy as np
 from tethernet_gym.cli._common import parse_assignments, parse_float_list, print_json
 from tethernet_gym.presets import PRESETS, resolve_config
 
-SUMMARY_KEYS = ("de", "w_max", "flight_distance", "max_tension", "max_tension_distance",
-                "rebound_pilot_vxy", "final_pilot_vz", "t_end", "steps", "end_reason")
+SUMMARY_KEYS = (
+    "de",
+    "w_max",
+    "flight_distance",
+    "max_tension",
+    "max_tension_distance",
+    "rebound_pilot_vxy",
+    "final_pilot_vz",
+    "t_end",
+    "steps",
+    "end_reason",
+)
 
 
 def register(sub) -> None:
-    p = sub.add_parser("simulate", help="deploy the net with a band design and report metrics",
-                       description="Deploy the net of a preset carrying the bands of a design "
-                                   "(stitch stiffness per band class, paper eq. (13)).")
+    p = sub.add_parser(
+        "simulate",
+        help="deploy the net with a band design and report metrics",
+        description="Deploy the net of a preset carrying the bands of a design "
+        "(stitch stiffness per band class, paper eq. (13)).",
+    )
     p.add_argument("--preset", default="chen2019", help=f"one of {', '.join(PRESETS)}")
-    p.add_argument("--design", default=None,
-                   help="comma-separated stitch stiffnesses, e.g. 0.5,2.29,7.67,7.8,4.91 "
-                        "(default: all zeros, the uncontrolled net)")
-    p.add_argument("--set", dest="overrides", action="append", metavar="KEY=VALUE",
-                   help="override a preset field (value parsed as a JSON literal); repeatable")
+    p.add_argument(
+        "--design",
+        default=None,
+        help="comma-separated stitch stiffnesses, e.g. 0.5,2.29,7.67,7.8,4.91 "
+        "(default: all zeros, the uncontrolled net)",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a preset field (value parsed as a JSON literal); repeatable",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--plot", metavar="DIR", default=None,
-                   help="write the paper's Figs. 19-25 for this design (beside the "
-                        "uncontrolled net) into DIR")
+    p.add_argument(
+        "--plot",
+        metavar="DIR",
+        default=None,
+        help="write the paper's Figs. 19-25 for this design (beside the uncontrolled net) into DIR",
+    )
     p.set_defaults(func=run)
 
 
@@ -36,22 +60,31 @@ def run(args) -> int:
 
     overrides = parse_assignments(args.overrides)
     cfg = resolve_config(args.preset, overrides)
-    design = (np.zeros(cfg.design_length) if args.design is None
-              else parse_float_list(args.design, field="--design"))
+    design = (
+        np.zeros(cfg.design_length)
+        if args.design is None
+        else parse_float_list(args.design, field="--design")
+    )
     if args.plot:
         overrides = {**overrides, "snapshot_interval": overrides.get("snapshot_interval", 0.05)}
     tic = time.perf_counter()
     run_ = simulate(design, args.preset, **overrides)
     wall = time.perf_counter() - tic
-    payload = {**run_.metrics, "design": design.tolist(), "preset": args.preset,
-               "wall_time_s": wall}
+    payload = {
+        **run_.metrics,
+        "design": design.tolist(),
+        "preset": args.preset,
+        "wall_time_s": wall,
+    }
     if args.plot:
         from tethernet_gym import plots  # noqa: PLC0415
 
         runs = {f"design {np.array2string(design, precision=2, separator=', ')}": run_}
         if np.any(design):
-            runs = {"uncontrolled": simulate(np.zeros_like(design), args.preset, **overrides),
-                    **runs}
+            runs = {
+                "uncontrolled": simulate(np.zeros_like(design), args.preset, **overrides),
+                **runs,
+            }
         files = plots.save_all(runs, args.plot)
         print(f"wrote {len(files)} figures to {args.plot}", file=sys.stderr)
         payload["figures"] = [str(f) for f in files]

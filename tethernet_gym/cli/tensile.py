@@ -8,17 +8,29 @@ from tethernet_gym.cli._common import parse_assignments, print_json
 
 
 def register(sub) -> None:
-    p = sub.add_parser("tensile", help="pull one energy dissipation band at constant speed",
-                       description="The EDB tensile test (paper section III.B), its parameters "
-                                   "by default: L0_m=0.0065 LN_m=0.1134 n_stitches=16 a=0.3 "
-                                   "Ks_N_per_m=628.7 Cs_Ns_per_m=0.923.")
-    p.add_argument("--set", dest="overrides", action="append", metavar="KEY=VALUE",
-                   help="override a test parameter (L0_m, LN_m, n_stitches, a, Ks_N_per_m, "
-                        "Cs_Ns_per_m, pull_speed_m_per_s, initial_length_m, final_length_m, "
-                        "sample_rate_hz); repeatable")
+    p = sub.add_parser(
+        "tensile",
+        help="pull one energy dissipation band at constant speed",
+        description="The EDB tensile test (paper section III.B), its parameters "
+        "by default: L0_m=0.0065 LN_m=0.1134 n_stitches=16 a=0.3 "
+        "Ks_N_per_m=628.7 Cs_Ns_per_m=0.923.",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a test parameter (L0_m, LN_m, n_stitches, a, Ks_N_per_m, "
+        "Cs_Ns_per_m, pull_speed_m_per_s, initial_length_m, final_length_m, "
+        "sample_rate_hz); repeatable",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--csv", metavar="FILE", default=None,
-                   help="write the curve (time_s, elongation_m, force_N)")
+    p.add_argument(
+        "--csv",
+        metavar="FILE",
+        default=None,
+        help="write the curve (time_s, elongation_m, force_N)",
+    )
     p.add_argument("--plot", metavar="DIR", default=None, help="write the force curve (Fig. 10)")
     p.set_defaults(func=run)
 
