@@ -111,6 +111,7 @@ def _forces(
     e_c,
     tension,
     b_nodes,
+    b_active,
     s_rest,
     s_break,
     s_k,
@@ -168,6 +169,8 @@ def _forces(
         force[j, 2] -= s * dz
     n_st = s_rest.shape[1]
     for b in range(b_nodes.shape[0]):
+        if not b_active[b]:
+            continue
         i = b_nodes[b, 0]
         j = b_nodes[b, 1]
         dx = pos[j, 0] - pos[i, 0]
@@ -177,16 +180,14 @@ def _forces(
         if l2 <= s_rest[b, 0] * s_rest[b, 0]:
             continue  # shorter than every stitch's rest length (the first is the shortest)
         ln = math.sqrt(l2)
-        rate = (
-            dx * (vel[j, 0] - vel[i, 0])
-            + dy * (vel[j, 1] - vel[i, 1])
-            + dz * (vel[j, 2] - vel[i, 2])
-        ) / ln
+        rate = (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
+                + dz * (vel[j, 2] - vel[i, 2])) / ln
         fb = 0.0
         for k in range(n_st):
-            f, e_rel, brk = _stitch_force(
-                ln, rate, s_rest[b, k], s_break[b, k], s_k[b, k], s_c[b, k], s_broken[b, k]
-            )
+            if ln <= s_rest[b, k]:
+                break  # rest lengths ascend: this stitch and all after it are slack
+            f, e_rel, brk = _stitch_force(ln, rate, s_rest[b, k], s_break[b, k],
+                                          s_k[b, k], s_c[b, k], s_broken[b, k])
             if brk:
                 s_broken[b, k] = True
                 released += e_rel
@@ -289,7 +290,7 @@ def run_deployment(
     """Integrate one deployment from (pos, vel) in place; fill samples, snapshots, summary.
 
     ``s_rest``, ``s_break``, ``s_k``, ``s_c`` are (n_bands, N_xi) arrays of every stitch's
-    rest length, break length, stiffness and damping. ``samples`` has ``N_COLUMNS`` columns
+    rest length, break length, stiffness and damping; each band's rest lengths ascend. ``samples`` has ``N_COLUMNS`` columns
     and room for ``P_MAX_STEPS / P_SAMPLE_EVERY + 2`` rows; snapshot arrays may have zero rows.
     """
     n = pos.shape[0]
@@ -323,6 +324,12 @@ def run_deployment(
     force = np.zeros((n, 3))
     tension = np.zeros(n_el)
     s_broken = np.zeros((n_b, n_st), dtype=np.bool_)
+    # a band whose stitches have neither stiffness nor damping exerts nothing: skip it
+    b_active = np.zeros(n_b, dtype=np.bool_)
+    for b in range(n_b):
+        for k in range(n_st):
+            if s_k[b, k] != 0.0 or s_c[b, k] != 0.0:
+                b_active[b] = True
 
     t_peak, p_diss, released, p_ext, n_brk = _forces(
         pos,
@@ -334,6 +341,7 @@ def run_deployment(
         e_c,
         tension,
         b_nodes,
+        b_active,
         s_rest,
         s_break,
         s_k,
@@ -478,6 +486,7 @@ def run_deployment(
             e_c,
             tension,
             b_nodes,
+            b_active,
             s_rest,
             s_break,
             s_k,
