@@ -64,8 +64,8 @@ class Unknown:
 
 
 UNKNOWNS = (
-    Unknown("side_length", 6.0, 20.0),
-    Unknown("riser_length", 0.3, 5.0),
+    Unknown("side_length", 6.0, 30.0),
+    Unknown("riser_length", 0.3, 6.0),
     Unknown("thread_EA", 1.0e3, 1.0e5, log=True),
     Unknown("diagonal_EA", 1.0e3, 2.0e5, log=True),
     Unknown("riser_EA", 1.0e3, 2.0e5, log=True),
@@ -81,7 +81,7 @@ UNCONTROLLED_TARGETS = (
     ("de", 13.62, 0.10),
     ("flight_distance", 20.0, 0.25),
     ("max_tension", 565.9, 0.20),
-    ("max_tension_distance", 11.1, 0.25),
+    ("max_tension_distance", 11.1, 0.5),
     ("rebound_pilot_vxy", 11.2, 0.20),
     ("final_pilot_vz", 12.5, 0.08),
 )

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 DIAGONAL_LAYOUTS = ("corner", "cells", "none")
+DISTANCE_REFERENCES = ("net", "system", "pilots")
 BAND_LAYOUTS = ("border", "all")
 GRAVITY_MODELS = ("tidal", "uniform", "none")
 
@@ -80,6 +81,10 @@ class NetConfig:
         w_open: the expanded-area ratio that counts as open, for de (paper: 0.6).
         w_end: the run ends when w falls below this after deployment (paper: 0.05).
         w_arm: the net counts as deployed once w has exceeded this.
+        distance_reference: whose centre of mass the forward (flight) distance follows:
+            ``"net"`` the knots and threads (DESIGN.md: "of the net's centre of mass"),
+            ``"system"`` net and pilot masses (moves at constant speed without external
+            forces), ``"pilots"`` the four pilot masses.
         sample_interval: spacing of the time series (s).
         snapshot_interval: spacing of the stored net shapes (s); 0 stores none.
         start_noise: standard deviation of Gaussian noise on the stowed knot positions (m),
@@ -130,6 +135,7 @@ class NetConfig:
     w_open: float = 0.6
     w_end: float = 0.05
     w_arm: float = 0.2
+    distance_reference: str = "net"
     sample_interval: float = 0.01
     snapshot_interval: float = 0.05
     start_noise: float = 0.0
@@ -219,6 +225,8 @@ def _validate(c: NetConfig) -> None:
     need(c.diagonals in DIAGONAL_LAYOUTS, "diagonals", f"must be one of {DIAGONAL_LAYOUTS}")
     need(c.band_layout in BAND_LAYOUTS, "band_layout", f"must be one of {BAND_LAYOUTS}")
     need(c.gravity_model in GRAVITY_MODELS, "gravity_model", f"must be one of {GRAVITY_MODELS}")
+    need(c.distance_reference in DISTANCE_REFERENCES, "distance_reference",
+         f"must be one of {DISTANCE_REFERENCES}")
     for key in (
         "side_length",
         "riser_length",

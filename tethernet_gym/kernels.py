@@ -255,11 +255,12 @@ def _expanded_area(pos, pilots):
 
 
 @njit(cache=True, inline="always")
-def _com_z(pos, mass, total_mass):
+def _forward_distance(pos, weight):
+    """z of the centre of mass of the nodes that ``weight`` (m_i / their total mass) selects."""
     s = 0.0
     for i in range(pos.shape[0]):
-        s += mass[i] * pos[i, 2]
-    return s / total_mass
+        s += weight[i] * pos[i, 2]
+    return s
 
 
 @njit(cache=True)
@@ -278,6 +279,7 @@ def run_deployment(
     s_k,
     s_c,
     pilots,
+    dist_weight,
     params,
     field_matrix,
     field_accel,
@@ -315,9 +317,6 @@ def run_deployment(
                 total_stitches += 1
     total_stitches = max(total_stitches, 1)
 
-    total_mass = 0.0
-    for i in range(n):
-        total_mass += mass[i]
     inv_mass = np.empty(n)
     for i in range(n):
         inv_mass[i] = 1.0 / mass[i]
@@ -360,7 +359,7 @@ def run_deployment(
     n_broken = n_brk
 
     w = _expanded_area(pos, pilots) / net_area
-    dist = _com_z(pos, mass, total_mass)
+    dist = _forward_distance(pos, dist_weight)
     opened = False
     closed = False
     armed = w > w_arm
@@ -515,7 +514,7 @@ def run_deployment(
         w_prev = w
         d_prev = dist
         w = _expanded_area(pos, pilots) / net_area
-        dist = _com_z(pos, mass, total_mass)
+        dist = _forward_distance(pos, dist_weight)
         if t_peak > interval_tension:
             interval_tension = t_peak
         if t_peak > max_tension:
@@ -575,6 +574,7 @@ def run_batch(
     s_k,
     s_c,
     pilots,
+    dist_weight,
     params,
     field_matrix,
     field_accel,
@@ -605,6 +605,7 @@ def run_batch(
             s_k[r],
             s_c[r],
             pilots,
+            dist_weight,
             params,
             field_matrix,
             field_accel,

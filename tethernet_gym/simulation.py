@@ -192,6 +192,17 @@ def _largest_eigenvalue(
     return max(float(value), 0.0)
 
 
+def distance_weights(cfg: NetConfig, topo: NetTopology) -> np.ndarray:
+    """m_i / M over the nodes whose centre of mass defines the forward distance."""
+    include = np.zeros(topo.n_nodes, dtype=bool)
+    if cfg.distance_reference in ("net", "system"):
+        include[: topo.n_nodes - 4] = True
+    if cfg.distance_reference in ("pilots", "system"):
+        include[topo.pilots] = True
+    w = np.where(include, topo.masses, 0.0)
+    return w / w.sum()
+
+
 @dataclass(eq=False)
 class KernelInputs:
     """The arrays one call of the kernel needs, for a batch of runs of one net."""
@@ -328,6 +339,7 @@ def _run(
         topo.element_damping,
         topo.band_nodes,
     )
+    dist_weight = distance_weights(cfg, topo)
     tic = time.perf_counter()
     if parallel and runs > 1:
         K.run_batch(
@@ -339,6 +351,7 @@ def _run(
             inp.s_k,
             inp.s_c,
             topo.pilots,
+            dist_weight,
             inp.params,
             inp.field_matrix,
             inp.field_accel,
@@ -359,6 +372,7 @@ def _run(
                 inp.s_k[r],
                 inp.s_c[r],
                 topo.pilots,
+                dist_weight,
                 inp.params,
                 inp.field_matrix,
                 inp.field_accel,
