@@ -74,16 +74,20 @@ UNKNOWNS = (
     Unknown("band_span", 0.05, 1.0),  # band_end_ratio = start + span * (1.2 - start)
     Unknown("stiffness_unit", 0.1, 100.0, log=True),
     Unknown("band_damping_time", 1.0e-3, 10.0, log=True),
+    Unknown("stitch_lag", 0.05, 1.0),
 )
 
-# (metric, target, tolerance): the loss adds (log(value / target) / log(1 + tolerance))^2.
+# (metric, target, tolerance). Uncontrolled numbers are constraints: the loss adds
+# max(0, |log(value / target)| / log(1 + tolerance) - HINGE)^2, nothing inside HINGE of the
+# tolerance; the controlled ratios are targets: (log(value / target) / log(1 + tol))^2.
+HINGE = 0.5
 UNCONTROLLED_TARGETS = (
-    ("de", 13.62, 0.10),
-    ("flight_distance", 20.0, 0.25),
-    ("max_tension", 565.9, 0.20),
+    ("de", 13.62, 0.15),
+    ("flight_distance", 20.0, 0.30),
+    ("max_tension", 565.9, 0.25),
     ("max_tension_distance", 11.1, 0.5),
-    ("rebound_pilot_vxy", 11.2, 0.20),
-    ("final_pilot_vz", 12.5, 0.08),
+    ("rebound_pilot_vxy", 11.2, 0.25),
+    ("final_pilot_vz", 12.5, 0.10),
 )
 RATIO_TARGETS = (  # controlled / uncontrolled
     ("de", 3.27, 0.15),
@@ -93,9 +97,12 @@ RATIO_TARGETS = (  # controlled / uncontrolled
 CONTROLLED_TARGETS = (("rebound_pilot_vxy", 1.03, 1.0),)
 
 
-def config_from_unit(u: np.ndarray, base: tg.NetConfig) -> tg.NetConfig:
-    values = {k.name: k.from_unit(float(v)) for k, v in zip(UNKNOWNS, u, strict=True)}
-    start = values["band_start_ratio"]
+def config_from_unit(u: np.ndarray, base: tg.NetConfig, unknowns=UNKNOWNS) -> tg.NetConfig:
+    values = {k.name: k.from_unit(float(v)) for k, v in zip(unknowns, u, strict=True)}
+    if "band_span" not in values:
+        values["band_span"] = (base.band_end_ratio - base.band_start_ratio) / (
+            1.2 - base.band_start_ratio)
+    start = values.get("band_start_ratio", base.band_start_ratio)
     values["band_end_ratio"] = start + values.pop("band_span") * (1.2 - start)
     return base.replace(**values)
 
@@ -121,10 +128,10 @@ def ensemble_metrics(cfg: tg.NetConfig, design: np.ndarray, members: int, noise:
     return out
 
 
-def _term(value: float, target: float, tol: float) -> float:
+def _term(value: float, target: float, tol: float, hinge: float = 0.0) -> float:
     if not (value > 0 and math.isfinite(value)):
-        return 25.0
-    return (math.log(value / target) / math.log(1.0 + tol)) ** 2
+        return 400.0  # worse than any finite miss the search should weigh against
+    return max(0.0, abs(math.log(value / target)) / math.log(1.0 + tol) - hinge) ** 2
 
 
 def loss(cfg: tg.NetConfig, members: int, noise: float, max_omega_dt: float) -> tuple[float, dict]:
@@ -138,7 +145,7 @@ def loss(cfg: tg.NetConfig, members: int, noise: float, max_omega_dt: float) -> 
     m1 = ensemble_metrics(cfg, X_STAR, members, noise)
     total = penalty
     for key, target, tol in UNCONTROLLED_TARGETS:
-        total += _term(m0[key], target, tol)
+        total += 4.0 * _term(m0[key], target, tol, HINGE)
     for key, target, tol in RATIO_TARGETS:
         total += _term(m1[key] / m0[key] if m0[key] else math.nan, target, tol)
     for key, target, tol in CONTROLLED_TARGETS:
@@ -165,11 +172,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-omega-dt", type=float, default=0.5)
     ap.add_argument("--t-max", type=float, default=15.0, help="t_max during the search (s)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--diagonals", default="corner", help="topology of the diagonal lines")
     ap.add_argument("--x0", type=str, default=None, help="JSON file of starting parameters")
+    ap.add_argument("--vary", default=None,
+                    help="comma-separated unknowns to fit (default all); the rest stay at "
+                         "--x0 or the preset")
     ap.add_argument("--out", type=Path, default=Path("results/calibration"))
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    base = tg.get_preset("chen2019").replace(t_max=args.t_max, snapshot_interval=0.0)
+    base = tg.get_preset("chen2019").replace(t_max=args.t_max, snapshot_interval=0.0,
+                                             diagonals=args.diagonals)
+    if args.x0:
+        fixed = dict(json.loads(Path(args.x0).read_text())["parameters"])
+        fixed.pop("band_span", None)
+        base = base.replace(**fixed)
+    unknowns = UNKNOWNS if not args.vary else tuple(
+        k for k in UNKNOWNS if k.name in args.vary.split(","))
     ckpt = args.out / "checkpoint.pkl"
 
     if ckpt.exists():
@@ -183,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
         start["band_span"] = (start["band_end_ratio"] - start["band_start_ratio"]) / (
             1.2 - start["band_start_ratio"]
         )
-        u0 = [min(max(k.to_unit(start[k.name]), 0.02), 0.98) for k in UNKNOWNS]
+        u0 = [min(max(k.to_unit(start[k.name]), 0.02), 0.98) for k in unknowns]
         es = cma.CMAEvolutionStrategy(
             u0, 0.2, {"bounds": [0, 1], "seed": args.seed, "maxfevals": args.budget, "verbose": -9}
         )
@@ -193,11 +211,11 @@ def main(argv: list[str] | None = None) -> int:
         pop = es.ask()
         fits = []
         for u in pop:
-            cfg = config_from_unit(np.asarray(u), base)
+            cfg = config_from_unit(np.asarray(u), base, unknowns)
             f, info = loss(cfg, args.members, args.noise, args.max_omega_dt)
             fits.append(f)
             if f < best["loss"]:
-                params = {k: getattr(cfg, k) for k in (x.name for x in UNKNOWNS) if hasattr(cfg, k)}
+                params = {x.name: getattr(cfg, x.name) for x in UNKNOWNS if hasattr(cfg, x.name)}
                 params["band_end_ratio"] = cfg.band_end_ratio
                 best = {"loss": f, "parameters": params, "info": info}
                 print(
