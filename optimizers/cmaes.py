@@ -8,29 +8,13 @@ flatter CMA-ES.
 
 from __future__ import annotations
 
-import contextlib
 import warnings
 from typing import Any
 
 import numpy as np
 
 from optimizers.base import AskTellOptimizer, Recommendation
-
-
-@contextlib.contextmanager
-def _private_global_rng(holder: dict[str, Any]):
-    """Run a block with numpy's *global* RNG set to ``holder["state"]``, then restore it.
-
-    pycma samples from ``np.random`` (global); without this, two CMA-ES runs in one process, or
-    an objective that uses the global RNG, would perturb each other's streams.
-    """
-    outer = np.random.get_state()  # noqa: NPY002 - pycma uses the legacy global RNG
-    np.random.set_state(holder["state"])  # noqa: NPY002
-    try:
-        yield
-    finally:
-        holder["state"] = np.random.get_state()  # noqa: NPY002
-        np.random.set_state(outer)  # noqa: NPY002
+from optimizers.global_rng import PrivateGlobalRNG
 
 
 class CMAES(AskTellOptimizer):
@@ -73,7 +57,8 @@ class CMAES(AskTellOptimizer):
         self.cma_options = dict(cma_options)
         # pycma's seed 0 means "from the clock": derive a positive seed from ours
         seeds = np.random.SeedSequence(self.seed).generate_state(2)
-        self._rng_holder = {"state": np.random.RandomState(int(seeds[0])).get_state()}  # noqa: NPY002
+        # pycma samples from np.random (global): give it a private stream
+        self._global_rng = PrivateGlobalRNG(int(seeds[0]))
         self._popsize = batch_size
         self.n_restarts = 0
         self._es = self._new_strategy(self._x0)
@@ -88,7 +73,7 @@ class CMAES(AskTellOptimizer):
                 **self.cma_options}
         if self._popsize is not None:
             opts["popsize"] = int(self._popsize)
-        with _private_global_rng(self._rng_holder), warnings.catch_warnings():
+        with self._global_rng, warnings.catch_warnings():
             warnings.simplefilter("ignore")
             return self._cma.CMAEvolutionStrategy(np.asarray(x0, dtype=float), self.sigma0, opts)
 
@@ -100,7 +85,7 @@ class CMAES(AskTellOptimizer):
         if self._es.stop():
             self.n_restarts += 1
             self._es = self._new_strategy(None)
-        with _private_global_rng(self._rng_holder), warnings.catch_warnings():
+        with self._global_rng, warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self._pending = self._es.ask()
         self._origins = [f"restart{self.n_restarts}" if self.n_restarts else "cmaes"] * len(
@@ -116,7 +101,7 @@ class CMAES(AskTellOptimizer):
             worst = float(finite.max()) if finite.size else 0.0
             step = 1.0 + abs(worst)
             values[failed] = worst + step * (1.0 + np.arange(int(failed.sum())))
-        with _private_global_rng(self._rng_holder), warnings.catch_warnings():
+        with self._global_rng, warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self._es.tell(self._pending, values.tolist())
         self._pending = None
