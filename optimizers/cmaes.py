@@ -27,7 +27,8 @@ class CMAES(AskTellOptimizer):
     random ``x0`` with the same ``sigma0`` and population (a plain restart, no population
     increase). A generation cut short by the budget is recorded but not told to pycma.
     ``recommend()`` returns the distribution mean (``xfavorite``), with ``f`` NaN (never
-    evaluated as such).
+    evaluated as such). pycma does not run in one dimension: for d = 1 it searches a 2-D box
+    whose second coordinate is ignored.
 
     Parameters
     ----------
@@ -68,6 +69,8 @@ class CMAES(AskTellOptimizer):
     def _new_strategy(self, x0: np.ndarray | None):
         if x0 is None:
             x0 = self.rng.random(self.dim)
+        if self.dim == 1:  # pycma needs d >= 2: a dummy coordinate, never used
+            x0 = np.append(x0, 0.5)
         opts = {"bounds": [0.0, 1.0], "seed": int(self.rng.integers(1, 2**31 - 1)),
                 "verbose": -9, "verb_disp": 0, "verb_log": 0, "verb_filenameprefix": "",
                 **self.cma_options}
@@ -79,7 +82,7 @@ class CMAES(AskTellOptimizer):
 
     @property
     def default_batch_size(self) -> int:  # type: ignore[override]
-        return int(4 + 3 * np.log(self.dim))
+        return int(4 + 3 * np.log(max(self.dim, 2)))
 
     def _ask(self) -> np.ndarray:
         if self._es.stop():
@@ -90,7 +93,8 @@ class CMAES(AskTellOptimizer):
             self._pending = self._es.ask()
         self._origins = [f"restart{self.n_restarts}" if self.n_restarts else "cmaes"] * len(
             self._pending)
-        return self.from_unit(np.clip(np.array(self._pending), 0.0, 1.0))
+        U = np.clip(np.array(self._pending), 0.0, 1.0)[:, : self.dim]
+        return self.from_unit(U)
 
     def _tell(self, X: np.ndarray, y: np.ndarray, failed: np.ndarray) -> None:
         if self._pending is None or len(y) < len(self._pending):
@@ -107,5 +111,5 @@ class CMAES(AskTellOptimizer):
         self._pending = None
 
     def recommend(self) -> Recommendation:
-        mean = np.clip(np.asarray(self._es.result.xfavorite, dtype=float), 0.0, 1.0)
+        mean = np.clip(np.asarray(self._es.result.xfavorite, dtype=float), 0.0, 1.0)[: self.dim]
         return Recommendation(self.from_unit(mean), float("nan"))

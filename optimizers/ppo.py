@@ -95,7 +95,7 @@ class PPO(AskTellOptimizer):
         # SB3 seeds and draws from the global numpy / random / torch RNGs: keep ours private
         self._global_rng = PrivateGlobalRNG(seed_int, torch=True)
         problem = Problem(_no_objective, (self.lower, self.upper), name="ppo-env")
-        unit = np.ones(self.dim, dtype=np.float32)
+        unit = np.ones(self.dim)
         self._env = gymnasium.wrappers.RescaleAction(ProblemEnv(problem), -unit, unit)
         if not sigma0 > 0:
             raise ValueError(f"sigma0: must be > 0, got {sigma0!r}")

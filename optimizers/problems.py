@@ -214,9 +214,9 @@ class ProblemEnv(_gym_env_base()):  # type: ignore[misc]
         import gymnasium
 
         self.problem = problem
-        self.action_space = gymnasium.spaces.Box(
-            low=problem.lower.astype(np.float32), high=problem.upper.astype(np.float32),
-            dtype=np.float32)
+        # float64, so that the env's bounds are the problem's exactly
+        self.action_space = gymnasium.spaces.Box(low=problem.lower.copy(),
+                                                 high=problem.upper.copy(), dtype=np.float64)
         self.observation_space = gymnasium.spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
