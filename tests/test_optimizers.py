@@ -132,6 +132,16 @@ def test_executor_histories_identical_with_1_and_3_workers():
     assert (runs[0].history.eval_seconds > 0).all()
 
 
+def test_dask_executor():
+    distributed = pytest.importorskip("dask.distributed")
+    f = get_function("ellipsoid-3d")
+    kw = dict(budget=15, optimizer="rbfbs", seed=0, **FAST["rbfbs"])
+    with distributed.Client(processes=False, n_workers=2, threads_per_worker=1,
+                            dashboard_address=None) as client:
+        res = optimizers.minimize(f, executor=client.get_executor(), **kw)
+    assert res.history.f.tolist() == optimizers.minimize(f, **kw).history.f.tolist()
+
+
 def test_problem_in_place_of_fun_and_bounds():
     f = get_function("ellipsoid-2d")
     a = optimizers.minimize(f, budget=10, optimizer="lhs")

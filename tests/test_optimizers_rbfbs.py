@@ -283,3 +283,10 @@ def test_pairs_of_seeds_differ():
           for s in (0, 1)]
     assert not np.array_equal(*xs)
     assert all(len(x) == 15 for x in xs)
+
+
+@pytest.mark.slow
+def test_20d_ellipsoid_500_evaluations_beats_published_cmaes_and_gpeme():
+    # published medians at this protocol: CMA-ES 150, GPEME 0.32
+    res = optimizers.minimize(get_function("ellipsoid-20d"), budget=500, seed=0)
+    assert res.fun < 0.32
