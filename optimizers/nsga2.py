@@ -74,8 +74,7 @@ class NSGA2(AskTellOptimizer):
             warnings.simplefilter("ignore")
             pop = self._algorithm.ask()
         self._pending = pop
-        self._origins = ["initial" if self._algorithm.n_gen in (None, 1) and
-                         self.n_asks == 0 else "offspring"] * len(pop)
+        self._origins = ["initial" if self.n_asks == 0 else "offspring"] * len(pop)
         return self.from_unit(np.asarray(pop.get("X"), dtype=float))
 
     def _tell(self, X: np.ndarray, y: np.ndarray, failed: np.ndarray) -> None:

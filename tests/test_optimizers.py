@@ -307,3 +307,30 @@ def test_global_rng_untouched_and_ignored(name):
     np.random.rand(7)  # noqa: NPY002 - disturbing the global RNG between runs changes nothing
     b = _run(name)
     assert a.history.x.tolist() == b.history.x.tolist()
+
+
+# -- the baselines do what they are for -------------------------------------------------------
+def test_cmaes_converges_on_a_smooth_problem():
+    res = optimizers.minimize(get_function("ellipsoid-5d"), budget=600, optimizer="cmaes")
+    assert res.fun < 1e-4
+
+
+def test_nsga2_and_tpe_improve_on_random():
+    f = get_function("ellipsoid-4d")
+    rand = np.median([optimizers.minimize(f, budget=150, optimizer="random", seed=s).fun
+                      for s in range(3)])
+    for name in ("nsga2", "optuna-tpe"):
+        med = np.median([optimizers.minimize(f, budget=150, optimizer=name, seed=s).fun
+                         for s in range(3)])
+        assert med < rand, name
+
+
+def test_ppo_policy_learns_and_reports_its_mean():
+    f = get_function("ellipsoid-5d")
+    res = optimizers.minimize(f, budget=320, optimizer="ppo", seed=0)
+    f_all = res.history.f.to_numpy()
+    assert np.median(f_all[-64:]) < 0.6 * np.median(f_all[:64])
+    x_mean, f_mean = res.recommendation
+    assert np.isnan(f_mean) and not np.array_equal(x_mean, res.x)
+    # the final policy's mean design is better than a typical first-rollout design
+    assert f(x_mean)[0] < np.median(f_all[:64])
