@@ -139,6 +139,8 @@ class OneStepEnvObjective:
     zero-argument factory. The env is made once per process and kept (``_ENV_CACHE``), so a
     process pool does not rebuild it for every point. The value of a design is
     ``info["objective"]`` when the env provides it (``TetherNet-v0``: -de), else ``-reward``.
+    The design is passed in the action space's dtype: a float32 env evaluates the float32
+    rounding of the design recorded (``tethernet_problem`` evaluates float64 designs exactly).
     """
 
     def __init__(self, env: str | Callable[[], Any], make_kwargs: dict[str, Any] | None = None,
