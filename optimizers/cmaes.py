@@ -8,29 +8,13 @@ flatter CMA-ES.
 
 from __future__ import annotations
 
-import contextlib
 import warnings
 from typing import Any
 
 import numpy as np
 
 from optimizers.base import AskTellOptimizer, Recommendation
-
-
-@contextlib.contextmanager
-def _private_global_rng(holder: dict[str, Any]):
-    """Run a block with numpy's *global* RNG set to ``holder["state"]``, then restore it.
-
-    pycma samples from ``np.random`` (global); without this, two CMA-ES runs in one process, or
-    an objective that uses the global RNG, would perturb each other's streams.
-    """
-    outer = np.random.get_state()  # noqa: NPY002 - pycma uses the legacy global RNG
-    np.random.set_state(holder["state"])  # noqa: NPY002
-    try:
-        yield
-    finally:
-        holder["state"] = np.random.get_state()  # noqa: NPY002
-        np.random.set_state(outer)  # noqa: NPY002
+from optimizers.global_rng import PrivateGlobalRNG
 
 
 class CMAES(AskTellOptimizer):
@@ -43,7 +27,8 @@ class CMAES(AskTellOptimizer):
     random ``x0`` with the same ``sigma0`` and population (a plain restart, no population
     increase). A generation cut short by the budget is recorded but not told to pycma.
     ``recommend()`` returns the distribution mean (``xfavorite``), with ``f`` NaN (never
-    evaluated as such).
+    evaluated as such). pycma does not run in one dimension: for d = 1 it searches a 2-D box
+    whose second coordinate is ignored.
 
     Parameters
     ----------
@@ -73,7 +58,8 @@ class CMAES(AskTellOptimizer):
         self.cma_options = dict(cma_options)
         # pycma's seed 0 means "from the clock": derive a positive seed from ours
         seeds = np.random.SeedSequence(self.seed).generate_state(2)
-        self._rng_holder = {"state": np.random.RandomState(int(seeds[0])).get_state()}  # noqa: NPY002
+        # pycma samples from np.random (global): give it a private stream
+        self._global_rng = PrivateGlobalRNG(int(seeds[0]))
         self._popsize = batch_size
         self.n_restarts = 0
         self._es = self._new_strategy(self._x0)
@@ -83,29 +69,32 @@ class CMAES(AskTellOptimizer):
     def _new_strategy(self, x0: np.ndarray | None):
         if x0 is None:
             x0 = self.rng.random(self.dim)
+        if self.dim == 1:  # pycma needs d >= 2: a dummy coordinate, never used
+            x0 = np.append(x0, 0.5)
         opts = {"bounds": [0.0, 1.0], "seed": int(self.rng.integers(1, 2**31 - 1)),
                 "verbose": -9, "verb_disp": 0, "verb_log": 0, "verb_filenameprefix": "",
                 **self.cma_options}
         if self._popsize is not None:
             opts["popsize"] = int(self._popsize)
-        with _private_global_rng(self._rng_holder), warnings.catch_warnings():
+        with self._global_rng, warnings.catch_warnings():
             warnings.simplefilter("ignore")
             return self._cma.CMAEvolutionStrategy(np.asarray(x0, dtype=float), self.sigma0, opts)
 
     @property
     def default_batch_size(self) -> int:  # type: ignore[override]
-        return int(4 + 3 * np.log(self.dim))
+        return int(4 + 3 * np.log(max(self.dim, 2)))
 
     def _ask(self) -> np.ndarray:
         if self._es.stop():
             self.n_restarts += 1
             self._es = self._new_strategy(None)
-        with _private_global_rng(self._rng_holder), warnings.catch_warnings():
+        with self._global_rng, warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self._pending = self._es.ask()
         self._origins = [f"restart{self.n_restarts}" if self.n_restarts else "cmaes"] * len(
             self._pending)
-        return self.from_unit(np.clip(np.array(self._pending), 0.0, 1.0))
+        U = np.clip(np.array(self._pending), 0.0, 1.0)[:, : self.dim]
+        return self.from_unit(U)
 
     def _tell(self, X: np.ndarray, y: np.ndarray, failed: np.ndarray) -> None:
         if self._pending is None or len(y) < len(self._pending):
@@ -116,11 +105,11 @@ class CMAES(AskTellOptimizer):
             worst = float(finite.max()) if finite.size else 0.0
             step = 1.0 + abs(worst)
             values[failed] = worst + step * (1.0 + np.arange(int(failed.sum())))
-        with _private_global_rng(self._rng_holder), warnings.catch_warnings():
+        with self._global_rng, warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self._es.tell(self._pending, values.tolist())
         self._pending = None
 
     def recommend(self) -> Recommendation:
-        mean = np.clip(np.asarray(self._es.result.xfavorite, dtype=float), 0.0, 1.0)
+        mean = np.clip(np.asarray(self._es.result.xfavorite, dtype=float), 0.0, 1.0)[: self.dim]
         return Recommendation(self.from_unit(mean), float("nan"))
