@@ -483,15 +483,17 @@ def _verdict(problem: str, budget: int, best: pd.Series, beaten: list, tied: lis
     if impossible:
         return head + ("; with this few seeds no difference can be significant, so the "
                        "ranking is not evidence.")
-    test = f"Holm-corrected Mann-Whitney U, p < {alpha:g}"
-    if not tied:
-        return head + f" and is significantly better than every other optimiser ({test})."
+    test = "Holm-corrected two-sided Mann-Whitney U"
+    beaten_text = ", ".join(f"{o} (p = {p:.2g}, A12 = {a:.2f})" for o, p, a in beaten)
     tied_text = ", ".join(f"{o} (p = {p:.2g}, A12 = {a:.2f})" for o, p, a in tied)
+    if not tied:
+        return (head + f" and is significantly better than every other optimiser at "
+                f"alpha = {alpha:g} ({test}): {beaten_text}.")
     if not beaten:
-        return head + f", but it is not significantly better than any other: {tied_text}."
-    beaten_text = ", ".join(o for o, _, _ in beaten)
-    return (head + f"; it is significantly better than {beaten_text} ({test}) but not than "
-            f"{tied_text}.")
+        return head + (f", but it is not significantly better than any other at alpha = "
+                       f"{alpha:g} ({test}): {tied_text}.")
+    return (head + f"; it is significantly better than {beaten_text} but not than {tied_text} "
+            f"({test}, alpha = {alpha:g}).")
 
 
 # -- convergence ---------------------------------------------------------------------------------

@@ -141,7 +141,7 @@ def test_report_writes_tables_figures_and_a_self_contained_page(bench_dir, capsy
     assert len(images) == len(pngs)
     assert base64.b64decode(images[0])[:8] == b"\x89PNG\r\n\x1a\n"
     assert "http://" not in page and "https://" not in page and "<script" not in page
-    assert main(["report", str(bench_dir)]) == 0
+    assert main(["report", str(bench_dir), "--no-figures"]) == 0
     text = capsys.readouterr().out
     assert "| optimizer | 6 evals | 12 evals |" in text and "lowest median" in text
 

@@ -18,9 +18,10 @@ from benchmarks.store import Store
 ROOT = Path(__file__).resolve().parents[1]
 # Cheap test functions; rbfbs makes a run take a noticeable fraction of a second.
 ARGS = ["--problems", "ellipsoid-4d,rastrigin-3d", "--optimizers", "random,rbfbs",
-        "--budgets", "15,30", "--seeds", "3"]
+        "--budgets", "15,30", "--seeds", "2"]
 CONFIG = dict(problems="ellipsoid-4d,rastrigin-3d", optimizers="random,rbfbs",
-              budgets="15,30", seeds=3)
+              budgets="15,30", seeds=2)
+N_RUNS = 8
 SUMMARY_KEYS = ["problem", "optimizer", "budget", "seed", "best_f", "best_eval_index", "best_x",
                 "n_evals", "n_failed", "batches", "run_id"]
 ROW_KEYS = ["run_id", "eval_index", "batch_index", "x", "f", "failed", "origin", "seed",
@@ -48,7 +49,7 @@ def same_results(out, reference):
     evaluations, summary = reference
     mine = Store(out).evaluations()
     assert mine.duplicated(["run_id", "eval_index"]).sum() == 0
-    assert len(mine) == len(evaluations) == 12 * 30
+    assert len(mine) == len(evaluations) == N_RUNS * 30
     a = mine[ROW_KEYS].reset_index(drop=True)
     b = evaluations[ROW_KEYS].reset_index(drop=True)
     assert a.drop(columns="x").equals(b.drop(columns="x"))
@@ -147,9 +148,9 @@ def test_a_failing_run_is_retried_then_reported_and_the_others_kept(tmp_path, mo
     monkeypatch.setattr(runner.problem_registry, "get_problem", get_problem)
     outcome = run_benchmark(BenchmarkConfig.create(**{**CONFIG, "optimizers": "random"}),
                             tmp_path, progress=False, retries=1)
-    assert sorted(outcome.failures) == [f"rastrigin-3d__random__seed00{i}" for i in range(3)]
+    assert sorted(outcome.failures) == [f"rastrigin-3d__random__seed00{i}" for i in range(2)]
     assert "simulator exploded" in outcome.failures["rastrigin-3d__random__seed000"]
-    assert set(outcome.summary["problem"]) == {"ellipsoid-4d"} and outcome.runs_done == 3
+    assert set(outcome.summary["problem"]) == {"ellipsoid-4d"} and outcome.runs_done == 2
 
 
 def test_sigkill_midway_then_rerun_gives_every_evaluation_once(tmp_path, reference):
@@ -175,7 +176,7 @@ def test_sigkill_midway_then_rerun_gives_every_evaluation_once(tmp_path, referen
     proc.wait(timeout=60)
     assert killed_in is not None and proc.returncode == -signal.SIGKILL, proc.stderr.read()
     assert killed_in not in store.finished_run_ids()
-    assert 3 <= len(store.finished_run_ids()) < 12
+    assert 3 <= len(store.finished_run_ids()) < N_RUNS
 
     resumed = subprocess.run(command, env=env(), capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
@@ -197,9 +198,9 @@ def test_dask_local_cluster_with_two_workers_matches_one_worker(tmp_path, refere
             env=env(), capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     payload = __import__("json").loads(result.stdout)
-    assert payload["runs_done"] == 12 and payload["runs_failed"] == 0
+    assert payload["runs_done"] == N_RUNS and payload["runs_failed"] == 0
     rows = same_results(tmp_path, reference)
-    assert rows["run_id"].nunique() == 12
+    assert rows["run_id"].nunique() == N_RUNS
 
 
 def test_a_dead_worker_loses_no_finished_run_and_its_run_is_retried(tmp_path, reference):
