@@ -423,14 +423,25 @@ def run_benchmark(config: BenchmarkConfig, out: str | os.PathLike, *, workers: i
     corrupt file; runs that still fail after ``retries`` retries are listed in
     ``outcome.failures`` (the others are kept).
     """
-    from benchmarks import analysis
-
     workers = _positive_int(workers, "workers")
     retries = _positive_int(retries, "retries", minimum=0)
     if dask_scheduler is not None and workers != 1:
         raise ValueError("workers: give either --workers or --dask-scheduler, not both")
     tic = time.perf_counter()
-    out = Path(out).absolute()
+    client = _dask_client(dask_scheduler) if dask_scheduler is not None else None
+    try:
+        return _run_benchmark(config, Path(out).absolute(), workers, client, retries, progress,
+                              consolidate_every, tic)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _run_benchmark(config: BenchmarkConfig, out: Path, workers: int, client: Any,
+                   retries: int, progress: bool, consolidate_every: float,
+                   tic: float) -> BenchmarkOutcome:
+    from benchmarks import analysis
+
     store = Store(out)
     digest = store.initialize(config.payload(), package_version())
     store.consolidate()  # fold in what a killed earlier invocation finished; checks the files
@@ -449,8 +460,11 @@ def run_benchmark(config: BenchmarkConfig, out: str | os.PathLike, *, workers: i
             last_consolidation = time.perf_counter()
 
     try:
-        if dask_scheduler is not None:
-            _run_on_dask(todo, out, dask_scheduler, retries, store, bar, on_done, failures)
+        if client is not None:
+            # The scheduler already moves a task off a worker that dies; the retries on top
+            # cover runs that raise, and KilledWorker.
+            _run_on_executors(todo, out, lambda: _DaskExecutor(client), retries, store, bar,
+                              on_done, failures)
         elif workers > 1:
             threads = max(1, (os.cpu_count() or 1) // workers)
             import multiprocessing
@@ -559,32 +573,25 @@ def _run_on_executors(specs: list[RunSpec], out: Path, factory: Callable[[], cf.
                     on_done(spec)
                 running = [s.run_id for s in futures.values()]
                 bar.set_running(store.running_rows(running, since=started))
-        finally:
-            if broken:  # the other futures of a broken pool fail too: run them again
-                queue.extend(futures.values())
-            executor.shutdown(wait=not broken, cancel_futures=True)
+        except BaseException:  # interrupted: leave the running runs, they resume next time
+            executor.shutdown(wait=False, cancel_futures=True)
+            raise
+        if broken:  # the other futures of a broken pool fail too: run them again
+            queue.extend(futures.values())
+        executor.shutdown(wait=not broken, cancel_futures=True)
 
 
-def _run_on_dask(specs: list[RunSpec], out: Path, address: str, retries: int, store: Store,
-                 bar: _Progress, on_done: Callable[[RunSpec], None],
-                 failures: dict[str, str]) -> None:
+def _dask_client(address: str) -> Any:
     try:
         from distributed import Client
     except ImportError:
         raise ValueError("dask-scheduler: dask.distributed is not installed "
                          "(pip install 'tethernet-gym[dask]')") from None
     try:
-        client = Client(address, timeout="10s")
+        return Client(address, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
         raise ValueError(f"dask-scheduler: cannot connect to {address!r} "
                          f"({_describe(exc)})") from None
-    try:
-        # The scheduler already moves a task off a worker that dies; retries on top of that
-        # cover runs that raise, and KilledWorker.
-        _run_on_executors(specs, out, lambda: _DaskExecutor(client), retries, store, bar,
-                          on_done, failures)
-    finally:
-        client.close()
 
 
 class _DaskExecutor(cf.Executor):
