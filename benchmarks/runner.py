@@ -428,10 +428,14 @@ def run_benchmark(config: BenchmarkConfig, out: str | os.PathLike, *, workers: i
     if dask_scheduler is not None and workers != 1:
         raise ValueError("workers: give either --workers or --dask-scheduler, not both")
     tic = time.perf_counter()
+    out = Path(out).absolute()
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out: {out} exists and is not a directory")
     client = _dask_client(dask_scheduler) if dask_scheduler is not None else None
     try:
-        return _run_benchmark(config, Path(out).absolute(), workers, client, retries, progress,
-                              consolidate_every, tic)
+        with Store(out).lock():
+            return _run_benchmark(config, out, workers, client, retries, progress,
+                                  consolidate_every, tic)
     finally:
         if client is not None:
             client.close()

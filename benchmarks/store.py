@@ -81,8 +81,13 @@ _TIME_COLUMNS = ("started_at", "finished_at", "written_at")
 
 
 class StoreError(ValueError):
-    """A benchmark directory that cannot be used as asked: a different configuration, or a
-    file that cannot be read. Nothing has been changed when it is raised."""
+    """A benchmark directory that cannot be used as asked: a different configuration, a file
+    that cannot be read, or another run in progress. Nothing has been changed when it is
+    raised."""
+
+
+class _Vanished(StoreError):
+    """A finished run's segment is gone: consolidated by another process meanwhile, or lost."""
 
 
 def fingerprint(payload: dict[str, Any]) -> str:
@@ -316,10 +321,35 @@ class Store:
         return digest
 
     def _store_files(self):
-        for name in ("evaluations.parquet", "runs.csv", "runs", "segments", "cache"):
+        for name in ("evaluations.parquet", "runs.csv", "runs", "segments", "cache",
+                     "summary.csv"):
             path = self.out / name
             if path.exists():
                 yield path
+
+    @contextlib.contextmanager
+    def lock(self):
+        """Hold ``DIR/.lock`` while running: a second ``run`` on the same directory is refused
+        (the lock goes with the process, also when it is killed)."""
+        import fcntl
+
+        self.out.mkdir(parents=True, exist_ok=True)
+        fh = open(self.out / ".lock", "a+")  # noqa: SIM115 - held for the context
+        try:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                fh.seek(0)
+                owner = fh.read().strip() or "another process"
+                raise StoreError(f"out: {self.out} is in use by another tethernet-bench run "
+                                 f"({owner}); wait for it or choose another --out") from None
+            fh.seek(0)
+            fh.truncate()
+            fh.write(f"pid {os.getpid()}")
+            fh.flush()
+            yield
+        finally:
+            fh.close()
 
     # -- runs ---------------------------------------------------------------------------------
     def markers(self) -> dict[str, dict[str, Any]]:
@@ -396,10 +426,12 @@ class Store:
 
     def _segment_frame(self, run_id: str, marker: dict[str, Any]) -> pd.DataFrame:
         path = self.segment_path(run_id)
-        if not path.exists():
-            raise StoreError(f"{path}: missing for the finished run {run_id}; nothing was "
-                             f"changed; delete {self.marker_path(run_id)} to run it again")
-        rows = read_jsonl(path, torn_tail_ok=False)
+        try:
+            rows = read_jsonl(path, torn_tail_ok=False)
+        except FileNotFoundError:
+            raise _Vanished(f"{path}: missing for the finished run {run_id}; nothing was "
+                            f"changed; delete {self.marker_path(run_id)} to run it "
+                            "again") from None
         indices = [r.get("eval_index") for r in rows]
         if indices != list(range(int(marker["n_evals"]))):
             raise StoreError(f"{path}: holds evaluations {_span(indices)} but the run finished "
@@ -408,7 +440,28 @@ class Store:
         return rows_frame(rows)
 
     def evaluations(self) -> pd.DataFrame:
-        """Every evaluation of every finished run (consolidated or not), EVALUATION_COLUMNS."""
+        """Every evaluation of every finished run (consolidated or not), EVALUATION_COLUMNS.
+
+        Safe to call while a benchmark runs in the directory: a segment consolidated away
+        between reading the parquet and reading the segment is read again from the parquet.
+        """
+        for _ in range(5):
+            stamp = self._parquet_stamp()
+            try:
+                return self._evaluations_once()
+            except _Vanished:
+                if self._parquet_stamp() == stamp:
+                    raise
+        return self._evaluations_once()
+
+    def _parquet_stamp(self) -> tuple[int, int] | None:
+        try:
+            stat = self.parquet_path.stat()
+        except FileNotFoundError:
+            return None
+        return stat.st_ino, stat.st_mtime_ns
+
+    def _evaluations_once(self) -> pd.DataFrame:
         base = _with_list_points(self._read_parquet())
         have = set(base["run_id"].astype(str)) if len(base) else set()
         frames = [base] if len(base) else []

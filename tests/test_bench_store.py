@@ -168,3 +168,13 @@ def test_markers_are_json_and_atomic(tmp_path):
     _finished_run(store, "r1")
     assert json.loads(store.marker_path("r1").read_text())["n_evals"] == 3
     assert not list(store.marker_path("r1").parent.glob(".*.tmp"))
+
+
+def test_a_second_run_on_the_same_directory_is_refused(tmp_path):
+    store = Store(tmp_path)
+    with store.lock():
+        with pytest.raises(StoreError, match=r"in use by another tethernet-bench run \(pid"):
+            with Store(tmp_path).lock():
+                pass
+    with Store(tmp_path).lock():  # released with its holder
+        pass
