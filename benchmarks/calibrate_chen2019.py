@@ -155,6 +155,27 @@ def loss(cfg: tg.NetConfig, members: int, noise: float, max_omega_dt: float) -> 
     return total, {"uncontrolled": m0, "controlled": m1, "omega_dt": omega_dt}
 
 
+def screen(base, unknowns, n, seed, noise, max_omega_dt, out: Path) -> list[float]:
+    """Latin-hypercube screening of the unknowns; returns the best point (unit box)."""
+    from scipy.stats import qmc  # noqa: PLC0415
+
+    cache = out / "screen.json"
+    done = json.loads(cache.read_text()) if cache.exists() else []
+    pts = qmc.LatinHypercube(d=len(unknowns), seed=seed).random(n)
+    for u in pts[len(done):]:
+        f, info = loss(config_from_unit(u, base, unknowns), 1, noise, max_omega_dt)
+        done.append({"u": u.tolist(), "loss": f,
+                     "ratio": info.get("controlled", {}).get("de", 0.0)
+                     / max(info.get("uncontrolled", {}).get("de", 1.0), 1e-9)})
+        if len(done) % 20 == 0:
+            _atomic_write(cache, json.dumps(done).encode())
+            best = min(done, key=lambda r: r["loss"])
+            print(f"screen {len(done)}/{n}: best loss {best['loss']:.2f} "
+                  f"(x*/x0 {best['ratio']:.2f})", file=sys.stderr, flush=True)
+    _atomic_write(cache, json.dumps(done).encode())
+    return min(done, key=lambda r: r["loss"])["u"]
+
+
 def _atomic_write(path: Path, data: bytes) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".")
     with os.fdopen(fd, "wb") as fh:
@@ -174,6 +195,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--diagonals", default="corner", help="topology of the diagonal lines")
     ap.add_argument("--x0", type=str, default=None, help="JSON file of starting parameters")
+    ap.add_argument("--screen", type=int, default=0,
+                    help="first evaluate this many Latin-hypercube points (one noisy start "
+                         "each) and start CMA-ES from the best")
     ap.add_argument("--vary", default=None,
                     help="comma-separated unknowns to fit (default all); the rest stay at "
                          "--x0 or the preset")
@@ -202,6 +226,9 @@ def main(argv: list[str] | None = None) -> int:
             1.2 - start["band_start_ratio"]
         )
         u0 = [min(max(k.to_unit(start[k.name]), 0.02), 0.98) for k in unknowns]
+        if args.screen:
+            u0 = screen(base, unknowns, args.screen, args.seed, args.noise, args.max_omega_dt,
+                        args.out)
         es = cma.CMAEvolutionStrategy(
             u0, 0.2, {"bounds": [0, 1], "seed": args.seed, "maxfevals": args.budget, "verbose": -9}
         )

@@ -22,6 +22,12 @@ Force laws (paper eqs. (4), (7), (8)):
                    an acceleration that is itself about 1e-6 m/s^2)
   uniform          a = g (a ground test)
   drag             F = -drag_factor |v| v, drag_factor = rho Cd A / 2 per node
+
+The external field (tidal plus uniform) is smooth in space and, on orbit, a millionth of a g:
+it is evaluated at the start of every sampling interval and held for that interval, folded
+into the velocity kicks, which saves a quarter of the step time. Its work is then exactly
+m a . (change of position) per interval. Uniform gravity is exact either way. Drag depends on
+the velocity and is evaluated every step.
 """
 
 from __future__ import annotations
@@ -43,7 +49,8 @@ P_W_ARM = 7
 P_SPEED_LIMIT = 8
 P_HAS_DRAG = 9
 P_HAS_FIELD = 10
-N_PARAMS = 11
+P_FIELD_EVERY = 11
+N_PARAMS = 12
 
 # --- columns of the sampled time series ---------------------------------------------------
 C_T = 0
@@ -101,31 +108,13 @@ def _stitch_force(length, rate, rest, brk, stiff, damp, broken):
 
 
 @njit(cache=True, inline="always")
-def _forces(
-    pos,
-    vel,
-    force,
-    e_nodes,
-    e_rest,
-    e_k,
-    e_c,
-    tension,
-    b_nodes,
-    b_active,
-    s_rest,
-    s_break,
-    s_k,
-    s_c,
-    s_broken,
-    drag_factor,
-    mass,
-    field_matrix,
-    field_accel,
-    has_drag,
-    has_field,
-):
-    """Fill ``force``; return (max thread tension, dissipation power, released energy,
-    external power, number of stitches that broke now)."""
+def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
+            b_nodes, b_active, s_rest, s_break, s_k, s_c, s_broken, drag_factor, has_drag):
+    """Fill ``force`` with the thread, stitch and drag forces.
+
+    Returns (largest thread tension, dissipation power, energy released by stitches breaking
+    now, drag power, number of stitches broken now).
+    """
     n = pos.shape[0]
     for i in range(n):
         force[i, 0] = 0.0
@@ -147,11 +136,8 @@ def _forces(
             tension[e] = 0.0
             continue
         ln = math.sqrt(l2)
-        rate = (
-            dx * (vel[j, 0] - vel[i, 0])
-            + dy * (vel[j, 1] - vel[i, 1])
-            + dz * (vel[j, 2] - vel[i, 2])
-        ) / ln
+        rate = (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
+                + dz * (vel[j, 2] - vel[i, 2])) / ln
         elastic = e_k[e] * (ln - r0)
         f = elastic + e_c[e] * rate
         if f < 0.0:
@@ -204,42 +190,37 @@ def _forces(
             force[j, 0] -= s * dx
             force[j, 1] -= s * dy
             force[j, 2] -= s * dz
-    p_ext = 0.0
-    if has_field or has_drag:
+    p_drag = 0.0
+    if has_drag:
         for i in range(n):
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
-            if has_field:
-                m = mass[i]
-                fx = m * (
-                    field_accel[0]
-                    + field_matrix[0, 0] * pos[i, 0]
-                    + field_matrix[0, 1] * pos[i, 1]
-                    + field_matrix[0, 2] * pos[i, 2]
-                )
-                fy = m * (
-                    field_accel[1]
-                    + field_matrix[1, 0] * pos[i, 0]
-                    + field_matrix[1, 1] * pos[i, 1]
-                    + field_matrix[1, 2] * pos[i, 2]
-                )
-                fz = m * (
-                    field_accel[2]
-                    + field_matrix[2, 0] * pos[i, 0]
-                    + field_matrix[2, 1] * pos[i, 1]
-                    + field_matrix[2, 2] * pos[i, 2]
-                )
-            if has_drag and drag_factor[i] > 0.0:
+            c = drag_factor[i]
+            if c > 0.0:
                 sp = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)
-                fx -= drag_factor[i] * sp * vel[i, 0]
-                fy -= drag_factor[i] * sp * vel[i, 1]
-                fz -= drag_factor[i] * sp * vel[i, 2]
-            force[i, 0] += fx
-            force[i, 1] += fy
-            force[i, 2] += fz
-            p_ext += fx * vel[i, 0] + fy * vel[i, 1] + fz * vel[i, 2]
-    return t_max, p_diss, released, p_ext, n_new_broken
+                force[i, 0] -= c * sp * vel[i, 0]
+                force[i, 1] -= c * sp * vel[i, 1]
+                force[i, 2] -= c * sp * vel[i, 2]
+                p_drag -= c * sp * sp * sp
+    return t_max, p_diss, released, p_drag, n_new_broken
+
+
+@njit(cache=True, inline="always")
+def _field(pos, field_matrix, field_accel, a_field):
+    """Acceleration of the external field at every node: T r + g."""
+    for i in range(pos.shape[0]):
+        for a in range(3):
+            a_field[i, a] = (field_accel[a] + field_matrix[a, 0] * pos[i, 0]
+                             + field_matrix[a, 1] * pos[i, 1] + field_matrix[a, 2] * pos[i, 2])
+
+
+@njit(cache=True, inline="always")
+def _field_work(pos, pos_ref, a_field, mass):
+    """Work of a field held constant while the nodes moved from ``pos_ref`` to ``pos``."""
+    w = 0.0
+    for i in range(pos.shape[0]):
+        w += mass[i] * (a_field[i, 0] * (pos[i, 0] - pos_ref[i, 0])
+                        + a_field[i, 1] * (pos[i, 1] - pos_ref[i, 1])
+                        + a_field[i, 2] * (pos[i, 2] - pos_ref[i, 2]))
+    return w
 
 
 @njit(cache=True, inline="always")
@@ -264,36 +245,16 @@ def _forward_distance(pos, weight):
 
 
 @njit(cache=True)
-def run_deployment(
-    pos,
-    vel,
-    mass,
-    drag_factor,
-    e_nodes,
-    e_rest,
-    e_k,
-    e_c,
-    b_nodes,
-    s_rest,
-    s_break,
-    s_k,
-    s_c,
-    pilots,
-    dist_weight,
-    params,
-    field_matrix,
-    field_accel,
-    samples,
-    snap_pos,
-    snap_tension,
-    snap_broken,
-    summary,
-):
+def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
+                   b_nodes, s_rest, s_break, s_k, s_c, pilots, dist_weight, params,
+                   field_matrix, field_accel, samples, snap_pos, snap_tension, snap_broken,
+                   summary):
     """Integrate one deployment from (pos, vel) in place; fill samples, snapshots, summary.
 
     ``s_rest``, ``s_break``, ``s_k``, ``s_c`` are (n_bands, N_xi) arrays of every stitch's
-    rest length, break length, stiffness and damping; each band's rest lengths ascend. ``samples`` has ``N_COLUMNS`` columns
-    and room for ``P_MAX_STEPS / P_SAMPLE_EVERY + 2`` rows; snapshot arrays may have zero rows.
+    rest length, break length, stiffness and damping; each band's rest lengths ascend.
+    ``samples`` has ``N_COLUMNS`` columns and room for ``P_MAX_STEPS / P_SAMPLE_EVERY + 2``
+    rows; the snapshot arrays may have zero rows.
     """
     n = pos.shape[0]
     n_el = e_rest.shape[0]
@@ -303,6 +264,7 @@ def run_deployment(
     max_steps = int(params[P_MAX_STEPS])
     sample_every = int(params[P_SAMPLE_EVERY])
     snapshot_every = int(params[P_SNAPSHOT_EVERY])
+    field_every = int(params[P_FIELD_EVERY])
     net_area = params[P_NET_AREA]
     w_open = params[P_W_OPEN]
     w_end = params[P_W_END]
@@ -310,12 +272,6 @@ def run_deployment(
     speed_limit2 = params[P_SPEED_LIMIT] ** 2
     has_drag = params[P_HAS_DRAG] > 0.0
     has_field = params[P_HAS_FIELD] > 0.0
-    total_stitches = 0
-    for b in range(n_b):
-        for k in range(n_st):
-            if s_k[b, k] > 0.0:
-                total_stitches += 1
-    total_stitches = max(total_stitches, 1)
 
     inv_mass = np.empty(n)
     for i in range(n):
@@ -325,37 +281,26 @@ def run_deployment(
     s_broken = np.zeros((n_b, n_st), dtype=np.bool_)
     # a band whose stitches have neither stiffness nor damping exerts nothing: skip it
     b_active = np.zeros(n_b, dtype=np.bool_)
+    total_stitches = 0
     for b in range(n_b):
         for k in range(n_st):
             if s_k[b, k] != 0.0 or s_c[b, k] != 0.0:
                 b_active[b] = True
+            if s_k[b, k] > 0.0:
+                total_stitches += 1
+    total_stitches = max(total_stitches, 1)
+    a_field = np.zeros((n, 3))
+    pos_ref = pos.copy()
+    if has_field:
+        _field(pos, field_matrix, field_accel, a_field)
 
-    t_peak, p_diss, released, p_ext, n_brk = _forces(
-        pos,
-        vel,
-        force,
-        e_nodes,
-        e_rest,
-        e_k,
-        e_c,
-        tension,
-        b_nodes,
-        b_active,
-        s_rest,
-        s_break,
-        s_k,
-        s_c,
-        s_broken,
-        drag_factor,
-        mass,
-        field_matrix,
-        field_accel,
-        has_drag,
-        has_field,
-    )
+    t_peak, p_diss, released, p_drag, n_brk = _forces(
+        pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, b_nodes, b_active, s_rest,
+        s_break, s_k, s_c, s_broken, drag_factor, has_drag)
     dissipated = 0.0
     released_total = released
-    external_work = 0.0
+    field_work = 0.0
+    drag_work = 0.0
     n_broken = n_brk
 
     w = _expanded_area(pos, pilots) / net_area
@@ -380,7 +325,7 @@ def run_deployment(
     t = 0.0
 
     while True:
-        # -- record (at step 0, every sample_every steps, and at the end) -----------------
+        # -- divergence check, every 64 steps and at every sample ------------------------
         record_sample = step % sample_every == 0 or end_code != END_RUNNING
         if record_sample or step % 64 == 0:
             ke = 0.0
@@ -393,26 +338,29 @@ def run_deployment(
             if end_code == END_RUNNING and not (math.isfinite(ke) and v2max <= speed_limit2):
                 end_code = END_DIVERGED
                 record_sample = True
+        # -- the field: held over an interval, its work booked when it is re-evaluated ----
+        if has_field and step > 0 and (step % field_every == 0 or end_code != END_RUNNING):
+            field_work += _field_work(pos, pos_ref, a_field, mass)
+            for i in range(n):
+                pos_ref[i, 0] = pos[i, 0]
+                pos_ref[i, 1] = pos[i, 1]
+                pos_ref[i, 2] = pos[i, 2]
+            _field(pos, field_matrix, field_accel, a_field)
+        # -- record (at step 0, every sample_every steps, and at the end) -----------------
         if record_sample and n_samples < samples.shape[0]:
             elastic = 0.0
             for e in range(n_el):
                 i = e_nodes[e, 0]
                 j = e_nodes[e, 1]
-                ln = math.sqrt(
-                    (pos[j, 0] - pos[i, 0]) ** 2
-                    + (pos[j, 1] - pos[i, 1]) ** 2
-                    + (pos[j, 2] - pos[i, 2]) ** 2
-                )
+                ln = math.sqrt((pos[j, 0] - pos[i, 0]) ** 2 + (pos[j, 1] - pos[i, 1]) ** 2
+                               + (pos[j, 2] - pos[i, 2]) ** 2)
                 if ln > e_rest[e]:
                     elastic += 0.5 * e_k[e] * (ln - e_rest[e]) ** 2
             for b in range(n_b):
                 i = b_nodes[b, 0]
                 j = b_nodes[b, 1]
-                ln = math.sqrt(
-                    (pos[j, 0] - pos[i, 0]) ** 2
-                    + (pos[j, 1] - pos[i, 1]) ** 2
-                    + (pos[j, 2] - pos[i, 2]) ** 2
-                )
+                ln = math.sqrt((pos[j, 0] - pos[i, 0]) ** 2 + (pos[j, 1] - pos[i, 1]) ** 2
+                               + (pos[j, 2] - pos[i, 2]) ** 2)
                 for k in range(n_st):
                     if not s_broken[b, k] and ln > s_rest[b, k]:
                         elastic += 0.5 * s_k[b, k] * (ln - s_rest[b, k]) ** 2
@@ -439,7 +387,7 @@ def run_deployment(
             row[C_ELASTIC] = elastic
             row[C_DISSIPATED] = dissipated
             row[C_RELEASED] = released_total
-            row[C_EXTERNAL_WORK] = external_work
+            row[C_EXTERNAL_WORK] = field_work + drag_work
             row[C_BROKEN] = n_broken / total_stitches
             n_samples += 1
             interval_tension = 0.0
@@ -465,48 +413,29 @@ def run_deployment(
             continue
 
         # -- one velocity-Verlet step ----------------------------------------------------
+        h = 0.5 * dt
         for i in range(n):
-            a = 0.5 * dt * inv_mass[i]
-            vel[i, 0] += a * force[i, 0]
-            vel[i, 1] += a * force[i, 1]
-            vel[i, 2] += a * force[i, 2]
+            a = h * inv_mass[i]
+            vel[i, 0] += a * force[i, 0] + h * a_field[i, 0]
+            vel[i, 1] += a * force[i, 1] + h * a_field[i, 1]
+            vel[i, 2] += a * force[i, 2] + h * a_field[i, 2]
             pos[i, 0] += dt * vel[i, 0]
             pos[i, 1] += dt * vel[i, 1]
             pos[i, 2] += dt * vel[i, 2]
         p_diss_old = p_diss
-        p_ext_old = p_ext
-        t_peak, p_diss, released, p_ext, n_brk = _forces(
-            pos,
-            vel,
-            force,
-            e_nodes,
-            e_rest,
-            e_k,
-            e_c,
-            tension,
-            b_nodes,
-            b_active,
-            s_rest,
-            s_break,
-            s_k,
-            s_c,
-            s_broken,
-            drag_factor,
-            mass,
-            field_matrix,
-            field_accel,
-            has_drag,
-            has_field,
-        )
+        p_drag_old = p_drag
+        t_peak, p_diss, released, p_drag, n_brk = _forces(
+            pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, b_nodes, b_active, s_rest,
+            s_break, s_k, s_c, s_broken, drag_factor, has_drag)
         for i in range(n):
-            a = 0.5 * dt * inv_mass[i]
-            vel[i, 0] += a * force[i, 0]
-            vel[i, 1] += a * force[i, 1]
-            vel[i, 2] += a * force[i, 2]
+            a = h * inv_mass[i]
+            vel[i, 0] += a * force[i, 0] + h * a_field[i, 0]
+            vel[i, 1] += a * force[i, 1] + h * a_field[i, 1]
+            vel[i, 2] += a * force[i, 2] + h * a_field[i, 2]
         step += 1
         t = step * dt
         dissipated += 0.5 * (p_diss_old + p_diss) * dt
-        external_work += 0.5 * (p_ext_old + p_ext) * dt
+        drag_work += 0.5 * (p_drag_old + p_drag) * dt
         released_total += released
         n_broken += n_brk
 
@@ -559,62 +488,19 @@ def run_deployment(
 
 
 @njit(cache=True, parallel=True)
-def run_batch(
-    pos,
-    vel,
-    mass,
-    drag_factor,
-    e_nodes,
-    e_rest,
-    e_k,
-    e_c,
-    b_nodes,
-    s_rest,
-    s_break,
-    s_k,
-    s_c,
-    pilots,
-    dist_weight,
-    params,
-    field_matrix,
-    field_accel,
-    samples,
-    snap_pos,
-    snap_tension,
-    snap_broken,
-    summary,
-):
+def run_batch(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
+              b_nodes, s_rest, s_break, s_k, s_c, pilots, dist_weight, params,
+              field_matrix, field_accel, samples, snap_pos, snap_tension, snap_broken, summary):
     """``run_deployment`` for every run r of a batch; arrays indexed by run on axis 0.
 
     Runs share the net (masses, threads, bands' node pairs, parameters) and differ in their
     initial state and stitch properties.
     """
     for r in prange(pos.shape[0]):
-        run_deployment(
-            pos[r],
-            vel[r],
-            mass,
-            drag_factor,
-            e_nodes,
-            e_rest,
-            e_k,
-            e_c,
-            b_nodes,
-            s_rest[r],
-            s_break[r],
-            s_k[r],
-            s_c[r],
-            pilots,
-            dist_weight,
-            params,
-            field_matrix,
-            field_accel,
-            samples[r],
-            snap_pos[r],
-            snap_tension[r],
-            snap_broken[r],
-            summary[r],
-        )
+        run_deployment(pos[r], vel[r], mass, drag_factor, e_nodes, e_rest, e_k, e_c,
+                       b_nodes, s_rest[r], s_break[r], s_k[r], s_c[r], pilots, dist_weight,
+                       params, field_matrix, field_accel, samples[r], snap_pos[r],
+                       snap_tension[r], snap_broken[r], summary[r])
 
 
 @njit(cache=True)
@@ -632,9 +518,8 @@ def band_force_series(length, rate, s_rest, s_break, s_k, s_c, force, broken_cou
         fb = 0.0
         el = 0.0
         for k in range(n_st):
-            f, _, brk = _stitch_force(
-                length[t], rate[t], s_rest[k], s_break[k], s_k[k], s_c[k], broken[k]
-            )
+            f, _, brk = _stitch_force(length[t], rate[t], s_rest[k], s_break[k], s_k[k],
+                                      s_c[k], broken[k])
             if brk:
                 broken[k] = True
                 nb += 1

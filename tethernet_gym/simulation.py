@@ -265,6 +265,7 @@ def prepare(
     params[K.P_SPEED_LIMIT] = cfg.divergence_speed_factor * (cfg.launch_speed + g * cfg.t_max)
     params[K.P_HAS_DRAG] = float(cfg.air_density > 0 and topo.drag_area.max() > 0)
     params[K.P_HAS_FIELD] = float(np.any(field_matrix) or np.any(field_accel))
+    params[K.P_FIELD_EVERY] = sample_every
     return KernelInputs(
         pos=np.ascontiguousarray(pos),
         vel=np.ascontiguousarray(vel),
