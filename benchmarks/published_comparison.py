@@ -153,6 +153,22 @@ def write_report(out: Path, dim: int, budget: int) -> str:
                 for r in short.to_dict("records")) + ".")
         else:
             lines.append("RBFBS's median is at or below GPEME's on every function.")
+        ours = table[table["optimizer"] == "cmaes"].set_index("problem")["median"]
+        if len(ours):
+            mine = rb.set_index("problem")["median"]
+            common = [p for p in mine.index if p in ours.index]
+            wins = sum(bool(mine[p] < ours[p]) for p in common)
+            lines.append(
+                f"Against our own pycma baseline at the same protocol, RBFBS's median is lower "
+                f"on {wins} of {len(common)} functions.")
+            below = [p for p in ours.index if p.split("-")[0] in PUBLISHED
+                     and ours[p] < PUBLISHED[p.split("-")[0]]["CMA-ES"]]
+            if below:
+                lines.append(
+                    f"Our pycma medians are below the published CMA-ES numbers on {len(below)} "
+                    f"of {len(ours)} functions (the published run's settings, e.g. its initial "
+                    "step size and start point, are not known to us), so 'beats the published "
+                    "CMA-ES' is a weaker bar than it sounds; GPEME is the demanding comparison.")
     text = "\n".join(lines) + "\n"
     _atomic_write(out / "published_comparison.md", text)
     return text
