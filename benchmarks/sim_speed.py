@@ -104,30 +104,37 @@ def measure(preset: str, repeats: int, batch: int, seed: int) -> dict:
 def markdown(res: dict, preset: str, command: str) -> str:
     u, s, b, f = res["uncontrolled"], res["x_star"], res["batch"], res["fresh_process"]
     paper_s = 300.0
-    return "\n".join(
-        [
-            "# Simulator speed",
-            "",
-            f"Written by `{command}` on {time.strftime('%Y-%m-%d')} ({platform.processor() or platform.machine()}, "
-            f"{os.cpu_count()} cores, shared and noisy: medians after a warm-up).",
-            f"Preset `{preset}`, dt = {tg.get_preset(preset).dt} s.",
-            "",
-            "| quantity | value | target (issue 2) |",
-            "|---|---|---|",
-            f"| uncontrolled deployment, x = 0 (de = {u['de']:.2f} m, {u['simulated_s']:.2f} s simulated) "
-            f"| {u['median_s'] * 1e3:.1f} ms ({u['us_per_step']:.2f} us/step, {u['steps']} steps) | <= 30 ms |",
-            f"| x* deployment (de = {s['de']:.2f} m, {s['simulated_s']:.2f} s simulated) "
-            f"| {s['median_s'] * 1e3:.1f} ms ({s['us_per_step']:.2f} us/step, {s['steps']} steps) | <= 150 ms |",
-            f"| first call in a fresh process, numba cache warm | {f['first_call_s']:.3f} s "
-            f"(plus {f['import_s']:.3f} s to import the package) | <= 1 s |",
-            f"| {b['designs']} designs: one `simulate_batch` against {b['designs']} `simulate` calls "
-            f"| {b['batch_median_s']:.2f} s against {b['single_median_s']:.2f} s: "
-            f"**{b['speedup']:.2f} times faster** | >= 1.6 |",
-            f"| against the paper's 5 minutes per deployment | {paper_s / s['median_s']:,.0f} times faster "
-            f"(x*), {paper_s / u['median_s']:,.0f} times (x = 0) | |",
-            "",
-        ]
-    )
+    machine = platform.processor() or platform.machine()
+    rows = [
+        ("uncontrolled deployment, x = 0 "
+         f"(de = {u['de']:.2f} m, {u['simulated_s']:.2f} s simulated)",
+         f"{u['median_s'] * 1e3:.1f} ms ({u['us_per_step']:.2f} us/step, {u['steps']} steps)",
+         "<= 30 ms"),
+        (f"x* deployment (de = {s['de']:.2f} m, {s['simulated_s']:.2f} s simulated)",
+         f"{s['median_s'] * 1e3:.1f} ms ({s['us_per_step']:.2f} us/step, {s['steps']} steps)",
+         "<= 150 ms"),
+        ("first call in a fresh process, numba cache warm",
+         f"{f['first_call_s']:.3f} s (plus {f['import_s']:.3f} s to import the package)",
+         "<= 1 s"),
+        (f"{b['designs']} designs: one `simulate_batch` against {b['designs']} `simulate` calls",
+         f"{b['batch_median_s']:.2f} s against {b['single_median_s']:.2f} s: "
+         f"**{b['speedup']:.2f} times faster**", ">= 1.6"),
+        ("against the paper's 5 minutes per deployment",
+         f"{paper_s / s['median_s']:,.0f} times faster (x*), "
+         f"{paper_s / u['median_s']:,.0f} times (x = 0)", ""),
+    ]
+    return "\n".join([
+        "# Simulator speed",
+        "",
+        f"Written by `{command}` on {time.strftime('%Y-%m-%d')} ({machine}, "
+        f"{os.cpu_count()} cores, shared and noisy: medians after a warm-up).",
+        f"Preset `{preset}`, dt = {tg.get_preset(preset).dt} s.",
+        "",
+        "| quantity | value | target (issue 2) |",
+        "|---|---|---|",
+        *(f"| {a} | {v} | {t} |" for a, v, t in rows),
+        "",
+    ])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,7 +15,7 @@ def test_same_inputs_same_bits(x_star):
 def test_batch_gives_the_bits_of_single_runs(x_star):
     designs = [x_star, np.zeros(5), np.full(5, 3.0), x_star[::-1]]
     batch = tg.simulate_batch(designs)
-    for x, run in zip(designs, batch):
+    for x, run in zip(designs, batch, strict=True):
         alone = tg.simulate(x)
         assert run.timeseries.equals(alone.timeseries)
         assert np.array_equal(run.final_positions, alone.final_positions)

@@ -2,8 +2,8 @@
 Gymnasium environment and a benchmark for expensive black-box optimisation.
 
     >>> import tethernet_gym as tg
-    >>> run = tg.simulate([0, 0, 0, 0, 0])            # the uncontrolled chen2019 net
-    >>> run.metrics["de"]                              # effective working distance (m)  # doctest: +SKIP
+    >>> run = tg.simulate([0, 0, 0, 0, 0])  # the uncontrolled chen2019 net
+    >>> run.metrics["de"]  # effective working distance (m)  # doctest: +SKIP
 """
 
 from tethernet_gym.config import ConfigError, NetConfig
