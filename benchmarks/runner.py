@@ -449,6 +449,7 @@ def _run_benchmark(config: BenchmarkConfig, out: Path, workers: int, client: Any
     store = Store(out)
     digest = store.initialize(config.payload(), package_version())
     store.consolidate()  # fold in what a killed earlier invocation finished; checks the files
+    store.check_cache()  # a corrupt journal is bad input here, not a failure in every run
     finished = store.finished_run_ids()
     all_specs = config.runs(digest)
     todo = [s for s in all_specs if s.run_id not in finished]

@@ -516,6 +516,20 @@ class Store:
         return [p for p in cache.iterdir() if p.is_dir()] if cache.is_dir() else []
 
     # -- cache --------------------------------------------------------------------------------
+    def check_cache(self) -> int:
+        """Read every cache journal once (``StoreError`` naming a corrupt one); the number of
+        cached evaluations not yet consolidated."""
+        total = 0
+        for folder in self._cache_folders():
+            for path in sorted(folder.glob("*.jsonl")):
+                entries = read_jsonl(path, torn_tail_ok=True)
+                for number, entry in enumerate(entries, start=1):
+                    if not isinstance(entry.get("x"), list) or "f" not in entry:
+                        raise StoreError(f"{path}: line {number} is not a cache entry; the file "
+                                         "was left untouched")
+                total += len(entries)
+        return total
+
     def load_cache(self, problem: str) -> dict[bytes, dict[str, Any]]:
         """Every stored evaluation of ``problem`` by point: {key: {f, eval_seconds, ...}}."""
         cache: dict[bytes, dict[str, Any]] = {}

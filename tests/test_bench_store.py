@@ -178,3 +178,16 @@ def test_a_second_run_on_the_same_directory_is_refused(tmp_path):
                 pass
     with Store(tmp_path).lock():  # released with its holder
         pass
+
+
+def test_a_corrupt_cache_journal_is_found_before_any_run(tmp_path):
+    store = Store(tmp_path)
+    store.initialize(PAYLOAD, "0.1.0")
+    path = store.journal_path("sphere-2d", "r1")
+    path.parent.mkdir(parents=True)
+    path.write_bytes(b'{"x": [1.0, 2.0], "f": 5.0}\n[1, 2]\n{"x": [3.0')
+    with pytest.raises(StoreError, match="line 2"):
+        store.check_cache()
+    assert path.read_bytes().endswith(b'{"x": [3.0')
+    path.write_bytes(b'{"x": [1.0, 2.0], "f": 5.0}\n{"x": [3.0')  # a torn tail is expected
+    assert store.check_cache() == 1
