@@ -35,7 +35,7 @@ def test_momentum_and_angular_momentum_conserved_to_round_off(design, x_star):
 
 
 def test_centre_of_mass_moves_at_the_launch_momentum_speed():
-    run = tg.simulate(np.zeros(5), distance_reference="system", **FREE)
+    run = tg.simulate(np.zeros(5), **FREE)  # distance_reference="system", the default
     cfg, topo = run.config, run.topology
     # the launched mass is each pilot plus the half of its riser lumped into it
     launched = topo.masses[topo.pilots].sum()

@@ -82,9 +82,10 @@ class NetConfig:
         w_end: the run ends when w falls below this after deployment (paper: 0.05).
         w_arm: the net counts as deployed once w has exceeded this.
         distance_reference: whose centre of mass the forward (flight) distance follows:
-            ``"net"`` the knots and threads (DESIGN.md: "of the net's centre of mass"),
-            ``"system"`` net and pilot masses (moves at constant speed without external
-            forces), ``"pilots"`` the four pilot masses.
+            ``"system"`` the whole tethered-net, knots, threads and pilot masses (the paper's
+            "tethered-net" is the 1.85 kg system, pilots included), which moves at constant
+            speed without external forces; ``"net"`` the knots and threads only;
+            ``"pilots"`` the four pilot masses.
         sample_interval: spacing of the time series (s).
         snapshot_interval: spacing of the stored net shapes (s); 0 stores none.
         start_noise: standard deviation of Gaussian noise on the stowed knot positions (m),
@@ -135,7 +136,7 @@ class NetConfig:
     w_open: float = 0.6
     w_end: float = 0.05
     w_arm: float = 0.2
-    distance_reference: str = "net"
+    distance_reference: str = "system"
     sample_interval: float = 0.01
     snapshot_interval: float = 0.05
     start_noise: float = 0.0

@@ -7,9 +7,11 @@ Expanded area ratio, eq. (12):  w = St / S0, with St the area of the polygon thr
 Effective working distance:  de = db - da, where da is the forward distance at which w first
     rises above ``w_open`` (0.6, the paper's "industrial requirement") and db the distance at
     which it next falls below it; both are interpolated linearly within the time step. The
-    forward distance is the z coordinate of the net's centre of mass (its knots and threads,
-    ``distance_reference="net"``; ``"system"`` adds the pilot masses, whose centre of mass
-    moves at constant speed without external forces; ``"pilots"`` follows the pilots).
+    forward distance is the z coordinate of the centre of mass of the tethered-net: knots,
+    threads and pilot masses, the 1.85 kg "tethered-net" of the paper
+    (``distance_reference="system"``). Without external forces it moves at the constant speed
+    the launch gives it, so flight distance is time times that speed, as on the distance axes
+    of Figs. 19-25. ``"net"`` follows the knots and threads alone, ``"pilots"`` the pilots.
     A net still open when the run stops at ``t_max`` gets de = distance at the end - da, a
     lower bound, flagged by ``de_censored``. A diverged run has de = NaN and says so.
 

@@ -31,6 +31,8 @@ CHEN2019_ORIGINS: dict[str, tuple[str, str]] = {
                                  "too small for this to matter"),
     "w_open": (PAPER, "w > 0.6, the 'industrial requirement' of section V.A"),
     "w_end": (PAPER, "the run ends when w falls to 0.05 (section VI.B)"),
+    "distance_reference": (INFERRED, "the paper's 'tethered-net' is the 1.85 kg system with "
+                                     "its pilots: distance follows that centre of mass"),
     "w_arm": (CHOSEN, "the end test is armed once w has passed 0.2, so the stowed net "
                       "(w about 0) does not end the run at once"),
     "dt": (CHOSEN, "1e-4 s, as related work; checked against the stability bound and kept "
