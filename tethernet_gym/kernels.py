@@ -109,7 +109,7 @@ def _stitch_force(length, rate, rest, brk, stiff, damp, broken):
 
 @njit(cache=True, inline="always")
 def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
-            b_nodes, b_active, s_rest, s_break, s_k, s_c, s_broken, drag_factor, has_drag):
+            b_nodes, b_first, s_rest, s_break, s_k, s_c, s_broken, drag_factor, has_drag):
     """Fill ``force`` with the thread, stitch and drag forces.
 
     Returns (largest thread tension, dissipation power, energy released by stitches breaking
@@ -155,21 +155,22 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
         force[j, 2] -= s * dz
     n_st = s_rest.shape[1]
     for b in range(b_nodes.shape[0]):
-        if not b_active[b]:
-            continue
+        k0 = b_first[b]
+        if k0 >= n_st:
+            continue  # every stitch broken, or the band has none that acts
         i = b_nodes[b, 0]
         j = b_nodes[b, 1]
         dx = pos[j, 0] - pos[i, 0]
         dy = pos[j, 1] - pos[i, 1]
         dz = pos[j, 2] - pos[i, 2]
         l2 = dx * dx + dy * dy + dz * dz
-        if l2 <= s_rest[b, 0] * s_rest[b, 0]:
-            continue  # shorter than every stitch's rest length (the first is the shortest)
+        if l2 <= s_rest[b, k0] * s_rest[b, k0]:
+            continue  # shorter than the rest length of every stitch still there
         ln = math.sqrt(l2)
         rate = (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
                 + dz * (vel[j, 2] - vel[i, 2])) / ln
         fb = 0.0
-        for k in range(n_st):
+        for k in range(k0, n_st):
             if ln <= s_rest[b, k]:
                 break  # rest lengths ascend: this stitch and all after it are slack
             f, e_rel, brk = _stitch_force(ln, rate, s_rest[b, k], s_break[b, k],
@@ -182,6 +183,10 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
             elif f > 0.0:
                 fb += f
                 p_diss += (f - s_k[b, k] * (ln - s_rest[b, k])) * rate
+        # stitches usually break in order: skip the broken ones from now on
+        while k0 < n_st and s_broken[b, k0]:
+            k0 += 1
+        b_first[b] = k0
         if fb > 0.0:
             s = fb / ln
             force[i, 0] += s * dx
@@ -279,15 +284,19 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
     force = np.zeros((n, 3))
     tension = np.zeros(n_el)
     s_broken = np.zeros((n_b, n_st), dtype=np.bool_)
-    # a band whose stitches have neither stiffness nor damping exerts nothing: skip it
-    b_active = np.zeros(n_b, dtype=np.bool_)
+    # index of each band's first unbroken stitch; a band whose stitches have neither
+    # stiffness nor damping exerts nothing and starts as if all were broken
+    b_first = np.zeros(n_b, dtype=np.int64)
     total_stitches = 0
     for b in range(n_b):
+        acts = False
         for k in range(n_st):
             if s_k[b, k] != 0.0 or s_c[b, k] != 0.0:
-                b_active[b] = True
+                acts = True
             if s_k[b, k] > 0.0:
                 total_stitches += 1
+        if not acts:
+            b_first[b] = n_st
     total_stitches = max(total_stitches, 1)
     a_field = np.zeros((n, 3))
     pos_ref = pos.copy()
@@ -295,7 +304,7 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
         _field(pos, field_matrix, field_accel, a_field)
 
     t_peak, p_diss, released, p_drag, n_brk = _forces(
-        pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, b_nodes, b_active, s_rest,
+        pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, b_nodes, b_first, s_rest,
         s_break, s_k, s_c, s_broken, drag_factor, has_drag)
     dissipated = 0.0
     released_total = released
@@ -425,7 +434,7 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
         p_diss_old = p_diss
         p_drag_old = p_drag
         t_peak, p_diss, released, p_drag, n_brk = _forces(
-            pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, b_nodes, b_active, s_rest,
+            pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, b_nodes, b_first, s_rest,
             s_break, s_k, s_c, s_broken, drag_factor, has_drag)
         for i in range(n):
             a = h * inv_mass[i]
