@@ -81,10 +81,13 @@ UNKNOWNS = (
 # max(0, |log(value / target)| / log(1 + tolerance) - HINGE)^2, nothing inside HINGE of the
 # tolerance; the controlled ratios are targets: (log(value / target) / log(1 + tol))^2.
 HINGE = 0.5
+#: The 566 N peak needs threads about 7 times stiffer than the rest of the numbers want and a
+#: three times smaller time step (docs/parameters.md); the fit keeps it in view, weakly.
+PEAK_WEIGHT = 0.1
 UNCONTROLLED_TARGETS = (
     ("de", 13.62, 0.15),
     ("flight_distance", 20.0, 0.30),
-    ("max_tension", 565.9, 0.25),
+    ("max_tension", 565.9, 0.25),  # weighted down: see PEAK_WEIGHT
     ("max_tension_distance", 11.1, 0.5),
     ("rebound_pilot_vxy", 11.2, 0.25),
     ("final_pilot_vz", 12.5, 0.10),
@@ -135,17 +138,19 @@ def _term(value: float, target: float, tol: float, hinge: float = 0.0) -> float:
 
 
 def loss(cfg: tg.NetConfig, members: int, noise: float, max_omega_dt: float) -> tuple[float, dict]:
-    # every design of the box must be stable at the preset dt, so check its upper corner
-    bound = tg.stable_time_step(cfg, tg.design_bounds(cfg)[1])
-    omega_dt = 2.0 * cfg.dt / bound  # omega_max dt (with the damping correction)
+    # every design of the box must be stable at the preset dt (its upper corner is the most
+    # demanding), and the undamped net accurate: omega_max dt small keeps the energy error low
+    stability = cfg.dt / tg.stable_time_step(cfg, tg.design_bounds(cfg)[1])
+    if stability >= 0.95:
+        return 1e3 + stability, {"omega_dt": math.nan}
+    omega_dt = 2.0 * cfg.dt / tg.stable_time_step(cfg.replace(thread_damping_ratio=0.0))
     penalty = 100.0 * max(0.0, omega_dt / max_omega_dt - 1.0) ** 2
-    if omega_dt >= 1.9:
-        return 1e3 + omega_dt, {"omega_dt": omega_dt}
     m0 = ensemble_metrics(cfg, np.zeros(5), members, noise)
     m1 = ensemble_metrics(cfg, X_STAR, members, noise)
     total = penalty
     for key, target, tol in UNCONTROLLED_TARGETS:
-        total += 4.0 * _term(m0[key], target, tol, HINGE)
+        weight = PEAK_WEIGHT if key == "max_tension" else 4.0
+        total += weight * _term(m0[key], target, tol, HINGE)
     for key, target, tol in RATIO_TARGETS:
         total += _term(m1[key] / m0[key] if m0[key] else math.nan, target, tol)
     for key, target, tol in CONTROLLED_TARGETS:
@@ -190,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--budget", type=int, default=1200, help="loss evaluations")
     ap.add_argument("--members", type=int, default=4, help="noisy starts per ensemble")
     ap.add_argument("--noise", type=float, default=1e-4, help="start noise (m)")
-    ap.add_argument("--max-omega-dt", type=float, default=0.5)
+    ap.add_argument("--max-omega-dt", type=float, default=0.6)
     ap.add_argument("--t-max", type=float, default=15.0, help="t_max during the search (s)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--diagonals", default="corner", help="topology of the diagonal lines")

@@ -8,10 +8,12 @@ Three compiled entry points, kept few because a clean clone compiles them once (
 ``band_force_series`` a band pulled along a prescribed length history (the tensile test),
                     through the same stitch law as the net.
 
-Integrator: velocity Verlet (kick-drift-kick). Thread and stitch damping are evaluated with
-the half-step velocity, the usual first-order treatment of velocity-dependent forces; with
-damping off the scheme is symplectic and second order, so the energy of an undamped net does
-not drift. No ``fastmath``: floating-point results must not depend on how LLVM vectorises or
+Integrator: velocity Verlet (kick-drift-kick), stored in its leapfrog form: the velocity
+array holds v(n + 1/2), the two half kicks between drifts are one kick of dt, and v(n) =
+v(n + 1/2) - dt/2 a(n) is rebuilt only where it is reported. Thread and stitch damping are
+evaluated with the half-step velocity, the usual first-order treatment of velocity-dependent
+forces; with damping off the scheme is symplectic and second order, so the energy of an
+undamped net does not drift. No ``fastmath``: floating-point results must not depend on how LLVM vectorises or
 inlines, which keeps runs bit-reproducible.
 
 Force laws (paper eqs. (4), (7), (8)):
@@ -299,6 +301,7 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
             b_first[b] = n_st
     total_stitches = max(total_stitches, 1)
     a_field = np.zeros((n, 3))
+    v_now = vel.copy()
     pos_ref = pos.copy()
     if has_field:
         _field(pos, field_matrix, field_accel, a_field)
@@ -314,6 +317,7 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
 
     w = _expanded_area(pos, pilots) / net_area
     dist = _forward_distance(pos, dist_weight)
+    d_prev = dist
     opened = False
     closed = False
     armed = w > w_arm
@@ -333,28 +337,31 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
     step = 0
     t = 0.0
 
+    # leapfrog form: vel holds v(n + 1/2); the first half kick
+    h = 0.5 * dt
+    for i in range(n):
+        a = h * inv_mass[i]
+        vel[i, 0] += a * force[i, 0] + h * a_field[i, 0]
+        vel[i, 1] += a * force[i, 1] + h * a_field[i, 1]
+        vel[i, 2] += a * force[i, 2] + h * a_field[i, 2]
+
     while True:
-        # -- divergence check, every 64 steps and at every sample ------------------------
+        # -- v(n) for reports and the divergence check: v(n + 1/2) less half a kick --------
         record_sample = step % sample_every == 0 or end_code != END_RUNNING
         if record_sample or step % 64 == 0:
             ke = 0.0
             v2max = 0.0
             for i in range(n):
-                v2 = vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2
+                a = h * inv_mass[i]
+                for c in range(3):
+                    v_now[i, c] = vel[i, c] - a * force[i, c] - h * a_field[i, c]
+                v2 = v_now[i, 0] ** 2 + v_now[i, 1] ** 2 + v_now[i, 2] ** 2
                 ke += 0.5 * mass[i] * v2
                 if v2 > v2max:
                     v2max = v2
             if end_code == END_RUNNING and not (math.isfinite(ke) and v2max <= speed_limit2):
                 end_code = END_DIVERGED
                 record_sample = True
-        # -- the field: held over an interval, its work booked when it is re-evaluated ----
-        if has_field and step > 0 and (step % field_every == 0 or end_code != END_RUNNING):
-            field_work += _field_work(pos, pos_ref, a_field, mass)
-            for i in range(n):
-                pos_ref[i, 0] = pos[i, 0]
-                pos_ref[i, 1] = pos[i, 1]
-                pos_ref[i, 2] = pos[i, 2]
-            _field(pos, field_matrix, field_accel, a_field)
         # -- record (at step 0, every sample_every steps, and at the end) -----------------
         if record_sample and n_samples < samples.shape[0]:
             elastic = 0.0
@@ -378,15 +385,15 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
             vr = 0.0
             for q in range(pilots.shape[0]):
                 p = pilots[q]
-                vxy += math.sqrt(vel[p, 0] ** 2 + vel[p, 1] ** 2)
-                vz += vel[p, 2]
+                vxy += math.sqrt(v_now[p, 0] ** 2 + v_now[p, 1] ** 2)
+                vz += v_now[p, 2]
                 rxy = math.sqrt(pos[p, 0] ** 2 + pos[p, 1] ** 2)
                 if rxy > 0.0:
-                    vr += (pos[p, 0] * vel[p, 0] + pos[p, 1] * vel[p, 1]) / rxy
+                    vr += (pos[p, 0] * v_now[p, 0] + pos[p, 1] * v_now[p, 1]) / rxy
             npil = pilots.shape[0]
             row = samples[n_samples]
             row[C_T] = t
-            row[C_DISTANCE] = dist
+            row[C_DISTANCE] = _forward_distance(pos, dist_weight)
             row[C_W] = w
             row[C_MAX_TENSION] = interval_tension
             row[C_PILOT_VXY] = vxy / npil
@@ -396,7 +403,7 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
             row[C_ELASTIC] = elastic
             row[C_DISSIPATED] = dissipated
             row[C_RELEASED] = released_total
-            row[C_EXTERNAL_WORK] = field_work + drag_work
+            row[C_EXTERNAL_WORK] = field_work + _field_work(pos, pos_ref, a_field, mass) + drag_work
             row[C_BROKEN] = n_broken / total_stitches
             n_samples += 1
             interval_tension = 0.0
@@ -420,14 +427,17 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
         if step >= max_steps:
             end_code = END_T_MAX
             continue
+        # -- the field: held over an interval, its work booked when it is re-evaluated ----
+        if has_field and step > 0 and step % field_every == 0:
+            field_work += _field_work(pos, pos_ref, a_field, mass)
+            for i in range(n):
+                pos_ref[i, 0] = pos[i, 0]
+                pos_ref[i, 1] = pos[i, 1]
+                pos_ref[i, 2] = pos[i, 2]
+            _field(pos, field_matrix, field_accel, a_field)
 
-        # -- one velocity-Verlet step ----------------------------------------------------
-        h = 0.5 * dt
+        # -- one leapfrog step: drift with v(n + 1/2), forces at n + 1, kick to n + 3/2 -----
         for i in range(n):
-            a = h * inv_mass[i]
-            vel[i, 0] += a * force[i, 0] + h * a_field[i, 0]
-            vel[i, 1] += a * force[i, 1] + h * a_field[i, 1]
-            vel[i, 2] += a * force[i, 2] + h * a_field[i, 2]
             pos[i, 0] += dt * vel[i, 0]
             pos[i, 1] += dt * vel[i, 1]
             pos[i, 2] += dt * vel[i, 2]
@@ -436,11 +446,6 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
         t_peak, p_diss, released, p_drag, n_brk = _forces(
             pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, b_nodes, b_first, s_rest,
             s_break, s_k, s_c, s_broken, drag_factor, has_drag)
-        for i in range(n):
-            a = h * inv_mass[i]
-            vel[i, 0] += a * force[i, 0] + h * a_field[i, 0]
-            vel[i, 1] += a * force[i, 1] + h * a_field[i, 1]
-            vel[i, 2] += a * force[i, 2] + h * a_field[i, 2]
         step += 1
         t = step * dt
         dissipated += 0.5 * (p_diss_old + p_diss) * dt
@@ -448,34 +453,51 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
         released_total += released
         n_broken += n_brk
 
-        # -- metrics that need every step -----------------------------------------------
+        # -- metrics that need every step (vel still holds the drift velocity) ------------
         w_prev = w
-        d_prev = dist
         w = _expanded_area(pos, pilots) / net_area
-        dist = _forward_distance(pos, dist_weight)
         if t_peak > interval_tension:
             interval_tension = t_peak
         if t_peak > max_tension:
             max_tension = t_peak
-            max_tension_dist = dist
+            max_tension_dist = _forward_distance(pos, dist_weight)
             max_tension_time = t
         if w > w_max:
             w_max = w
-            w_max_dist = dist
-        if not opened and w_prev < w_open <= w:
-            opened = True
-            frac = (w_open - w_prev) / (w - w_prev)
-            d_open = d_prev + frac * (dist - d_prev)
-            t_open = t - dt + frac * dt
-        elif opened and not closed and w_prev >= w_open > w:
-            closed = True
-            frac = (w_prev - w_open) / (w_prev - w)
-            d_close = d_prev + frac * (dist - d_prev)
-            t_close = t - dt + frac * dt
+            w_max_dist = _forward_distance(pos, dist_weight)
+        crossing_up = not opened and w_prev < w_open <= w
+        crossing_down = opened and not closed and w_prev >= w_open > w
+        if crossing_up or crossing_down:
+            dist = _forward_distance(pos, dist_weight)
+            d_prev = dist - dt * _forward_distance(vel, dist_weight)
+            if crossing_up:
+                opened = True
+                frac = (w_open - w_prev) / (w - w_prev)
+                d_open = d_prev + frac * (dist - d_prev)
+                t_open = t - dt + frac * dt
+            else:
+                closed = True
+                frac = (w_prev - w_open) / (w_prev - w)
+                d_close = d_prev + frac * (dist - d_prev)
+                t_close = t - dt + frac * dt
         if w > w_arm:
             armed = True
         if armed and w < w_end:
             end_code = END_W_BELOW
+
+        for i in range(n):
+            a = dt * inv_mass[i]
+            vel[i, 0] += a * force[i, 0] + dt * a_field[i, 0]
+            vel[i, 1] += a * force[i, 1] + dt * a_field[i, 1]
+            vel[i, 2] += a * force[i, 2] + dt * a_field[i, 2]
+
+    # hand back v(n), not v(n + 1/2)
+    for i in range(n):
+        for c in range(3):
+            vel[i, c] = v_now[i, c]
+    if has_field:
+        field_work += _field_work(pos, pos_ref, a_field, mass)
+    dist = _forward_distance(pos, dist_weight)
 
     summary[S_OPEN_DISTANCE] = d_open
     summary[S_CLOSE_DISTANCE] = d_close
