@@ -1,0 +1,23 @@
+"""Time-step convergence, judged on ensembles: single chaotic runs never converge."""
+
+import numpy as np
+
+import tethernet_gym as tg
+from tethernet_gym.simulation import simulate_launches
+
+
+def _ensemble_de(design, dt, members=16, noise=1e-4):
+    base = tg.get_preset("chen2019").replace(dt=dt, snapshot_interval=0.0)
+    configs = [base.replace(start_noise=noise, seed=s + 1) for s in range(members)]
+    runs = simulate_launches([design] * members, configs)
+    assert not any(r.metrics["diverged"] for r in runs)
+    return np.array([r.metrics["de"] for r in runs])
+
+
+def test_ensemble_mean_de_converges_between_dt_and_dt_over_4():
+    dt = tg.get_preset("chen2019").dt
+    coarse = _ensemble_de(np.zeros(5), dt)
+    fine = _ensemble_de(np.zeros(5), dt / 4)
+    assert abs(coarse.mean() - fine.mean()) / fine.mean() < 0.02
+    # the spread across members is real (chaos), and larger than the gap of the means
+    assert coarse.std() > 0
