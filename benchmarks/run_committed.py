@@ -2,6 +2,7 @@
 
     python -m benchmarks.run_committed                 # run (resumable), report, summarise
     python -m benchmarks.run_committed --report-only   # rebuild report and README.md only
+    python -m benchmarks.run_committed --quick --out /tmp/rehearsal   # a 2-minute rehearsal
 
 It is exactly::
 
@@ -37,9 +38,12 @@ BUDGETS = (50, 100, 200)
 SEEDS = 10
 
 
-def run_arguments(out: Path, workers: int) -> list[str]:
-    return ["run", "--problems", ",".join(PROBLEMS), "--optimizers", ",".join(OPTIMIZERS),
-            "--budgets", ",".join(map(str, BUDGETS)), "--seeds", str(SEEDS),
+def run_arguments(out: Path, workers: int, quick: bool = False) -> list[str]:
+    problems, budgets, seeds = PROBLEMS, BUDGETS, SEEDS
+    if quick:  # every optimiser and a problem of each kind, tiny: checks the pipeline
+        problems, budgets, seeds = ("tethernet-v0", "ellipsoid-3d"), (15, 30), 2
+    return ["run", "--problems", ",".join(problems), "--optimizers", ",".join(OPTIMIZERS),
+            "--budgets", ",".join(map(str, budgets)), "--seeds", str(seeds),
             "--workers", str(workers), "--out", str(out)]
 
 
@@ -86,9 +90,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2, help="process pool size (default 2)")
     parser.add_argument("--report-only", action="store_true",
                         help="do not run anything; rebuild the report and README.md")
+    parser.add_argument("--quick", action="store_true",
+                        help="a rehearsal: tethernet-v0 and ellipsoid-3d, budgets 15,30, 2 "
+                             "seeds (give --out: not the committed results)")
     args = parser.parse_args(argv)
+    if args.quick and args.out == OUT:
+        parser.error("--quick needs --out elsewhere than the committed results")
     if not args.report_only:
-        code = cli.main(run_arguments(args.out, args.workers))
+        code = cli.main(run_arguments(args.out, args.workers, args.quick))
         if code != 0:
             return code
     code = cli.main(["report", str(args.out)])
