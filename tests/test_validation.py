@@ -24,7 +24,8 @@ def test_bad_designs(design, needle):
 
 @pytest.mark.parametrize(
     "overrides, needle",
-    [({"no_such_key": 1}, "no_such_key"), ({"band_end_ratio": 0.01}, "band_end_ratio"),
+    [({"no_such_key": 1}, "no_such_key"),
+     ({"band_start_ratio": 0.5, "band_end_ratio": 0.4}, "band_end_ratio"),
      ({"n_knots": 1}, "n_knots"), ({"dt": 1e-2}, "dt="), ({"thread_EA": -5.0}, "thread_EA"),
      ({"n_knots": 2.5}, "n_knots"), ({"diagonals": "spiral"}, "diagonals"),
      ({"side_length": float("nan")}, "side_length")],

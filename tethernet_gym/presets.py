@@ -15,10 +15,43 @@ import numpy as np
 
 from tethernet_gym.config import ConfigError, NetConfig
 
-_CHEN2019 = NetConfig(name="chen2019")
+# Values from benchmarks/calibrate_chen2019.py (results/calibration/chen2019.json), rounded
+# to three figures; docs/parameters.md gives every value's origin.
+_CHEN2019 = NetConfig(
+    name="chen2019",
+    side_length=12.0,
+    diagonals="corner",
+    riser_length=3.55,
+    stowed_size=0.3,
+    launcher_radius=0.15,
+    pilot_mass=0.41,
+    net_mass=0.21,
+    thread_EA=1.07e3,
+    diagonal_EA=5.2e4,
+    riser_EA=1.88e4,
+    thread_damping_ratio=0.159,
+    band_layout="border",
+    n_stitches=10,
+    stitch_lag=0.894,
+    band_start_ratio=0.0,
+    band_end_ratio=0.81,
+    stiffness_unit=4.52,
+    band_damping_time=0.0304,
+    launch_speed=20.0,
+    launch_angle_deg=45.0,
+    distance_reference="system",
+    dt=1.0e-4,
+    t_max=20.0,
+)
 
 _PRESETS: dict[str, NetConfig] = {
     "chen2019": _CHEN2019,
+    # chen2019 with diagonal lines and risers ten times stiffer, at a five times smaller time
+    # step: its uncontrolled peak force lands on the paper's 566 N (chen2019 gives about a
+    # third of it). Diagonal lines of EA 5.2e5 N would need about 3 mm of Dyneema, heavier
+    # than the whole net's 0.21 kg: the paper's peak force cannot come from a net this light.
+    "chen2019-stiff": _CHEN2019.replace(diagonal_EA=5.2e5, riser_EA=1.88e5, dt=2.0e-5,
+                                        name="chen2019-stiff"),
     # The chen2019 net with 6 knots a side: same size, masses, threads and bands, 8x fewer
     # degrees of freedom; for tests and quick experiments, not for numbers to publish.
     "chen2019-coarse": _CHEN2019.replace(n_knots=6, name="chen2019-coarse"),

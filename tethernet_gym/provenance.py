@@ -16,8 +16,6 @@ CHOSEN = "chosen"
 CHEN2019_ORIGINS: dict[str, tuple[str, str]] = {
     "n_knots": (PAPER, "N_lambda = 10 knots on each contour line (section VI.A)"),
     "n_stitches": (PAPER, "N_xi = 10 stitches per band in the net (section VI.A)"),
-    "stitch_lag": (INFERRED, "a = 30 %, the value of the tensile test (section III.B); the "
-                             "paper gives none for the net's bands"),
     "launch_speed": (INFERRED, "v0 = 20 m/s: the pilots' speed in the xy plane starts at "
                                "14.14 m/s = 20 sin 45 deg (Fig. 22)"),
     "launch_angle_deg": (INFERRED, "alpha = 45 deg, with v0 the natural reading of 14.14 m/s"),
@@ -42,15 +40,22 @@ CHEN2019_ORIGINS: dict[str, tuple[str, str]] = {
     "band_layout": (PAPER, "one band beside each contour segment (section II)"),
     "stowed_size": (CHOSEN, "the folded net as a flat square of this side, all threads slack"),
     "launcher_radius": (CHOSEN, "pilots start this far from the oz axis"),
-    "side_length": (CALIBRATED, "lost with Table 1"),
+    "side_length": (CALIBRATED, "lost with Table 1; a 12 m net, inside the 10-20 m of "
+                                "related work"),
     "riser_length": (CALIBRATED, "lost with Table 1"),
-    "thread_EA": (CALIBRATED, "lost with Table 1; bounded so that omega_max dt <= 0.5"),
-    "diagonal_EA": (CALIBRATED, "lost with Table 1"),
+    "thread_EA": (CALIBRATED, "contour and inner lines: a soft braided mesh (lost with "
+                              "Table 1); bounded so that omega_max dt <= 0.6 at dt"),
+    "diagonal_EA": (CALIBRATED, "the corner-to-corner lines carry the pilots' pull: about a "
+                                "1 mm Dyneema line at its nominal modulus"),
     "riser_EA": (CALIBRATED, "lost with Table 1"),
     "thread_damping_ratio": (CALIBRATED, "lost with Table 1"),
-    "band_start_ratio": (CALIBRATED, "L0 of the net's bands is not given"),
+    "stitch_lag": (CALIBRATED, "a of the net's bands is not given (the tensile band's is "
+                               "0.30); the fit prefers stitches that overlap little"),
+    "band_start_ratio": (CALIBRATED, "L0 of the net's bands is not given: they engage from "
+                                     "the stowed state"),
     "band_end_ratio": (CALIBRATED, "L_Nxi of the net's bands is not given"),
     "stiffness_unit": (CALIBRATED, "the unit of x is not given; x is Ks in this many N/m"),
-    "band_damping_time": (CALIBRATED, "Cs / Ks of the net's bands; the tensile band has "
-                                      "0.923 / 628.7 = 1.5 ms"),
+    "band_damping_time": (CALIBRATED, "Cs / Ks of the net's bands (the tensile band has "
+                                      "0.923 / 628.7 = 1.5 ms); at x = 7.8 Cs = 1.07 N s/m, "
+                                      "near the tested 0.923"),
 }
