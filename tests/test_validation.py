@@ -56,9 +56,9 @@ def test_a_time_step_above_the_bound_diverges_and_is_flagged():
                      inp.params, inp.field_matrix, inp.field_accel, samples,
                      np.empty((0, topo.n_nodes, 3)), np.empty((0, topo.n_elements)),
                      np.empty((0, topo.n_bands), dtype=np.int64), summary)
-    from tethernet_gym.metrics import deployment_metrics, timeseries_frame
+    from tethernet_gym.metrics import deployment_metrics
 
-    m = deployment_metrics(summary, timeseries_frame(samples[: int(summary[K.S_N_SAMPLES])]))
+    m = deployment_metrics(summary, samples[: int(summary[K.S_N_SAMPLES])])
     assert m["end_reason"] == "diverged" and m["diverged"] is True
     assert np.isnan(m["de"])
 

@@ -138,8 +138,9 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
             tension[e] = 0.0
             continue
         ln = math.sqrt(l2)
+        inv = 1.0 / ln
         rate = (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
-                + dz * (vel[j, 2] - vel[i, 2])) / ln
+                + dz * (vel[j, 2] - vel[i, 2])) * inv
         elastic = e_k[e] * (ln - r0)
         f = elastic + e_c[e] * rate
         if f < 0.0:
@@ -148,7 +149,7 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
         tension[e] = f
         if f > t_max:
             t_max = f
-        s = f / ln
+        s = f * inv
         force[i, 0] += s * dx
         force[i, 1] += s * dy
         force[i, 2] += s * dz
@@ -169,8 +170,9 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
         if l2 <= s_rest[b, k0] * s_rest[b, k0]:
             continue  # shorter than the rest length of every stitch still there
         ln = math.sqrt(l2)
+        inv = 1.0 / ln
         rate = (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
-                + dz * (vel[j, 2] - vel[i, 2])) / ln
+                + dz * (vel[j, 2] - vel[i, 2])) * inv
         fb = 0.0
         for k in range(k0, n_st):
             if ln <= s_rest[b, k]:
@@ -190,7 +192,7 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
             k0 += 1
         b_first[b] = k0
         if fb > 0.0:
-            s = fb / ln
+            s = fb * inv
             force[i, 0] += s * dx
             force[i, 1] += s * dy
             force[i, 2] += s * dz

@@ -56,21 +56,21 @@ def timeseries_frame(samples: np.ndarray) -> pd.DataFrame:
     return pd.DataFrame({name: samples[:, col] for col, name in TIMESERIES_COLUMNS.items()})
 
 
-def rebound_speed(series: pd.DataFrame) -> float:
+def rebound_speed(samples: np.ndarray) -> float:
     """Largest mean pilot speed in the xy plane once the pilots first move back inwards.
 
     The paper's Fig. 22 reads 14.14 -> 0 -> 11.20 m/s without bands: the pilots are stopped by
     the taut net and thrown back. The rebound starts when their mean radial velocity first
-    turns negative; 0 when it never does.
+    turns negative; 0 when it never does. ``samples`` is the kernel's sample array.
     """
-    inward = np.flatnonzero(series["pilot_vr"].to_numpy() < 0.0)
+    inward = np.flatnonzero(samples[:, K.C_PILOT_VR] < 0.0)
     if inward.size == 0:
         return 0.0
-    return float(series["pilot_vxy"].to_numpy()[inward[0] :].max())
+    return float(samples[inward[0]:, K.C_PILOT_VXY].max())
 
 
-def deployment_metrics(summary: np.ndarray, series: pd.DataFrame) -> dict:
-    """The metrics dict of INTERFACES.md (SI units) from one run's summary and time series."""
+def deployment_metrics(summary: np.ndarray, samples: np.ndarray) -> dict:
+    """The metrics dict of INTERFACES.md (SI units) from one run's summary and samples."""
     end_code = int(summary[K.S_END_CODE])
     diverged = end_code == K.END_DIVERGED
     opened = summary[K.S_OPENED] > 0
@@ -101,8 +101,8 @@ def deployment_metrics(summary: np.ndarray, series: pd.DataFrame) -> dict:
         "close_time": float(summary[K.S_CLOSE_TIME]) if closed else math.nan,
         "w_max_distance": float(summary[K.S_W_MAX_DISTANCE]),
         "max_tension_time": float(summary[K.S_MAX_TENSION_TIME]),
-        "initial_pilot_vxy": float(series["pilot_vxy"].iloc[0]),
-        "rebound_pilot_vxy": rebound_speed(series),
-        "final_pilot_vz": float(series["pilot_vz"].iloc[-1]),
-        "broken_fraction": float(series["broken_fraction"].iloc[-1]),
+        "initial_pilot_vxy": float(samples[0, K.C_PILOT_VXY]),
+        "rebound_pilot_vxy": rebound_speed(samples),
+        "final_pilot_vz": float(samples[-1, K.C_PILOT_VZ]),
+        "broken_fraction": float(samples[-1, K.C_BROKEN]),
     }

@@ -389,6 +389,7 @@ def _run(
     for r in range(runs):
         ns = int(summary[r, K.S_N_SAMPLES])
         series = timeseries_frame(samples[r, :ns])
+        metrics = deployment_metrics(summary[r], samples[r, :ns])
         nsnap = int(summary[r, K.S_N_SNAPSHOTS])
         snaps = None
         if nsnap:
@@ -403,7 +404,7 @@ def _run(
             Deployment(
                 design=np.asarray(designs[r], dtype=float).copy(),
                 config=launches[r] if launches is not None else cfg,
-                metrics=deployment_metrics(summary[r], series),
+                metrics=metrics,
                 timeseries=series,
                 snapshots=snaps,
                 final_positions=inp.pos[r].copy(),
