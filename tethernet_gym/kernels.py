@@ -13,8 +13,8 @@ array holds v(n + 1/2), the two half kicks between drifts are one kick of dt, an
 v(n + 1/2) - dt/2 a(n) is rebuilt only where it is reported. Thread and stitch damping are
 evaluated with the half-step velocity, the usual first-order treatment of velocity-dependent
 forces; with damping off the scheme is symplectic and second order, so the energy of an
-undamped net does not drift. No ``fastmath``: floating-point results must not depend on how LLVM vectorises or
-inlines, which keeps runs bit-reproducible.
+undamped net does not drift. No ``fastmath``: floating-point results must not depend on how
+LLVM vectorises or inlines, which keeps runs bit-reproducible.
 
 Force laws (paper eqs. (4), (7), (8)):
   thread segment   F = max(0, k (l - l0) + c dl/dt) while l > l0, else 0      (tension only)
