@@ -282,6 +282,11 @@ def write_report(out: str | os.PathLike, *, alpha: float = 0.05, baseline: str =
         "scores": analysis.score_table(analysis.normalized_scores(summary, baseline)),
     }
     warnings_ = analysis.significance_warnings(summary, alpha)
+    codes = store.runs()["code_hash"].dropna().unique()
+    if len(codes) > 1:
+        warnings_.append(f"the runs were made by {len(codes)} different versions of the code "
+                         f"(code_hash {', '.join(sorted(map(str, codes)))} in runs.csv): their "
+                         "results may not be comparable")
     if tables["scores"].empty:
         warnings_.append(f"no normalised scores: the baseline {baseline!r} was not run")
     files: list[Path] = [out / "summary.csv"]

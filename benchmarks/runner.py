@@ -54,6 +54,27 @@ def package_version() -> str:
         return match.group(1) if match else "unknown"
 
 
+_CODE_HASH: str | None = None
+
+
+def code_hash() -> str:
+    """A short hash of the source that determines evaluations (simulator, optimisers, test
+    functions, problems, runner): stored with every run, so that runs made by different code
+    are visible (``tethernet-bench report`` warns) even where the configuration is the same."""
+    global _CODE_HASH
+    if _CODE_HASH is None:
+        digest = hashlib.sha256()
+        files = sorted([*(_ROOT / "tethernet_gym").rglob("*.py"),
+                        *(_ROOT / "optimizers").rglob("*.py"),
+                        *(_ROOT / "benchmarks" / n for n in ("functions.py", "problems.py",
+                                                              "runner.py"))])
+        for path in files:
+            digest.update(path.relative_to(_ROOT).as_posix().encode())
+            digest.update(path.read_bytes())
+        _CODE_HASH = digest.hexdigest()[:12]
+    return _CODE_HASH
+
+
 # -- configuration ---------------------------------------------------------------------------------
 def parse_optimizers(value: str | list[str] | tuple[str, ...]) -> tuple[str, ...]:
     """Optimiser names (comma-separated or a sequence), checked against
@@ -339,7 +360,7 @@ def execute_run(spec: RunSpec, out: str | os.PathLike,
         "optimizer_seconds": float(result.optimizer_seconds),
         "wall_seconds": float(result.wall_seconds), "message": str(result.message),
         "finished_at": pd.Timestamp.now(tz="UTC").isoformat(), "host": socket.gethostname(),
-        "package_version": version,
+        "package_version": version, "code_hash": code_hash(),
     }
     if marker["n_evals"] != spec.budget:
         writer.close()
@@ -447,7 +468,7 @@ def _run_benchmark(config: BenchmarkConfig, out: Path, workers: int, client: Any
     from benchmarks import analysis
 
     store = Store(out)
-    digest = store.initialize(config.payload(), package_version())
+    digest = store.initialize(config.payload(), package_version(), code_hash=code_hash())
     store.consolidate()  # fold in what a killed earlier invocation finished; checks the files
     store.check_cache()  # a corrupt journal is bad input here, not a failure in every run
     finished = store.finished_run_ids()

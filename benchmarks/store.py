@@ -75,6 +75,7 @@ RUN_COLUMNS: tuple[str, ...] = (
     "run_id", "problem", "optimizer", "seed", "optimizer_seed", "budget", "n_evals", "n_failed",
     "best_f", "best_x", "recommended_x", "recommended_f", "cache_hits", "eval_seconds",
     "optimizer_seconds", "wall_seconds", "message", "finished_at", "host", "package_version",
+    "code_hash",
 )
 
 _TIME_COLUMNS = ("started_at", "finished_at", "written_at")
@@ -297,7 +298,7 @@ class Store:
                              "restore it or choose another --out") from None
         return config
 
-    def initialize(self, payload: dict[str, Any], package_version: str) -> str:
+    def initialize(self, payload: dict[str, Any], package_version: str, **info: Any) -> str:
         """Create ``config.json`` for ``payload``, or check that the one there matches.
 
         A directory that holds results of another configuration, or any files without a
@@ -311,7 +312,7 @@ class Store:
                                  "nothing was changed; choose another --out")
             write_json_atomic(self.config_path, {
                 "format": FORMAT, "fingerprint": digest, "config": payload,
-                "package_version": package_version,
+                "package_version": package_version, **info,
                 "created_at": pd.Timestamp.now(tz="UTC").isoformat()})
             return digest
         if stored.get("fingerprint") != digest:
