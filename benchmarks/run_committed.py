@@ -69,7 +69,9 @@ def write_summary(out: Path) -> str:
                   "(The value minimised is -de, so lower is better; * marks the lowest "
                   "median.)", "", f"![convergence on {tn}](figures/convergence_{tn}.png)", "",
                   "## Who wins, and how sure the tests are", ""]
-        lines += [f"- {s}" for s in winners[winners["problem"] == tn]["sentence"]]
+        mine = winners[winners["problem"] == tn].sort_values("budget")
+        lines += [one_sentence(mine), ""]
+        lines += [f"- {s}" for s in mine["sentence"]]
         lines += ["", f"{len(part)} runs, {int(part['n_evals'].sum())} simulations; median "
                   f"wall time of a run {part['wall_seconds'].median():.0f} s, of which the "
                   f"optimiser's own time {part['optimizer_seconds'].median():.1f} s.", ""]
@@ -81,6 +83,25 @@ def write_summary(out: Path) -> str:
     text = "\n".join(lines)
     write_text_atomic(out / "README.md", text)
     return text
+
+
+def one_sentence(winners: pd.DataFrame) -> str:
+    """Who has the lowest median at each budget and whom it beats, in one sentence."""
+    parts = []
+    for row in winners.itertuples(index=False):
+        beats = str(row.beats) if isinstance(row.beats, str) else ""
+        tied = str(row.not_beaten) if isinstance(row.not_beaten, str) else ""
+        if tied and beats:
+            sure = f"significantly better than {beats}, not than {tied}"
+        elif beats:
+            sure = "significantly better than every other optimiser"
+        else:
+            sure = f"not significantly better than any other ({tied})"
+        parts.append(f"{row.best} at {row.budget} evaluations ({sure})")
+    pairs = len(OPTIMIZERS) * (len(OPTIMIZERS) - 1) // 2
+    return ("Lowest median: " + "; ".join(parts) + ". Significant means p < 0.05 after Holm's "
+            f"correction over the {pairs} pairs of a two-sided Mann-Whitney U test on {SEEDS} "
+            "seeds each.")
 
 
 def main(argv: list[str] | None = None) -> int:
