@@ -85,15 +85,11 @@ class Outcome:
     runs: list[Deployment]
 
 
-def finite_or_none(value: Any) -> Any:
-    """NaN (an undefined metric) as None, so that infos compare equal and serialise to JSON."""
-    if isinstance(value, float) and math.isnan(value):
-        return None
-    return value
-
-
 def metrics_info(metrics: dict[str, Any]) -> dict[str, Any]:
-    return {k: finite_or_none(v) for k, v in metrics.items()}
+    """A fresh copy of ``Deployment.metrics`` for ``info``, values as they are: a metric that
+    is undefined for the run (``close_distance`` of a net still open at ``t_max``, ``de`` of a
+    diverged run) stays NaN, which keeps vector infos numeric arrays."""
+    return dict(metrics)
 
 
 def safe_de(run: Deployment) -> float:
@@ -169,10 +165,11 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
 
     `info` after the step holds every key of `Deployment.metrics` (`de`, `w_max`,
     `flight_distance`, `max_tension`, `max_tension_distance`, `t_end`, `steps`, `end_reason`,
-    `diverged`, ...; a metric that is undefined for the run, NaN in `Deployment.metrics`, is
-    None), `objective`, `design` (the design simulated, after clipping, float64),
-    `action_clipped`, `launch_speed`, `launch_angle_deg`, `stiffness_scale`, and `cost`, an
-    `EvaluationCost` (`steps`, `runs`, `dt`, `fidelity`, `n_knots`, `wall_time_s`).
+    `diverged`, ...; as there, NaN marks a metric undefined for the run), `objective`,
+    `design` (the design simulated, after clipping, float64), `action_clipped`,
+    `launch_speed`, `launch_angle_deg`, `stiffness_scale`, and `cost`, an `EvaluationCost`
+    (`steps`, `runs`, `dt`, `fidelity`, `n_knots` and `wall_time_s`, the wall time of the
+    simulation; equality of two costs ignores the wall time, a measurement).
 
     ```python
     >>> import gymnasium as gym

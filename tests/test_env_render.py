@@ -1,0 +1,110 @@
+"""Rendering: RGB frames, the headless "human" mode, ``tethernet animate``; the env docstrings."""
+
+import doctest
+import importlib
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import tethernet_gym as tg
+from tethernet_gym import render
+from tethernet_gym.cli import main
+
+COARSE = "chen2019-coarse"
+
+
+@pytest.fixture(scope="module")
+def run():
+    return tg.simulate([2.0, 5.0, 8.0], COARSE, snapshot_interval=0.1)
+
+
+def test_rgb_array_frame_after_reset_and_after_step():
+    env = gym.make("TetherNet-v0", preset=COARSE, render_mode="rgb_array")
+    env.reset(seed=0)
+    launch = env.render()
+    env.step([2.0, 5.0, 8.0])
+    flown = env.render()
+    for f in (launch, flown):
+        assert f.dtype == np.uint8 and f.shape == (*render.FRAME_SIZE[::-1], 3)
+    assert not np.array_equal(launch, flown)
+    # the same deployment draws the same picture
+    env.reset(seed=0)
+    env.step([2.0, 5.0, 8.0])
+    np.testing.assert_array_equal(env.render(), flown)
+
+
+def test_frame_shows_tension_colours_and_broken_bands(run):
+    k = render.snapshot_index(run, "end")
+    assert run.snapshots.broken_stitches[k].sum() > 0  # this design tears stitches
+    img = render.frame(run, k)
+    # the red crosses of broken bands are in the picture
+    red = (img[..., 0] > 200) & (img[..., 1] < 60) & (img[..., 2] < 60)
+    assert red.sum() > 10
+
+
+def test_snapshot_index_choices(run):
+    n = len(run.snapshots.t)
+    assert render.snapshot_index(run, "end") == n - 1
+    assert 0 <= render.snapshot_index(run, "w_max") < n
+    assert render.snapshot_index(run, 0.0) == 0
+    with pytest.raises(ValueError, match="at="):
+        render.snapshot_index(run, "middle")
+    no_snaps = tg.simulate([2.0, 5.0, 8.0], COARSE, snapshot_interval=0)
+    with pytest.raises(ValueError, match="snapshot_interval"):
+        render.frame(no_snaps)
+
+
+def test_human_mode_headless_does_not_crash(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    env = gym.make("TetherNet-v0", preset=COARSE, render_mode="human")
+    env.reset(seed=0)
+    env.step([1.0, 1.0, 1.0])
+    assert env.render() is None
+    env.close()
+
+
+def test_render_mode_is_validated():
+    from tethernet_gym.envs import TetherNetEnv
+
+    with pytest.raises(ValueError, match="render_mode"):
+        TetherNetEnv(COARSE, render_mode="ascii")
+    with pytest.raises(ValueError, match="render_at"):
+        TetherNetEnv(COARSE, render_at="middle")
+
+
+def test_animate_writes_a_gif(tmp_path, capsys):
+    from PIL import Image
+
+    out = tmp_path / "net.gif"
+    code = main(["animate", "--preset", COARSE, "--design", "2,5,8", "--out", str(out),
+                 "--set", "snapshot_interval=0.25", "--json"])
+    assert code == 0
+    payload = capsys.readouterr().out
+    assert '"frames"' in payload and '"de"' in payload
+    with Image.open(out) as im:
+        assert im.n_frames >= 3 and im.size == render.FRAME_SIZE
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--design", "1,2"], "design"),
+        (["--out", "x.mp4"], "--out"),
+        (["--set", "snapshot_interval=0"], "snapshot_interval"),
+        (["--every", "0"], "--every"),
+    ],
+)
+def test_animate_bad_input_exits_2_with_one_line(argv, message, tmp_path, capsys):
+    args = ["animate", "--preset", COARSE, "--out", str(tmp_path / "a.gif")]
+    code = main(args + argv)
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("module", ["tethernet", "randomized", "robust"])
+def test_docstring_examples_run(module):
+    mod = importlib.import_module(f"tethernet_gym.envs.{module}")
+    result = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0
