@@ -172,8 +172,9 @@ def test_randomized_same_seed_same_launch_different_seeds_different():
 
 
 def test_randomized_draws_follow_the_documented_distributions():
-    env = make("TetherNetRandomized-v0", speed_spread=0.1, angle_spread_deg=5.0,
-               stiffness_spread=0.2)
+    env = make(
+        "TetherNetRandomized-v0", speed_spread=0.1, angle_spread_deg=5.0, stiffness_spread=0.2
+    )
     cfg = tg.get_preset(COARSE)
     draws = np.array([env.reset(seed=s)[0] for s in range(200)], dtype=float)
     v0, a0 = cfg.launch_speed, cfg.launch_angle_deg
@@ -191,7 +192,8 @@ def test_randomized_reward_is_the_deployment_under_the_drawn_launch():
     _, reward, _, _, info = env.step(x)
     cfg = tg.get_preset(COARSE)
     run = tg.simulate(
-        x, COARSE,
+        x,
+        COARSE,
         launch_speed=info["launch_speed"],
         launch_angle_deg=info["launch_angle_deg"],
         stiffness_unit=cfg.stiffness_unit * info["stiffness_scale"],

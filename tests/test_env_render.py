@@ -78,8 +78,20 @@ def test_animate_writes_a_gif(tmp_path, capsys):
     from PIL import Image
 
     out = tmp_path / "net.gif"
-    code = main(["animate", "--preset", COARSE, "--design", "2,5,8", "--out", str(out),
-                 "--set", "snapshot_interval=0.25", "--json"])
+    code = main(
+        [
+            "animate",
+            "--preset",
+            COARSE,
+            "--design",
+            "2,5,8",
+            "--out",
+            str(out),
+            "--set",
+            "snapshot_interval=0.25",
+            "--json",
+        ]
+    )
     assert code == 0
     payload = capsys.readouterr().out
     assert '"frames"' in payload and '"de"' in payload

@@ -24,8 +24,9 @@ def designs(n, d, seed=0):
 
 
 def test_make_vec_gives_the_batched_vector_env():
-    envs = gym.make_vec("TetherNet-v0", num_envs=3, vectorization_mode="vector_entry_point",
-                        preset=COARSE)
+    envs = gym.make_vec(
+        "TetherNet-v0", num_envs=3, vectorization_mode="vector_entry_point", preset=COARSE
+    )
     assert repr(envs) == "TetherNetVectorEnv(TetherNet-v0, num_envs=3)"
     assert envs.action_space.shape == (3, 3) and envs.observation_space.shape == (3, 3)
     assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
@@ -42,8 +43,9 @@ def test_one_step_of_n_envs_is_one_batched_kernel_call(env_id, monkeypatch):
 
     monkeypatch.setattr(kernels, "run_batch", counting)
     n = 4
-    envs = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
-                        **kwargs_for(env_id))
+    envs = gym.make_vec(
+        env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs_for(env_id)
+    )
     envs.reset(seed=0)
     envs.step(designs(n, envs.single_action_space.shape[0]))
     runs_per_env = 2 if env_id == "TetherNetRobust-v0" else 1
@@ -55,10 +57,12 @@ def test_one_step_of_n_envs_is_one_batched_kernel_call(env_id, monkeypatch):
 def test_vector_env_matches_sync_vector_env_bit_for_bit(env_id, mode):
     n = 3
     kw = kwargs_for(env_id)
-    vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
-                       autoreset_mode=mode, **kw)
-    sync = gym.make_vec(env_id, num_envs=n, vectorization_mode="sync",
-                        vector_kwargs={"autoreset_mode": mode}, **kw)
+    vec = gym.make_vec(
+        env_id, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kw
+    )
+    sync = gym.make_vec(
+        env_id, num_envs=n, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode}, **kw
+    )
     obs_v, info_v = vec.reset(seed=5)
     obs_s, info_s = sync.reset(seed=5)
     np.testing.assert_array_equal(obs_v, obs_s)
@@ -80,8 +84,9 @@ def test_vector_env_matches_sync_vector_env_bit_for_bit(env_id, mode):
 
 def test_next_step_autoreset_resets_after_the_episode():
     n = 2
-    envs = gym.make_vec("TetherNet-v0", num_envs=n, vectorization_mode="vector_entry_point",
-                        preset=COARSE)
+    envs = gym.make_vec(
+        "TetherNet-v0", num_envs=n, vectorization_mode="vector_entry_point", preset=COARSE
+    )
     envs.reset(seed=0)
     a = designs(n, 3)
     _, r, term, trunc, info = envs.step(a)
@@ -95,9 +100,13 @@ def test_next_step_autoreset_resets_after_the_episode():
 
 def test_same_step_autoreset_deploys_every_step():
     n = 2
-    envs = gym.make_vec("TetherNetRandomized-v0", num_envs=n,
-                        vectorization_mode="vector_entry_point",
-                        autoreset_mode=AutoresetMode.SAME_STEP, preset=COARSE)
+    envs = gym.make_vec(
+        "TetherNetRandomized-v0",
+        num_envs=n,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=AutoresetMode.SAME_STEP,
+        preset=COARSE,
+    )
     obs0, _ = envs.reset(seed=0)
     obs1, r, term, _, info = envs.step(designs(n, 3))
     assert term.all() and info["_final_obs"].all()
@@ -107,8 +116,9 @@ def test_same_step_autoreset_deploys_every_step():
 
 
 def test_vector_env_errors():
-    envs = gym.make_vec("TetherNet-v0", num_envs=2, vectorization_mode="vector_entry_point",
-                        preset=COARSE)
+    envs = gym.make_vec(
+        "TetherNet-v0", num_envs=2, vectorization_mode="vector_entry_point", preset=COARSE
+    )
     with pytest.raises(ResetNeeded):
         envs.step(designs(2, 3))
     envs.reset(seed=0)
@@ -121,13 +131,22 @@ def test_vector_env_errors():
     with pytest.raises(ValueError, match="num_envs"):
         gym.make_vec("TetherNet-v0", num_envs=0, vectorization_mode="vector_entry_point")
     with pytest.raises(ValueError, match="autoreset_mode"):
-        gym.make_vec("TetherNet-v0", num_envs=2, vectorization_mode="vector_entry_point",
-                     autoreset_mode="sometimes")
+        gym.make_vec(
+            "TetherNet-v0",
+            num_envs=2,
+            vectorization_mode="vector_entry_point",
+            autoreset_mode="sometimes",
+        )
 
 
 def test_disabled_autoreset_needs_a_masked_reset():
-    envs = gym.make_vec("TetherNet-v0", num_envs=2, vectorization_mode="vector_entry_point",
-                        autoreset_mode=AutoresetMode.DISABLED, preset=COARSE)
+    envs = gym.make_vec(
+        "TetherNet-v0",
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=AutoresetMode.DISABLED,
+        preset=COARSE,
+    )
     envs.reset(seed=0)
     envs.step(designs(2, 3))
     with pytest.raises(ResetNeeded):
@@ -138,8 +157,13 @@ def test_disabled_autoreset_needs_a_masked_reset():
 
 
 def test_vector_render_gives_one_frame_per_env():
-    envs = gym.make_vec("TetherNet-v0", num_envs=2, vectorization_mode="vector_entry_point",
-                        preset=COARSE, render_mode="rgb_array")
+    envs = gym.make_vec(
+        "TetherNet-v0",
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        preset=COARSE,
+        render_mode="rgb_array",
+    )
     envs.reset(seed=0)
     envs.step(designs(2, 3))
     frames = envs.render()

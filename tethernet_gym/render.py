@@ -80,8 +80,7 @@ def launch_deployment(cfg: NetConfig, design: Any | None = None) -> Deployment:
         broken_stitches=np.zeros((1, topo.n_bands), dtype=np.int64),
     )
     x = np.zeros(cfg.design_length) if design is None else np.asarray(design, dtype=float)
-    return Deployment(design=x, config=cfg, metrics={}, timeseries=pd.DataFrame(),
-                      snapshots=snaps)
+    return Deployment(design=x, config=cfg, metrics={}, timeseries=pd.DataFrame(), snapshots=snaps)
 
 
 # -- drawing ----------------------------------------------------------------------------------
@@ -92,12 +91,13 @@ def _view_radius(run: Deployment) -> float:
     return max(r, float(np.abs(run.snapshots.positions[..., :2]).max()))
 
 
-def _compose(fig: Figure, run: Deployment, k: int, *, radius: float, vmax: float,
-             title: str | None) -> None:
+def _compose(
+    fig: Figure, run: Deployment, k: int, *, radius: float, vmax: float, title: str | None
+) -> None:
     from tethernet_gym.plots import draw_net  # noqa: PLC0415 - pulls in pyplot
 
     fig.clear()
-    ax = fig.add_subplot(projection="3d")
+    ax = fig.add_axes((-0.07, -0.06, 0.92, 1.02), projection="3d")
     snaps = run.snapshots
     n_knots = run.config.n_knots**2
     zc = float(snaps.positions[k, :n_knots, 2].mean())
@@ -109,19 +109,21 @@ def _compose(fig: Figure, run: Deployment, k: int, *, radius: float, vmax: float
     ax.view_init(elev=22, azim=-60)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_zlabel(f"z - {zc:.1f} (m)")
+    ax.set_zlabel("z - net centre (m)")
     ax.scatter([], [], [], color="red", marker="x", s=12, label="band with broken stitches")
     ax.scatter([], [], [], color="k", s=12, label="pilot mass")
-    ax.legend(loc="upper left", fontsize=7, frameon=False)
-    bar = fig.colorbar(ScalarMappable(Normalize(0.0, vmax), cmap="viridis"), ax=ax,
-                       shrink=0.6, pad=0.08)
+    ax.legend(loc="upper left", fontsize=7, frameon=False, bbox_to_anchor=(0.08, 0.92))
+    bar = fig.colorbar(
+        ScalarMappable(Normalize(0.0, vmax), cmap="viridis"),
+        cax=fig.add_axes((0.89, 0.25, 0.022, 0.5)),
+    )
     bar.set_label("thread tension (N)")
     t = float(snaps.t[k])
     ts = run.timeseries
     if len(ts):
         dist = float(np.interp(t, ts["t"], ts["distance"]))
         w = float(np.interp(t, ts["t"], ts["w"]))
-        state = f"t = {t:.2f} s, flight {dist:.1f} m, w = {w:.2f}"
+        state = f"t = {t:.2f} s, flight {dist:.1f} m (net centre z = {zc:.1f} m), w = {w:.2f}"
     else:
         state = "at launch"
     broken = int(snaps.broken_stitches[k].sum())
@@ -150,9 +152,15 @@ def design_title(run: Deployment) -> str:
     return f"design {x}{tail}"
 
 
-def frame(run: Deployment, k: int | None = None, *, at: str | float = "w_max",
-          title: str | None = None, size: tuple[int, int] = FRAME_SIZE,
-          dpi: int = FRAME_DPI) -> np.ndarray:
+def frame(
+    run: Deployment,
+    k: int | None = None,
+    *,
+    at: str | float = "w_max",
+    title: str | None = None,
+    size: tuple[int, int] = FRAME_SIZE,
+    dpi: int = FRAME_DPI,
+) -> np.ndarray:
     """An RGB frame (height, width, 3; uint8) of snapshot ``k`` of ``run`` (default: the one
     ``at`` picks)."""
     snaps = _require_snapshots(run)
@@ -161,17 +169,21 @@ def frame(run: Deployment, k: int | None = None, *, at: str | float = "w_max",
         raise ValueError(f"k={k}: the deployment has {len(snaps.t)} snapshots")
     fig = _figure(size, dpi)
     vmax = max(float(snaps.tensions.max()), 1.0)  # 1 N: a slack net keeps a scale
-    _compose(fig, run, k, radius=_view_radius(run), vmax=vmax,
-             title=design_title(run) if title is None else title)
+    _compose(
+        fig,
+        run,
+        k,
+        radius=_view_radius(run),
+        vmax=vmax,
+        title=design_title(run) if title is None else title,
+    )
     return _rgb(fig)
 
 
-def episode_frame(env: TetherNetEnv, episode: Episode | None,
-                  run: Deployment | None) -> np.ndarray:
+def episode_frame(env: TetherNetEnv, episode: Episode | None, run: Deployment | None) -> np.ndarray:
     """The frame an env shows: the deployment of its last step, else the net at launch."""
     if run is None:
-        launch = (episode.launches[0].config(env.config) if episode is not None
-                  else env.config)
+        launch = episode.launches[0].config(env.config) if episode is not None else env.config
         return frame(launch_deployment(launch), 0, title=f"{env.preset}: folded net, launch")
     return frame(run, at=env.render_at)
 
@@ -222,8 +234,10 @@ def show(rgb: np.ndarray, viewer: Viewer | None, *, fps: float = 4) -> Viewer:
         viewer = Viewer()
         plt = _interactive_pyplot()
         if plt is None:
-            _log.info("render_mode='human': no interactive matplotlib backend (no display?); "
-                      "frames are not shown; use render_mode='rgb_array'")
+            _log.info(
+                "render_mode='human': no interactive matplotlib backend (no display?); "
+                "frames are not shown; use render_mode='rgb_array'"
+            )
             return viewer
         viewer.fig = plt.figure("TetherNet", figsize=(rgb.shape[1] / 100, rgb.shape[0] / 100))
         ax = viewer.fig.add_axes((0, 0, 1, 1))
@@ -252,9 +266,16 @@ def close_viewer(viewer: Viewer) -> None:
 
 
 # -- animations -------------------------------------------------------------------------------
-def animate(run: Deployment, path: str | os.PathLike, *, fps: float = 10, every: int = 1,
-            title: str | None = None, size: tuple[int, int] = FRAME_SIZE,
-            dpi: int = FRAME_DPI) -> tuple[Path, int]:
+def animate(
+    run: Deployment,
+    path: str | os.PathLike,
+    *,
+    fps: float = 10,
+    every: int = 1,
+    title: str | None = None,
+    size: tuple[int, int] = FRAME_SIZE,
+    dpi: int = FRAME_DPI,
+) -> tuple[Path, int]:
     """Write every ``every``-th snapshot of ``run`` as an animated GIF (or WebP) with
     matplotlib's Pillow writer; returns the path and the number of frames. The file appears
     whole or not at all (written under a temporary name, then renamed)."""
@@ -262,8 +283,9 @@ def animate(run: Deployment, path: str | os.PathLike, *, fps: float = 10, every:
 
     path = Path(path)
     if path.suffix.lower() not in ANIMATION_SUFFIXES:
-        raise ValueError(f"out={str(path)!r}: expected a file ending in "
-                         f"{' or '.join(ANIMATION_SUFFIXES)}")
+        raise ValueError(
+            f"out={str(path)!r}: expected a file ending in {' or '.join(ANIMATION_SUFFIXES)}"
+        )
     if isinstance(every, bool) or not isinstance(every, int) or every < 1:
         raise ValueError(f"every={every!r}: expected an integer >= 1")
     if not (math.isfinite(fps) and fps > 0):

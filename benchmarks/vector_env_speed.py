@@ -1,0 +1,180 @@
+"""Throughput of the batched vector env against Gymnasium's SyncVectorEnv, same run.
+
+    python -m benchmarks.vector_env_speed [--num-envs 8] [--repeats 7] [--preset chen2019]
+                                          [--out results/env]
+
+Both vector envs come from ``gym.make_vec("TetherNet-v0", num_envs=N, ...)``, one with
+``vectorization_mode="vector_entry_point"`` (the N deployments of a step in one batched,
+parallel kernel call), one with ``"sync"`` (N single envs stepped one after another). Both use
+``AutoresetMode.SAME_STEP``, so every ``step`` deploys all N designs. Each repeat draws N
+designs uniformly in the design box and steps both envs with them, alternating which goes
+first (the machine is shared: drift hits both alike); the rewards must agree bit for bit.
+Medians over the repeats after a warm-up step; the ratio is sync time / vector time.
+
+Writes ``vector_env_speed.json`` and ``vector_env_speed.md`` into ``--out``, and
+``frame_x_star.png``: the ``rgb_array`` frame of TetherNet-v0 after a step with the paper's
+optimum x*, the net at its widest.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+
+import tethernet_gym as tg
+from tethernet_gym.io import write_bytes_atomic, write_json_atomic, write_text_atomic
+
+#: The paper's optimum, eq. (13) order (band next to the corner first).
+X_STAR = np.array([0.50, 2.29, 7.67, 7.80, 4.91])
+
+
+def _load() -> list[float]:
+    try:
+        return [round(v, 2) for v in os.getloadavg()]
+    except OSError:  # pragma: no cover - not on every platform
+        return []
+
+
+def _step_time(envs, actions) -> tuple[float, np.ndarray]:
+    tic = time.perf_counter()
+    _, rewards, terminated, _, _ = envs.step(actions)
+    elapsed = time.perf_counter() - tic
+    assert terminated.all()
+    return elapsed, rewards
+
+
+def measure(num_envs: int, repeats: int, preset: str, seed: int = 0) -> dict:
+    kw = {"preset": preset}
+    vec = gym.make_vec(
+        "TetherNet-v0",
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=AutoresetMode.SAME_STEP,
+        **kw,
+    )
+    sync = gym.make_vec(
+        "TetherNet-v0",
+        num_envs=num_envs,
+        vectorization_mode="sync",
+        vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP},
+        **kw,
+    )
+    vec.reset(seed=seed)
+    sync.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    space = vec.single_action_space
+
+    def batch():
+        return rng.uniform(space.low, space.high, size=(num_envs, *space.shape)).astype(space.dtype)
+
+    warm = batch()  # numba's cache loads and the threads start here, not in the timings
+    _step_time(vec, warm)
+    _step_time(sync, warm)
+    times = {"vector_entry_point": [], "sync": []}
+    load_before = _load()
+    for r in range(repeats):
+        actions = batch()
+        order = ("vector_entry_point", "sync") if r % 2 == 0 else ("sync", "vector_entry_point")
+        rewards = {}
+        for mode in order:
+            envs = vec if mode == "vector_entry_point" else sync
+            elapsed, rewards[mode] = _step_time(envs, actions)
+            times[mode].append(elapsed)
+        if not np.array_equal(rewards["vector_entry_point"], rewards["sync"]):
+            raise AssertionError("vector_entry_point and sync rewards differ for the same designs")
+    med = {m: float(np.median(t)) for m, t in times.items()}
+    return {
+        "num_envs": num_envs,
+        "repeats": repeats,
+        "preset": preset,
+        "median_step_s": med,
+        "deployments_per_s": {m: num_envs / t for m, t in med.items()},
+        "step_times_s": times,
+        "speedup_vector_over_sync": med["sync"] / med["vector_entry_point"],
+        "load_average_before": load_before,
+        "load_average_after": _load(),
+    }
+
+
+def write_frame(out: Path, preset: str) -> Path:
+    from PIL import Image  # noqa: PLC0415 - the render extra
+
+    env = gym.make("TetherNet-v0", preset=preset, render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(X_STAR)
+    rgb = env.render()
+    path = out / "frame_x_star.png"
+    tmp = out / ".frame_x_star.tmp.png"
+    Image.fromarray(rgb).save(tmp)
+    write_bytes_atomic(path, tmp.read_bytes())
+    tmp.unlink()
+    return path
+
+
+def markdown(res: dict, machine: dict) -> str:
+    med = res["median_step_s"]
+    dps = res["deployments_per_s"]
+    lines = [
+        "# Vector env throughput: `vector_entry_point` against `sync`",
+        "",
+        f"`python -m benchmarks.vector_env_speed --num-envs {res['num_envs']} "
+        f"--repeats {res['repeats']} --preset {res['preset']}`",
+        "",
+        f"TetherNet-v0 ({res['preset']}), N = {res['num_envs']} envs, one step = N "
+        f"deployments of random designs (SAME_STEP autoreset), median of {res['repeats']} "
+        "repeats after a warm-up, both modes in the same run, alternating.",
+        "",
+        "| vectorization_mode | median s per step | deployments per s |",
+        "|---|---|---|",
+        f"| vector_entry_point | {med['vector_entry_point']:.3f} | "
+        f"{dps['vector_entry_point']:.1f} |",
+        f"| sync | {med['sync']:.3f} | {dps['sync']:.1f} |",
+        "",
+        f"**Speed-up of vector_entry_point over sync: {res['speedup_vector_over_sync']:.2f}x** "
+        f"(target >= 1.6x for N = 8 on 2 cores).",
+        "",
+        f"Machine: {machine['cpus']} CPUs, numba threads {machine['numba_threads']}, "
+        f"load average before {res['load_average_before']}, after "
+        f"{res['load_average_after']} (the machine is shared: a load above the CPU count "
+        "takes cores from the parallel kernel, and the ratio with them).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--num-envs", type=int, default=8)
+    p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--preset", default="chen2019", choices=tg.PRESETS)
+    p.add_argument("--out", default="results/env")
+    p.add_argument("--no-frame", action="store_true", help="skip the rendered frame PNG")
+    args = p.parse_args(argv)
+    import numba  # noqa: PLC0415
+
+    out = Path(args.out)
+    res = measure(args.num_envs, args.repeats, args.preset)
+    machine = {
+        "cpus": os.cpu_count(),
+        "numba_threads": numba.get_num_threads(),
+        "python": platform.python_version(),
+        "gymnasium": gym.__version__,
+        "numba": numba.__version__,
+    }
+    write_json_atomic(out / "vector_env_speed.json", {**res, "machine": machine})
+    write_text_atomic(out / "vector_env_speed.md", markdown(res, machine))
+    print(markdown(res, machine))
+    if not args.no_frame:
+        print(f"wrote {write_frame(out, args.preset)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
