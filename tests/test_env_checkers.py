@@ -51,7 +51,7 @@ def test_stable_baselines3_check_env_passes(env_id):
 
 
 def test_rescaled_env_satisfies_the_normalisation_advice():
-    env = gym.wrappers.RescaleAction(make("TetherNet-v0"), min_action=-1.0, max_action=1.0)
+    env = gym.wrappers.RescaleAction(make("TetherNet-v0"), -1, 1)
     assert (env.action_space.low == -1).all() and (env.action_space.high == 1).all()
     env.reset(seed=0)
     _, _, terminated, _, info = env.step(env.action_space.high)
