@@ -16,7 +16,14 @@ COARSE = "chen2019-coarse"
 
 @pytest.fixture(scope="module")
 def run():
-    return tg.simulate([2.0, 5.0, 8.0], COARSE, snapshot_interval=0.1)
+    # bands that end at half a mesh length are sure to tear once the net opens, whatever the
+    # calibrated preset's band geometry is
+    return tg.simulate([0.5, 0.5, 0.5], COARSE, snapshot_interval=0.1, band_start_ratio=0.1,
+                       band_end_ratio=0.5)
+
+
+def red_pixels(img):
+    return int(((img[..., 0] > 200) & (img[..., 1] < 60) & (img[..., 2] < 60)).sum())
 
 
 def test_rgb_array_frame_after_reset_and_after_step():
@@ -34,13 +41,12 @@ def test_rgb_array_frame_after_reset_and_after_step():
     np.testing.assert_array_equal(env.render(), flown)
 
 
-def test_frame_shows_tension_colours_and_broken_bands(run):
+def test_frame_marks_broken_bands_in_red(run):
     k = render.snapshot_index(run, "end")
-    assert run.snapshots.broken_stitches[k].sum() > 0  # this design tears stitches
-    img = render.frame(run, k)
-    # the red crosses of broken bands are in the picture
-    red = (img[..., 0] > 200) & (img[..., 1] < 60) & (img[..., 2] < 60)
-    assert red.sum() > 10
+    assert run.snapshots.broken_stitches[k].sum() > 0
+    assert run.snapshots.broken_stitches[0].sum() == 0
+    # red crosses where bands tore; at launch only the legend's (the colour map has no red)
+    assert red_pixels(render.frame(run, k)) > red_pixels(render.frame(run, 0)) + 15
 
 
 def test_snapshot_index_choices(run):
