@@ -126,3 +126,17 @@ def test_docstring_examples_run(module):
     mod = importlib.import_module(f"tethernet_gym.envs.{module}")
     result = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_rendering_keeps_the_users_pyplot_backend():
+    import subprocess
+    import sys
+
+    code = (
+        "import matplotlib; matplotlib.use('svg'); import matplotlib.pyplot as plt\n"
+        "import gymnasium as gym, tethernet_gym\n"
+        "env = gym.make('TetherNet-v0', preset='chen2019-coarse', render_mode='rgb_array')\n"
+        "env.reset(seed=0); env.render(); print(plt.get_backend())\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "svg"

@@ -91,11 +91,28 @@ def _view_radius(run: Deployment) -> float:
     return max(r, float(np.abs(run.snapshots.positions[..., :2]).max()))
 
 
+def _draw_net():
+    """``plots.draw_net``, imported without losing the user's pyplot backend: importing
+    ``tethernet_gym.plots`` calls ``matplotlib.use("Agg")``, which would switch a running
+    session (Jupyter inline, a Qt window) to Agg."""
+    if "tethernet_gym.plots" not in sys.modules and "matplotlib.pyplot" in sys.modules:
+        import matplotlib.pyplot as plt  # noqa: PLC0415
+
+        backend = plt.get_backend()
+        from tethernet_gym import plots  # noqa: PLC0415
+
+        if plt.get_backend() != backend:
+            plt.switch_backend(backend)
+        return plots.draw_net
+    from tethernet_gym.plots import draw_net  # noqa: PLC0415 - pulls in pyplot
+
+    return draw_net
+
+
 def _compose(
     fig: Figure, run: Deployment, k: int, *, radius: float, vmax: float, title: str | None
 ) -> None:
-    from tethernet_gym.plots import draw_net  # noqa: PLC0415 - pulls in pyplot
-
+    draw_net = _draw_net()
     fig.clear()
     ax = fig.add_axes((-0.07, -0.06, 0.92, 1.02), projection="3d")
     snaps = run.snapshots
