@@ -318,7 +318,7 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> dict[str, Any]:
         c = episode.observed
         return {
-            "objective": -reward,
+            "objective": 0.0 - reward,  # never -0.0
             "design": design.copy(),
             "action_clipped": clipped,
             "launch_speed": c.launch_speed,
