@@ -42,12 +42,15 @@ def _load() -> list[float]:
         return []
 
 
-def _step_time(envs, actions) -> tuple[float, np.ndarray]:
+def _step_time(envs, actions) -> tuple[float, float, np.ndarray]:
+    """Wall time and CPU time (all threads of this process) of one step, and its rewards."""
+    cpu = time.process_time()
     tic = time.perf_counter()
     _, rewards, terminated, _, _ = envs.step(actions)
     elapsed = time.perf_counter() - tic
+    cpu = time.process_time() - cpu
     assert terminated.all()
-    return elapsed, rewards
+    return elapsed, cpu, rewards
 
 
 def measure(num_envs: int, repeats: int, preset: str, seed: int = 0) -> dict:
@@ -78,6 +81,7 @@ def measure(num_envs: int, repeats: int, preset: str, seed: int = 0) -> dict:
     _step_time(vec, warm)
     _step_time(sync, warm)
     times = {"vector_entry_point": [], "sync": []}
+    cpu = {"vector_entry_point": [], "sync": []}
     load_before = _load()
     for r in range(repeats):
         actions = batch()
@@ -85,8 +89,9 @@ def measure(num_envs: int, repeats: int, preset: str, seed: int = 0) -> dict:
         rewards = {}
         for mode in order:
             envs = vec if mode == "vector_entry_point" else sync
-            elapsed, rewards[mode] = _step_time(envs, actions)
+            elapsed, cpu_s, rewards[mode] = _step_time(envs, actions)
             times[mode].append(elapsed)
+            cpu[mode].append(cpu_s)
         if not np.array_equal(rewards["vector_entry_point"], rewards["sync"]):
             raise AssertionError("vector_entry_point and sync rewards differ for the same designs")
     med = {m: float(np.median(t)) for m, t in times.items()}
@@ -97,6 +102,8 @@ def measure(num_envs: int, repeats: int, preset: str, seed: int = 0) -> dict:
         "median_step_s": med,
         "deployments_per_s": {m: num_envs / t for m, t in med.items()},
         "step_times_s": times,
+        # CPU seconds per wall second: the cores the step actually got (2 at best here)
+        "cores_used": {m: float(np.sum(cpu[m]) / np.sum(times[m])) for m in times},
         "speedup_vector_over_sync": med["sync"] / med["vector_entry_point"],
         "load_average_before": load_before,
         "load_average_after": _load(),
@@ -131,19 +138,20 @@ def markdown(res: dict, machine: dict) -> str:
         f"deployments of random designs (SAME_STEP autoreset), median of {res['repeats']} "
         "repeats after a warm-up, both modes in the same run, alternating.",
         "",
-        "| vectorization_mode | median s per step | deployments per s |",
-        "|---|---|---|",
+        "| vectorization_mode | median s per step | deployments per s | cores used |",
+        "|---|---|---|---|",
         f"| vector_entry_point | {med['vector_entry_point']:.3f} | "
-        f"{dps['vector_entry_point']:.1f} |",
-        f"| sync | {med['sync']:.3f} | {dps['sync']:.1f} |",
+        f"{dps['vector_entry_point']:.1f} | {res['cores_used']['vector_entry_point']:.2f} |",
+        f"| sync | {med['sync']:.3f} | {dps['sync']:.1f} | {res['cores_used']['sync']:.2f} |",
         "",
         f"**Speed-up of vector_entry_point over sync: {res['speedup_vector_over_sync']:.2f}x** "
         f"(target >= 1.6x for N = 8 on 2 cores).",
         "",
         f"Machine: {machine['cpus']} CPUs, numba threads {machine['numba_threads']}, "
         f"load average before {res['load_average_before']}, after "
-        f"{res['load_average_after']} (the machine is shared: a load above the CPU count "
-        "takes cores from the parallel kernel, and the ratio with them).",
+        f"{res['load_average_after']}. Cores used = CPU seconds of this process per wall "
+        "second during the steps: the machine is shared, and a load above its CPU count "
+        "takes the parallel kernel's second core away, and the ratio with it.",
         "",
     ]
     return "\n".join(lines)
