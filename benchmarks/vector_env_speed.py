@@ -104,6 +104,7 @@ def measure(num_envs: int, repeats: int, preset: str, seed: int = 0) -> dict:
         "step_times_s": times,
         # CPU seconds per wall second: the cores the step actually got (2 at best here)
         "cores_used": {m: float(np.sum(cpu[m]) / np.sum(times[m])) for m in times},
+        "deployments_per_cpu_s": {m: num_envs * len(cpu[m]) / float(np.sum(cpu[m])) for m in cpu},
         "speedup_vector_over_sync": med["sync"] / med["vector_entry_point"],
         "load_average_before": load_before,
         "load_average_after": _load(),
@@ -138,11 +139,14 @@ def markdown(res: dict, machine: dict) -> str:
         f"deployments of random designs (SAME_STEP autoreset), median of {res['repeats']} "
         "repeats after a warm-up, both modes in the same run, alternating.",
         "",
-        "| vectorization_mode | median s per step | deployments per s | cores used |",
-        "|---|---|---|---|",
-        f"| vector_entry_point | {med['vector_entry_point']:.3f} | "
-        f"{dps['vector_entry_point']:.1f} | {res['cores_used']['vector_entry_point']:.2f} |",
-        f"| sync | {med['sync']:.3f} | {dps['sync']:.1f} | {res['cores_used']['sync']:.2f} |",
+        "| vectorization_mode | median s per step | deployments per s | cores used | "
+        "deployments per CPU s |",
+        "|---|---|---|---|---|",
+        *(
+            f"| {m} | {med[m]:.3f} | {dps[m]:.1f} | {res['cores_used'][m]:.2f} | "
+            f"{res['deployments_per_cpu_s'][m]:.1f} |"
+            for m in ("vector_entry_point", "sync")
+        ),
         "",
         f"**Speed-up of vector_entry_point over sync: {res['speedup_vector_over_sync']:.2f}x** "
         f"(target >= 1.6x for N = 8 on 2 cores).",
