@@ -64,8 +64,8 @@ class Unknown:
 
 
 UNKNOWNS = (
-    Unknown("side_length", 6.0, 20.0),
-    Unknown("riser_length", 0.3, 5.0),
+    Unknown("side_length", 6.0, 30.0),
+    Unknown("riser_length", 0.3, 6.0),
     Unknown("thread_EA", 1.0e3, 1.0e5, log=True),
     Unknown("diagonal_EA", 1.0e3, 2.0e5, log=True),
     Unknown("riser_EA", 1.0e3, 2.0e5, log=True),
@@ -74,16 +74,20 @@ UNKNOWNS = (
     Unknown("band_span", 0.05, 1.0),  # band_end_ratio = start + span * (1.2 - start)
     Unknown("stiffness_unit", 0.1, 100.0, log=True),
     Unknown("band_damping_time", 1.0e-3, 10.0, log=True),
+    Unknown("stitch_lag", 0.05, 1.0),
 )
 
-# (metric, target, tolerance): the loss adds (log(value / target) / log(1 + tolerance))^2.
+# (metric, target, tolerance). Uncontrolled numbers are constraints: the loss adds
+# max(0, |log(value / target)| / log(1 + tolerance) - HINGE)^2, nothing inside HINGE of the
+# tolerance; the controlled ratios are targets: (log(value / target) / log(1 + tol))^2.
+HINGE = 0.5
 UNCONTROLLED_TARGETS = (
-    ("de", 13.62, 0.10),
-    ("flight_distance", 20.0, 0.25),
-    ("max_tension", 565.9, 0.20),
-    ("max_tension_distance", 11.1, 0.25),
-    ("rebound_pilot_vxy", 11.2, 0.20),
-    ("final_pilot_vz", 12.5, 0.08),
+    ("de", 13.62, 0.15),
+    ("flight_distance", 20.0, 0.30),
+    ("max_tension", 565.9, 0.25),
+    ("max_tension_distance", 11.1, 0.5),
+    ("rebound_pilot_vxy", 11.2, 0.25),
+    ("final_pilot_vz", 12.5, 0.10),
 )
 RATIO_TARGETS = (  # controlled / uncontrolled
     ("de", 3.27, 0.15),
@@ -93,9 +97,12 @@ RATIO_TARGETS = (  # controlled / uncontrolled
 CONTROLLED_TARGETS = (("rebound_pilot_vxy", 1.03, 1.0),)
 
 
-def config_from_unit(u: np.ndarray, base: tg.NetConfig) -> tg.NetConfig:
-    values = {k.name: k.from_unit(float(v)) for k, v in zip(UNKNOWNS, u, strict=True)}
-    start = values["band_start_ratio"]
+def config_from_unit(u: np.ndarray, base: tg.NetConfig, unknowns=UNKNOWNS) -> tg.NetConfig:
+    values = {k.name: k.from_unit(float(v)) for k, v in zip(unknowns, u, strict=True)}
+    if "band_span" not in values:
+        values["band_span"] = (base.band_end_ratio - base.band_start_ratio) / (
+            1.2 - base.band_start_ratio)
+    start = values.get("band_start_ratio", base.band_start_ratio)
     values["band_end_ratio"] = start + values.pop("band_span") * (1.2 - start)
     return base.replace(**values)
 
@@ -121,10 +128,10 @@ def ensemble_metrics(cfg: tg.NetConfig, design: np.ndarray, members: int, noise:
     return out
 
 
-def _term(value: float, target: float, tol: float) -> float:
+def _term(value: float, target: float, tol: float, hinge: float = 0.0) -> float:
     if not (value > 0 and math.isfinite(value)):
-        return 25.0
-    return (math.log(value / target) / math.log(1.0 + tol)) ** 2
+        return 400.0  # worse than any finite miss the search should weigh against
+    return max(0.0, abs(math.log(value / target)) / math.log(1.0 + tol) - hinge) ** 2
 
 
 def loss(cfg: tg.NetConfig, members: int, noise: float, max_omega_dt: float) -> tuple[float, dict]:
@@ -138,7 +145,7 @@ def loss(cfg: tg.NetConfig, members: int, noise: float, max_omega_dt: float) -> 
     m1 = ensemble_metrics(cfg, X_STAR, members, noise)
     total = penalty
     for key, target, tol in UNCONTROLLED_TARGETS:
-        total += _term(m0[key], target, tol)
+        total += 4.0 * _term(m0[key], target, tol, HINGE)
     for key, target, tol in RATIO_TARGETS:
         total += _term(m1[key] / m0[key] if m0[key] else math.nan, target, tol)
     for key, target, tol in CONTROLLED_TARGETS:
@@ -146,6 +153,27 @@ def loss(cfg: tg.NetConfig, members: int, noise: float, max_omega_dt: float) -> 
     if m0["diverged"] or m1["diverged"]:
         total += 100.0
     return total, {"uncontrolled": m0, "controlled": m1, "omega_dt": omega_dt}
+
+
+def screen(base, unknowns, n, seed, noise, max_omega_dt, out: Path) -> list[float]:
+    """Latin-hypercube screening of the unknowns; returns the best point (unit box)."""
+    from scipy.stats import qmc  # noqa: PLC0415
+
+    cache = out / "screen.json"
+    done = json.loads(cache.read_text()) if cache.exists() else []
+    pts = qmc.LatinHypercube(d=len(unknowns), seed=seed).random(n)
+    for u in pts[len(done):]:
+        f, info = loss(config_from_unit(u, base, unknowns), 1, noise, max_omega_dt)
+        done.append({"u": u.tolist(), "loss": f,
+                     "ratio": info.get("controlled", {}).get("de", 0.0)
+                     / max(info.get("uncontrolled", {}).get("de", 1.0), 1e-9)})
+        if len(done) % 20 == 0:
+            _atomic_write(cache, json.dumps(done).encode())
+            best = min(done, key=lambda r: r["loss"])
+            print(f"screen {len(done)}/{n}: best loss {best['loss']:.2f} "
+                  f"(x*/x0 {best['ratio']:.2f})", file=sys.stderr, flush=True)
+    _atomic_write(cache, json.dumps(done).encode())
+    return min(done, key=lambda r: r["loss"])["u"]
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
@@ -165,11 +193,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-omega-dt", type=float, default=0.5)
     ap.add_argument("--t-max", type=float, default=15.0, help="t_max during the search (s)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--diagonals", default="corner", help="topology of the diagonal lines")
     ap.add_argument("--x0", type=str, default=None, help="JSON file of starting parameters")
+    ap.add_argument("--screen", type=int, default=0,
+                    help="first evaluate this many Latin-hypercube points (one noisy start "
+                         "each) and start CMA-ES from the best")
+    ap.add_argument("--vary", default=None,
+                    help="comma-separated unknowns to fit (default all); the rest stay at "
+                         "--x0 or the preset")
     ap.add_argument("--out", type=Path, default=Path("results/calibration"))
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    base = tg.get_preset("chen2019").replace(t_max=args.t_max, snapshot_interval=0.0)
+    base = tg.get_preset("chen2019").replace(t_max=args.t_max, snapshot_interval=0.0,
+                                             diagonals=args.diagonals)
+    if args.x0:
+        fixed = dict(json.loads(Path(args.x0).read_text())["parameters"])
+        fixed.pop("band_span", None)
+        base = base.replace(**fixed)
+    unknowns = UNKNOWNS if not args.vary else tuple(
+        k for k in UNKNOWNS if k.name in args.vary.split(","))
     ckpt = args.out / "checkpoint.pkl"
 
     if ckpt.exists():
@@ -183,7 +225,10 @@ def main(argv: list[str] | None = None) -> int:
         start["band_span"] = (start["band_end_ratio"] - start["band_start_ratio"]) / (
             1.2 - start["band_start_ratio"]
         )
-        u0 = [min(max(k.to_unit(start[k.name]), 0.02), 0.98) for k in UNKNOWNS]
+        u0 = [min(max(k.to_unit(start[k.name]), 0.02), 0.98) for k in unknowns]
+        if args.screen:
+            u0 = screen(base, unknowns, args.screen, args.seed, args.noise, args.max_omega_dt,
+                        args.out)
         es = cma.CMAEvolutionStrategy(
             u0, 0.2, {"bounds": [0, 1], "seed": args.seed, "maxfevals": args.budget, "verbose": -9}
         )
@@ -193,11 +238,11 @@ def main(argv: list[str] | None = None) -> int:
         pop = es.ask()
         fits = []
         for u in pop:
-            cfg = config_from_unit(np.asarray(u), base)
+            cfg = config_from_unit(np.asarray(u), base, unknowns)
             f, info = loss(cfg, args.members, args.noise, args.max_omega_dt)
             fits.append(f)
             if f < best["loss"]:
-                params = {k: getattr(cfg, k) for k in (x.name for x in UNKNOWNS) if hasattr(cfg, k)}
+                params = {x.name: getattr(cfg, x.name) for x in UNKNOWNS if hasattr(cfg, x.name)}
                 params["band_end_ratio"] = cfg.band_end_ratio
                 best = {"loss": f, "parameters": params, "info": info}
                 print(

@@ -18,6 +18,7 @@ SUBCOMMANDS = (
     "tethernet_gym.cli.simulate",
     "tethernet_gym.cli.tensile",
     "tethernet_gym.cli.animate",
+    "tethernet_gym.cli.optimize",
 )
 
 
