@@ -9,16 +9,15 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import matplotlib
+# No matplotlib.use() here: importing the module must not switch a user's interactive backend;
+# without a display matplotlib picks Agg by itself.
+import matplotlib.pyplot as plt
+import numpy as np
+from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Line3DCollection  # noqa: E402
-
-from tethernet_gym.simulation import Deployment  # noqa: E402
-from tethernet_gym.tensile import TensileResult  # noqa: E402
-from tethernet_gym.topology import RISER  # noqa: E402
+from tethernet_gym.simulation import Deployment
+from tethernet_gym.tensile import TensileResult
+from tethernet_gym.topology import RISER
 
 Runs = Mapping[str, Deployment]
 
