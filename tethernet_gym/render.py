@@ -92,19 +92,8 @@ def _view_radius(run: Deployment) -> float:
 
 
 def _draw_net():
-    """``plots.draw_net``, imported without losing the user's pyplot backend: importing
-    ``tethernet_gym.plots`` calls ``matplotlib.use("Agg")``, which would switch a running
-    session (Jupyter inline, a Qt window) to Agg."""
-    if "tethernet_gym.plots" not in sys.modules and "matplotlib.pyplot" in sys.modules:
-        import matplotlib.pyplot as plt  # noqa: PLC0415
-
-        backend = plt.get_backend()
-        from tethernet_gym import plots  # noqa: PLC0415
-
-        if plt.get_backend() != backend:
-            plt.switch_backend(backend)
-        return plots.draw_net
-    from tethernet_gym.plots import draw_net  # noqa: PLC0415 - pulls in pyplot
+    """``plots.draw_net``, imported on first use: pyplot is heavy, and only rendering needs it."""
+    from tethernet_gym.plots import draw_net  # noqa: PLC0415
 
     return draw_net
 

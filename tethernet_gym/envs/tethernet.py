@@ -120,7 +120,10 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
     The action is a `ndarray` with shape `(d,)`, `d = ceil((n_knots - 1) / 2)` (5 for the
     `chen2019` preset, 3 for `chen2019-coarse`): the stitch stiffness of each band class, band
     next to the corner first, in **physical units** of `stiffness_unit` N/m (the preset's
-    value, 1 N/m for `chen2019`). The space is `Box(*tethernet_gym.design_bounds(preset))`,
+    value, 4.52 N/m for `chen2019`). The space is float32, as learners expect; the step
+    simulates the action exactly as given, so a float64 design stays float64. That matters:
+    the deployment is chaotic in the design (designs 1e-7 apart can differ in de by tens of
+    per cent), and the float32 rounding of a design is another design. The space is `Box(*tethernet_gym.design_bounds(preset))`,
     `[0, 10]` per entry; all zeros is the uncontrolled net.
 
     | Num | Action                                   | Min | Max |
