@@ -123,8 +123,9 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
     value, 4.52 N/m for `chen2019`). The space is float32, as learners expect; the step
     simulates the action exactly as given, so a float64 design stays float64. That matters:
     the deployment is chaotic in the design (designs 1e-7 apart can differ in de by tens of
-    per cent), and the float32 rounding of a design is another design. The space is `Box(*tethernet_gym.design_bounds(preset))`,
-    `[0, 10]` per entry; all zeros is the uncontrolled net.
+    per cent), and the float32 rounding of a design is another design. The space is
+    `Box(*tethernet_gym.design_bounds(preset))`, `[0, 10]` per entry; all zeros is the
+    uncontrolled net.
 
     | Num | Action                                   | Min | Max |
     |-----|------------------------------------------|-----|-----|
