@@ -169,16 +169,21 @@ class NetConfig:
 
     def replace(self, **overrides: Any) -> NetConfig:
         """A copy with some fields changed; unknown names and bad values raise ConfigError."""
-        known = {f.name for f in dataclasses.fields(self)}
-        unknown = sorted(set(overrides) - known)
-        if unknown:
-            raise ConfigError(
-                f"unknown configuration key {unknown[0]!r}; known keys: {', '.join(sorted(known))}"
-            )
+        reject_unknown_keys(self, overrides, "configuration")
         return dataclasses.replace(self, **{k: _coerce(self, k, v) for k, v in overrides.items()})
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+
+def reject_unknown_keys(obj: Any, overrides: dict, what: str) -> None:
+    """ConfigError naming the first key of ``overrides`` that is no field of dataclass ``obj``."""
+    known = {f.name for f in dataclasses.fields(obj)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise ConfigError(
+            f"unknown {what} key {unknown[0]!r}; known keys: {', '.join(sorted(known))}"
+        )
 
 
 def _coerce(cfg: NetConfig, key: str, value: Any) -> Any:

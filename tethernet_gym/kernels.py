@@ -110,6 +110,17 @@ def _stitch_force(length, rate, rest, brk, stiff, damp, broken):
 
 
 @njit(cache=True, inline="always")
+def _pull_together(force, i, j, scale, dx, dy, dz):
+    """Equal and opposite forces along (dx, dy, dz), the vector from node i to node j."""
+    force[i, 0] += scale * dx
+    force[i, 1] += scale * dy
+    force[i, 2] += scale * dz
+    force[j, 0] -= scale * dx
+    force[j, 1] -= scale * dy
+    force[j, 2] -= scale * dz
+
+
+@njit(cache=True, inline="always")
 def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
             b_nodes, b_first, s_rest, s_break, s_k, s_c, s_broken, drag_factor, has_drag):
     """Fill ``force`` with the thread, stitch and drag forces.
@@ -149,13 +160,7 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
         tension[e] = f
         if f > t_max:
             t_max = f
-        s = f * inv
-        force[i, 0] += s * dx
-        force[i, 1] += s * dy
-        force[i, 2] += s * dz
-        force[j, 0] -= s * dx
-        force[j, 1] -= s * dy
-        force[j, 2] -= s * dz
+        _pull_together(force, i, j, f * inv, dx, dy, dz)
     n_st = s_rest.shape[1]
     for b in range(b_nodes.shape[0]):
         k0 = b_first[b]
@@ -192,13 +197,7 @@ def _forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
             k0 += 1
         b_first[b] = k0
         if fb > 0.0:
-            s = fb * inv
-            force[i, 0] += s * dx
-            force[i, 1] += s * dy
-            force[i, 2] += s * dz
-            force[j, 0] -= s * dx
-            force[j, 1] -= s * dy
-            force[j, 2] -= s * dz
+            _pull_together(force, i, j, fb * inv, dx, dy, dz)
     p_drag = 0.0
     if has_drag:
         for i in range(n):
