@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from tethernet_gym.bands import BandGeometry
-from tethernet_gym.config import ConfigError
+from tethernet_gym.config import ConfigError, reject_unknown_keys
 from tethernet_gym.kernels import band_force_series
 
 
@@ -78,12 +78,7 @@ class TensileConfig:
             raise ConfigError(str(exc)) from None
 
     def replace(self, **overrides: Any) -> TensileConfig:
-        known = {f.name for f in dataclasses.fields(self)}
-        unknown = sorted(set(overrides) - known)
-        if unknown:
-            raise ConfigError(
-                f"unknown tensile key {unknown[0]!r}; known keys: {', '.join(sorted(known))}"
-            )
+        reject_unknown_keys(self, overrides, "tensile")
         clean = {}
         for k, v in overrides.items():
             if k == "n_stitches":
