@@ -57,3 +57,15 @@ def test_help_for_every_command():
         r = subprocess.run([sys.executable, "-m", "tethernet_gym", *cmd, "--help"],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 0 and "usage" in r.stdout
+
+
+def test_atomic_writes_get_ordinary_permissions(tmp_path):
+    import os
+    import stat
+
+    from tethernet_gym.io import write_text_atomic
+
+    path = write_text_atomic(tmp_path / "a.txt", "x")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~mask

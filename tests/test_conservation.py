@@ -43,7 +43,8 @@ def test_centre_of_mass_moves_at_the_launch_momentum_speed():
     v_com /= topo.masses.sum()
     assert topo.masses.sum() == pytest.approx(cfg.total_mass, rel=1e-12)
     ts = run.timeseries
-    np.testing.assert_allclose(ts["distance"], v_com * ts["t"], rtol=1e-9, atol=1e-9)
+    d0 = ts["distance"].iloc[0]  # the start noise moves the centre by a micrometre or so
+    np.testing.assert_allclose(ts["distance"] - d0, v_com * ts["t"], rtol=1e-9, atol=1e-9)
 
 
 def _ledger(run):

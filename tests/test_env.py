@@ -197,6 +197,7 @@ def test_randomized_reward_is_the_deployment_under_the_drawn_launch():
         launch_speed=info["launch_speed"],
         launch_angle_deg=info["launch_angle_deg"],
         stiffness_unit=cfg.stiffness_unit * info["stiffness_scale"],
+        seed=info["launch_seed"],
     )
     assert reward == run.metrics["de"]
 

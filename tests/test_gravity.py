@@ -19,7 +19,7 @@ def test_centre_of_mass_falls_freely_under_uniform_gravity(x_star):
     v_com = (topo.masses[topo.pilots].sum() * run.config.launch_speed
              * math.cos(math.radians(run.config.launch_angle_deg)) / topo.masses.sum())
     ts = run.timeseries
-    expected = v_com * ts["t"] + 0.5 * g * ts["t"] ** 2
+    expected = ts["distance"].iloc[0] + v_com * ts["t"] + 0.5 * g * ts["t"] ** 2
     np.testing.assert_allclose(ts["distance"], expected, rtol=0, atol=1e-9)
 
 

@@ -88,9 +88,13 @@ class NetConfig:
             ``"pilots"`` the four pilot masses.
         sample_interval: spacing of the time series (s).
         snapshot_interval: spacing of the stored net shapes (s); 0 stores none.
-        start_noise: standard deviation of Gaussian noise on the stowed knot positions (m),
-            for ensembles; 0 gives the exactly symmetric start.
-        seed: seed of that noise.
+        start_noise: standard deviation of Gaussian noise on the stowed knot positions (m).
+            A real folded net is never perfectly symmetric, and from an exactly symmetric
+            start (``start_noise=0``) the asymmetry can only grow out of round-off, which
+            makes results depend on floating-point details and lets some designs stay open
+            far longer than any slightly asymmetric start would. The default 0.1 mm is
+            physical and dominates round-off; ensembles vary ``seed``.
+        seed: seed of that noise (the default run is seed 0: deterministic).
         divergence_speed_factor: a run has diverged when any mass moves faster than this
             times (launch speed + |gravity| t_max).
     """
@@ -139,7 +143,7 @@ class NetConfig:
     distance_reference: str = "system"
     sample_interval: float = 0.01
     snapshot_interval: float = 0.05
-    start_noise: float = 0.0
+    start_noise: float = 1.0e-4
     seed: int = 0
     divergence_speed_factor: float = 10.0
     # bookkeeping, not physics

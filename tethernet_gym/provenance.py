@@ -31,6 +31,9 @@ CHEN2019_ORIGINS: dict[str, tuple[str, str]] = {
     "w_end": (PAPER, "the run ends when w falls to 0.05 (section VI.B)"),
     "distance_reference": (INFERRED, "the paper's 'tethered-net' is the 1.85 kg system with "
                                      "its pilots: distance follows that centre of mass"),
+    "start_noise": (CHOSEN, "0.1 mm of seeded noise on the stowed knots: a folded net is "
+                            "never exactly symmetric, and a symmetric start lets round-off "
+                            "decide the symmetry breaking"),
     "w_arm": (CHOSEN, "the end test is armed once w has passed 0.2, so the stowed net "
                       "(w about 0) does not end the run at once"),
     "dt": (CHOSEN, "1e-4 s, as related work; checked against the stability bound and kept "

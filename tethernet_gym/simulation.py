@@ -5,11 +5,12 @@ kernel's arrays here (:class:`KernelInputs`), the kernel integrates them, and
 :class:`Deployment` wraps what comes back (metrics, time series, net shapes).
 
 Start (DESIGN.md section 3): the folded net is the flat net scaled down to ``stowed_size``,
-at rest in the z = 0 plane, every thread slack; the pilot masses sit at ``launcher_radius``
-on their corners' axes and leave at ``launch_speed`` and ``launch_angle_deg`` from oz. That
-start is exactly symmetric; round-off then breaks the symmetry over time, deterministically
-(no fastmath, a fixed order of operations), so the same inputs give the same bits, alone or in
-a batch. ``start_noise`` with ``seed`` adds reproducible Gaussian noise for ensembles.
+at rest in the z = 0 plane, every thread slack, its knots displaced by ``start_noise``
+(0.1 mm by default, drawn from ``seed``); the pilot masses sit at ``launcher_radius`` on their
+corners' axes and leave at ``launch_speed`` and ``launch_angle_deg`` from oz. The noise is
+seeded, the kernels use no fastmath and a fixed order of operations, so the same inputs give
+the same bits, alone or in a batch. ``start_noise=0`` gives the exactly symmetric start, whose
+symmetry only round-off breaks (see ``NetConfig.start_noise``).
 """
 
 from __future__ import annotations

@@ -328,6 +328,7 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
             "launch_speed": c.launch_speed,
             "launch_angle_deg": c.launch_angle_deg,
             "stiffness_scale": c.stiffness_scale,
+            "launch_seed": c.seed,  # seed of the start noise: simulate(..., seed=) repeats it
             "cost": cost,
         }
 
