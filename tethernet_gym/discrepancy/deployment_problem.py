@@ -1,0 +1,260 @@
+"""The deployment as a fitting problem, made robust to its chaos.
+
+Which data. The deployment is chaotic (DESIGN.md section 3). Measured, a 1e-9 change of any
+parameter (or a 1e-12 m nudge of the folded net) grows to millimetres by 0.35 s and
+saturates at about a centimetre of the pilots' positions by 0.45 s; a millimetre of folding
+imperfection saturates by 0.3 s. After the net is fully open (the peak of the expanded-area
+ratio w) the pilots rebound, threads go slack and taut again and the spread keeps growing.
+The analysis therefore uses the *opening phase*: the frames from launch to the moment the
+nominal model's w peaks, no later. Within it, the quantities that carry the library's
+effects are symmetric averages over the four pilot masses, which chaos disturbs least and
+every candidate changes most directly:
+
+* the pilots' centroid (x, y, z): gravity moves it as g t^2 / 2 and nothing else does
+  sideways, drag and a launch speed loss hold back its z;
+* their mean distance from the centroid in the xy plane (the opening radius), which drag and a
+  launch speed loss hold back in different ways (drag grows with the net's speed and spread,
+  a speed loss is there from the first frame).
+
+The predictor is an ensemble mean. Because a single run (even from the exactly symmetric
+start) is one draw of that chaos, and a different draw for any parameter change, a single run
+is a rough function of the parameters and finite differences on it are meaningless after
+0.3 s. The model's prediction is therefore the *expected* trajectory over folding
+imperfections: the mean of runs whose folded nets are perturbed by ``start_noise`` (the
+sidecar's, or ``DEFAULT_START_NOISE``), which is smooth in the parameters. What the mean
+cannot predict, the chaos of the one folding that was filmed, is the ensemble's covariance
+of the four features over the window (shrunk towards its diagonal, because a few dozen runs
+cannot span every direction), added to the measurement noise. The fit minimises the
+generalised least-squares misfit (residuals whitened by the Cholesky factor of that
+covariance): a model error that looks like chaos weighs little, one that does not weighs
+fully. That is the Kennedy-O'Hagan discrepancy covariance, taken from the model's own chaos
+instead of a fitted Gaussian process. Parameters are fitted by an ensemble Gauss-Newton
+method (:mod:`tethernet_gym.discrepancy.ensemble_fit`).
+
+The raw channels (the 12 coordinates) are compared too: their residual RMS is the headline
+number, and the window scan tests them against noise plus the ensemble's spread.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg
+from scipy.interpolate import CubicSpline
+
+from tethernet_gym.discrepancy import residuals as R
+from tethernet_gym.discrepancy.fitting import Fit, free_parameters
+from tethernet_gym.discrepancy.noise import noise_floor
+from tethernet_gym.discrepancy.spec import ModelSpec
+from tethernet_gym.discrepancy.tensile_problem import RawResiduals
+
+#: Folding imperfection assumed when the sidecar's overrides give no ``start_noise`` (m).
+DEFAULT_START_NOISE = 1.0e-3
+#: Runs in the ensemble that gives a base model's mean and chaotic covariance.
+BASE_ENSEMBLE = 16
+#: Seeds of the folded nets (far from any a user would pick; common to every ensemble).
+ENSEMBLE_SEED = 2_000_000_000
+#: Weight of the ensemble covariance's diagonal added back to it (shrinkage).
+SHRINKAGE = 0.5
+#: Spacing of the stored net shapes the frame times are interpolated from (s).
+SNAPSHOT_SPACING = 1.0e-3
+#: Fewest frames the opening phase must hold.
+MIN_WINDOW_FRAMES = 10
+
+FEATURES = ("centroid_x_m", "centroid_y_m", "centroid_z_m", "mean_radius_m")
+CHANNELS = tuple(f"p{i}_{a}_m" for i in range(1, 5) for a in ("x", "y", "z"))
+N_RAW = 12
+N_OUT = N_RAW + len(FEATURES)
+
+
+def features(P: np.ndarray) -> np.ndarray:
+    """(..., n, 4, 3) pilot positions -> (..., n, 4): centroid xyz and mean xy radius."""
+    c = P.mean(axis=-2)
+    rel = P[..., :2] - c[..., None, :2]
+    r = np.sqrt((rel**2).sum(axis=-1)).mean(axis=-1)
+    return np.concatenate([c, r[..., None]], axis=-1)
+
+
+def outputs(P: np.ndarray) -> np.ndarray:
+    """(..., n, 4, 3) -> (..., n, 16): the 12 coordinates, then the 4 features."""
+    shape = P.shape[:-2]
+    return np.concatenate([P.reshape(*shape, N_RAW), features(P)], axis=-1)
+
+
+@dataclass(eq=False)
+class Base:
+    """A base model's ensemble: its mean outputs, the members' deviations, the whitening."""
+
+    spec: ModelSpec
+    mean: np.ndarray  # (n, 16)
+    chaos: np.ndarray  # (M, n, 16) deviations from the mean, scaled to count (1 + 1/M)
+    chol: np.ndarray  # lower Cholesky factor of the feature covariance (4n, 4n)
+    members: np.ndarray  # (M, n, 16) the runs themselves
+
+
+class DeploymentProblem:
+    experiment = "deployment"
+    channel_unit = "m"
+    n_measured = N_RAW
+
+    def __init__(self, data, *, base_ensemble: int = BASE_ENSEMBLE):
+        from tethernet_gym.presets import resolve_config  # noqa: PLC0415
+
+        self.data = data
+        self.cfg0 = resolve_config(data.preset, data.overrides)
+        self.context = self.cfg0
+        self.design = np.asarray(data.design, dtype=float)
+        self.base_ensemble = int(base_ensemble)
+        self.start_noise = self.cfg0.start_noise or DEFAULT_START_NOISE
+        self.t_all = data.time_s
+        self.noise = noise_floor("deployment", self.t_all, data.channels(), data.noise_std)
+        self.sigma = self.noise.sigma
+        self.every = max(1, int(round(SNAPSHOT_SPACING / self.cfg0.dt)))
+        self.sims = 0
+        # the opening phase of the nominal model, within the data's span
+        horizon = float(self.t_all[-1])
+        run = self._run_one(self._config({}, horizon + 2 * self.every * self.cfg0.dt))
+        ts = run.timeseries
+        inside = ts["t"].to_numpy() <= horizon
+        self.t_open = float(ts["t"].to_numpy()[inside][int(np.argmax(ts["w"].to_numpy()[inside]))])
+        sel = np.flatnonzero(self.t_all <= self.t_open + 1e-12)
+        if sel.size < MIN_WINDOW_FRAMES:
+            raise ValueError(
+                f"{data.path}: column time_s: only {sel.size} frames between launch and the "
+                f"net's full opening at {self.t_open:.3f} s (the model's); the analysis needs "
+                f"{MIN_WINDOW_FRAMES}: film faster or longer"
+            )
+        self.idx = sel
+        self.t = self.t_all[sel]
+        self.Y = outputs(data.positions[sel])
+        self.f_data = self.Y[:, N_RAW:]
+        self.n_fit = int(self.f_data.size)
+        self.window = (float(self.t[0]), float(self.t[-1]))
+        self.t_sim = float(self.t[-1]) + 2 * self.every * self.cfg0.dt
+
+    # -- simulation ---------------------------------------------------------------------------
+    def _config(self, overrides: dict, t_max: float | None = None, seed: int | None = None):
+        return self.cfg0.replace(
+            **overrides,
+            w_end=1e-9,  # never end early: the window is set by time, not by w
+            t_max=self.t_sim if t_max is None else t_max,
+            snapshot_interval=self.every * self.cfg0.dt,
+            start_noise=0.0 if seed is None else self.start_noise,
+            seed=0 if seed is None else seed,
+        )
+
+    def _run_one(self, cfg):
+        from tethernet_gym.simulation import simulate  # noqa: PLC0415
+
+        self.sims += 1
+        return simulate(self.design, cfg)
+
+    def _pilots(self, run) -> np.ndarray:
+        """Pilot positions at the window's frames, (n, 4, 3), from the stored shapes."""
+        snaps = run.snapshots
+        step = self.every * run.config.dt
+        n_grid = min(snaps.positions.shape[0], int(round(run.metrics["steps"] / self.every)) + 1)
+        ts = np.arange(n_grid) * step
+        P = snaps.positions[:n_grid][:, run.topology.pilots].reshape(n_grid, N_RAW)
+        if n_grid < 4:
+            return np.repeat(P[-1:], self.t.size, axis=0).reshape(self.t.size, 4, 3)
+        out = CubicSpline(ts, P, axis=0)(np.clip(self.t, 0.0, ts[-1]))
+        return out.reshape(self.t.size, 4, 3)
+
+    def member_outputs(self, specs: list[ModelSpec], seeds: list[int]) -> np.ndarray:
+        """Outputs (M, n, 16) of runs of ``specs`` from folded nets of ``seeds``."""
+        from tethernet_gym.simulation import simulate_launches  # noqa: PLC0415
+
+        cfgs = [self._config(s.overrides(self.cfg0), seed=seed)
+                for s, seed in zip(specs, seeds, strict=True)]
+        self.sims += len(cfgs)
+        ref = cfgs[0]
+        same_net = all(
+            c.replace(launch_speed=ref.launch_speed, seed=ref.seed) == ref for c in cfgs
+        )
+        if same_net:  # one batch across the cores (only launch and fold differ)
+            runs = simulate_launches([self.design] * len(cfgs), cfgs)
+        else:
+            from tethernet_gym.simulation import simulate  # noqa: PLC0415
+
+            runs = [simulate(self.design, c) for c in cfgs]
+        return np.array([outputs(self._pilots(r)) for r in runs])
+
+    # -- the fitting problem ------------------------------------------------------------------
+    def prepare(self, spec: ModelSpec) -> Base:
+        m = self.base_ensemble
+        out = self.member_outputs([spec] * m, [ENSEMBLE_SEED + i for i in range(m)])
+        return self.base_from(spec, out)
+
+    def base_from(self, spec: ModelSpec, members: np.ndarray) -> Base:
+        """A base from an ensemble of runs of one model.
+
+        The data differ from the ensemble mean by one draw of the chaos plus the mean's own
+        sampling error (1 / M of it): the deviations are scaled to carry both."""
+        m = members.shape[0]
+        mean = members.mean(axis=0)
+        dev = members - mean
+        dof = m - 1
+        chaos = dev * np.sqrt((1.0 + 1.0 / m) * m / max(dof, 1))
+        d = chaos[:, :, N_RAW:].reshape(m, -1)
+        cov = d.T @ d / m
+        cov[np.diag_indices_from(cov)] *= 1.0 + SHRINKAGE
+        cov[np.diag_indices_from(cov)] += 0.25 * self.sigma**2
+        chol = linalg.cholesky(cov, lower=True, check_finite=False)
+        return Base(spec, mean, chaos, chol, members)
+
+    def whiten(self, f: np.ndarray, base: Base) -> np.ndarray:
+        """Whitened feature residuals of predicted features ``f`` (n, 4)."""
+        return linalg.solve_triangular(
+            base.chol, (f - self.f_data).ravel(), lower=True, check_finite=False
+        )
+
+    def whiten_columns(self, J: np.ndarray, base: Base) -> np.ndarray:
+        """Whitened feature sensitivities: ``J`` (p, n, 4) -> (4n, p)."""
+        cols = J.reshape(J.shape[0], -1).T
+        return linalg.solve_triangular(base.chol, cols, lower=True, check_finite=False)
+
+    def evaluate(self, spec: ModelSpec, base: Base) -> Fit:
+        r = self.whiten(base.mean[:, N_RAW:], base)
+        return Fit(spec, float(r @ r), free_parameters(self, spec), int(r.size),
+                   prediction=base.mean)
+
+    def fit_residuals(self, spec: ModelSpec, base: Base) -> np.ndarray:
+        if spec is not base.spec and spec != base.spec:
+            raise ValueError("deployment residuals exist only for a base model's ensemble")
+        return self.whiten(base.mean[:, N_RAW:], base)
+
+    def fit_model(self, spec: ModelSpec, base: Base) -> Fit:
+        from tethernet_gym.discrepancy.ensemble_fit import fit_ensemble  # noqa: PLC0415
+
+        return fit_ensemble(self, spec, base)
+
+    def raw(self, spec: ModelSpec, base: Base, prediction: np.ndarray | None = None
+            ) -> RawResiduals:
+        pred = base.mean if prediction is None else prediction
+        n = self.t.size
+        sd = np.concatenate(
+            [np.full((n, N_RAW), self.sigma), np.full((n, len(FEATURES)), 0.5 * self.sigma)],
+            axis=1,
+        )
+        return RawResiduals(self.t, self.Y - pred, sd, CHANNELS + FEATURES, base.chaos)
+
+    def curves(self, spec: ModelSpec, base: Base, prediction=None) -> np.ndarray:
+        return base.mean if prediction is None else prediction
+
+    def noise_floor_value(self, spec: ModelSpec, base: Base) -> float:
+        """Measurement noise and the ensemble's chaotic spread, RMS over the 12 coordinates."""
+        return float(np.sqrt(self.sigma**2 + np.mean(base.chaos[:, :, :N_RAW] ** 2)))
+
+    def scan(self, spec: ModelSpec, base: Base, alpha: float = R.WINDOW_ALPHA) -> list:
+        raw = self.raw(spec, base)
+        n_ch = len(raw.channels)
+        n_tests = R.count_tests(raw.x.size, chi2_test=False) * n_ch
+        out = []
+        for c, name in enumerate(raw.channels):
+            out += R.scan(
+                name, raw.x, raw.residual[:, c], raw.sd[:, c], chaos=raw.chaos[:, :, c],
+                n_tests=n_tests, alpha=alpha,
+            )
+        return out

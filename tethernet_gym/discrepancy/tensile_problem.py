@@ -1,0 +1,179 @@
+"""The tensile test as a fitting problem: the measured band length is imposed, the force is
+compared sample by sample.
+
+The band law is replayed along the CSV's own elongation history (dL/dt from its own time
+stamps), so dropped samples and any pull profile are handled alike. Noise is white with
+the sidecar's (or the estimated) standard deviation: residuals are divided by it and the
+information criterion is chi^2 + k ln n.
+
+Transition samples: when a stitch tears between two load-cell samples the force drops by a
+stitch's full load from one sample to the next; a real load cell may catch it mid-drop and a
+band length read one micrometre off moves the drop by a sample. The two samples on either
+side of each drop seen in the data (a fall larger than both 10 noise sigmas and a quarter of
+one stitch's peak load Ks lsmax) are left out of every fit and test, for every model alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tethernet_gym.discrepancy import residuals as R
+from tethernet_gym.discrepancy.effects import scatter_of
+from tethernet_gym.discrepancy.noise import noise_floor
+from tethernet_gym.discrepancy.spec import ModelSpec, Term
+from tethernet_gym.discrepancy.tensile_model import (
+    BandLaw,
+    band_force,
+    length_rate,
+    stitch_geometry,
+    tearing_mask,
+)
+
+
+@dataclass(frozen=True)
+class RawResiduals:
+    x: np.ndarray  # abscissa of every sample used (time, s)
+    residual: np.ndarray  # (n, c) measured - model
+    sd: np.ndarray  # (n, c) noise sd
+    channels: tuple[str, ...]
+    chaos: np.ndarray | None = None  # (M, n, c) ensemble deviations, deployment only
+
+
+class TensileProblem:
+    experiment = "tensile"
+    channel_unit = "N"
+
+    def __init__(self, data):
+        self.data = data
+        self.cfg = data.config
+        self.context = data.config
+        self.t = data.time_s
+        self.L = data.elongation_m
+        self.F = data.force_N
+        self.rate = length_rate(self.t, self.L)
+        self.noise = noise_floor("tensile", self.t, self.F, data.noise_std)
+        self.sigma = self.noise.sigma
+        self.used = ~self._transition_samples()
+        self.idx = np.flatnonzero(self.used)
+        self.n_fit = int(self.idx.size)
+        self.window = (float(self.t[0]), float(self.t[-1]))
+
+    def _transition_samples(self) -> np.ndarray:
+        _, lsmax = stitch_geometry(self.cfg)
+        drop = -np.diff(self.F)
+        thr = max(10.0 * self.sigma, 0.25 * self.cfg.Ks_N_per_m * lsmax)
+        at = np.flatnonzero(drop > thr)
+        mask = np.zeros(self.F.size, dtype=bool)
+        mask[at] = True
+        mask[at + 1] = True
+        return mask
+
+    # -- the model ----------------------------------------------------------------------------
+    def predict(self, spec: ModelSpec) -> np.ndarray:
+        return band_force(self.cfg, self.L, self.rate, BandLaw(**spec.law_kwargs()))[0]
+
+    def prepare(self, spec: ModelSpec):
+        return None  # white noise of known sd: nothing depends on the base model
+
+    def fit_residuals(self, spec: ModelSpec, base=None) -> np.ndarray:
+        return (self.predict(spec)[self.idx] - self.F[self.idx]) / self.sigma
+
+    def raw(self, spec: ModelSpec, base=None, prediction=None) -> RawResiduals:
+        r = (self.F - self.predict(spec))[self.idx]
+        return RawResiduals(
+            self.t[self.idx], r[:, None], np.full((r.size, 1), self.sigma), ("force_N",)
+        )
+
+    def curves(self, spec: ModelSpec, base=None) -> dict:
+        return {"x": self.L, "y": self.predict(spec)}
+
+    def noise_floor_value(self, spec: ModelSpec, base=None) -> float:
+        return self.sigma
+
+    # -- stitch scatter: one break at a time, exactly ---------------------------------------
+    def refine(self, spec: ModelSpec, base=None, sweeps: int = 4) -> ModelSpec:
+        """Fit the break factors of a ``stitch_strength_scatter`` term by coordinate descent.
+
+        Stitch k only adds its own force g_k(t) while unbroken, i.e. before the first sample
+        j at which the running maximum of L reaches its break length; the sum of squares as a
+        function of j is a cumulative sum, so each 1-D step is an exact search over samples.
+        """
+        pos = [i for i, t in enumerate(spec.terms) if t.name == "stitch_strength_scatter"]
+        if not pos:
+            return spec
+        i_sc = pos[0]
+        term = spec.terms[i_sc]
+        rest, lsmax = stitch_geometry(self.cfg)
+        n_st = rest.size
+        lo, hi = term.effect.extra["factor_bounds"]
+        factors = np.array(term.state.get("break_factors") or np.ones(n_st), dtype=float)
+        others = ModelSpec(spec.terms[:i_sc] + spec.terms[i_sc + 1 :])
+        kw = others.law_kwargs()
+        w = self.used.astype(float)
+        M = np.maximum.accumulate(self.L)
+        never = BandLaw(**{**kw, "break_factors": tuple(np.full(n_st, 1e9))})
+        g_all = self._per_stitch(never)
+        for _ in range(sweeps):
+            changed = False
+            for k in range(n_st):
+                law = BandLaw(**{**kw, "break_factors": tuple(factors)})
+                model = band_force(self.cfg, self.L, self.rate, law)[0]
+                brk = rest[k] + lsmax * factors[k]
+                g = g_all[:, k]
+                alive = M < brk
+                e = self.F - (model - g * alive)
+                gain = np.concatenate([[0.0], np.cumsum(w * (g * g - 2.0 * e * g))])
+                # candidate j: the stitch breaks at sample j (alive for t < j); its break
+                # length lies between M[j-1] and M[j]
+                j = np.arange(1, self.L.size + 1)
+                m_hi = np.append(M, np.inf)[j]
+                m_lo = M[j - 1]
+                distinct = m_hi > m_lo
+                b_mid = np.where(np.isfinite(m_hi), 0.5 * (m_lo + m_hi), m_lo + 1e-9)
+                f_mid = (b_mid - rest[k]) / lsmax
+                ok = distinct & (f_mid >= lo) & (f_mid <= hi)
+                if not ok.any():
+                    continue
+                best = int(j[ok][int(np.argmin(gain[j[ok]]))])
+                cur = min(max(int(np.searchsorted(M, brk, side="left")), 1), self.L.size)
+                if gain[best] < gain[cur] - 1e-9:
+                    factors[k] = float(np.clip(f_mid[best - 1], lo, hi))
+                    changed = True
+            if not changed:
+                break
+        new_term = Term(term.effect, {"break_scatter": scatter_of(factors)},
+                        {"break_factors": tuple(float(f) for f in factors)})
+        terms = list(spec.terms)
+        terms[i_sc] = new_term
+        return ModelSpec(tuple(terms))
+
+    def _per_stitch(self, law: BandLaw) -> np.ndarray:
+        """Each stitch's force as if it never broke, (n, N_xi)."""
+        cfg = self.cfg
+        rest, lsmax = stitch_geometry(cfg)
+        stretch = self.L[:, None] - rest[None, :]
+        s = np.where(stretch > 0, stretch, 0.0)
+        f = cfg.Ks_N_per_m * law.stitch_stiffness_factor * s
+        if law.hardening:
+            f = f * (1.0 + law.hardening * (s / lsmax) ** 2)
+        cs = cfg.Cs_Ns_per_m + law.extra_Cs_Ns_per_m
+        return np.where(stretch > 0, np.maximum(f + cs * self.rate[:, None], 0.0), 0.0)
+
+    def tearing(self, spec: ModelSpec) -> np.ndarray:
+        rest, lsmax = stitch_geometry(self.cfg)
+        f = spec.law_kwargs().get("break_factors")
+        brk = rest + lsmax * (np.ones(rest.size) if f is None else np.asarray(f))
+        return tearing_mask(self.cfg, self.L, self.rate, brk)
+
+    def scan(self, spec: ModelSpec, base=None, alpha: float = R.WINDOW_ALPHA) -> list:
+        raw = self.raw(spec, base)
+        n_tests = R.count_tests(raw.x.size, chi2_test=True)
+        return R.scan(
+            "force_N", raw.x, raw.residual[:, 0], raw.sd[:, 0], chi2_test=True,
+            n_tests=n_tests, alpha=alpha,
+        )
+
+    def x_label(self) -> str:
+        return "time_s"

@@ -1,0 +1,97 @@
+"""The whole workflow for one data set: load, compare, select, verdict; JSON, report, model.
+
+    >>> from tethernet_gym.discrepancy import analyse
+    >>> result = analyse("run.csv")                 # doctest: +SKIP
+    >>> result.to_json()["named_effect"]            # doctest: +SKIP
+    'stitch_friction'
+    >>> result.write("report_dir")                  # report.md, figures, model.json  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from tethernet_gym.discrepancy import data as D
+from tethernet_gym.discrepancy import selection as S
+from tethernet_gym.discrepancy.residuals import WINDOW_ALPHA
+
+
+def make_problem(dataset):
+    if dataset.experiment == "tensile":
+        from tethernet_gym.discrepancy.tensile_problem import TensileProblem  # noqa: PLC0415
+
+        return TensileProblem(dataset)
+    from tethernet_gym.discrepancy.deployment_problem import DeploymentProblem  # noqa: PLC0415
+
+    return DeploymentProblem(dataset)
+
+
+@dataclass(eq=False)
+class Result:
+    data: object
+    problem: object
+    selection: S.Selection
+    wall_time_s: float
+
+    @property
+    def experiment(self) -> str:
+        return self.data.experiment
+
+    def to_json(self) -> dict:
+        sel, pb = self.selection, self.problem
+        nominal = S.ModelSpec()
+        rms_before = S.rms_of(pb, nominal, sel.nominal_base)
+        rms_after = S.rms_of(pb, sel.spec, sel.base)
+        first = sel.steps[0] if sel.steps else []
+        return {
+            "experiment": self.experiment,
+            "effects": sel.spec.names,
+            "named_effect": sel.named_effect,
+            "parameters": sel.spec.parameters(),
+            "rms_before": rms_before,
+            "rms_after": rms_after,
+            "noise_floor": pb.noise_floor_value(sel.spec, sel.base),
+            "candidates": [c.to_json() for c in sorted(first, key=lambda c: c.delta_bic)],
+            "disagreement": [w.to_json() for w in sel.before.windows],
+            # beyond INTERFACES.md
+            "parameter_stderr": S.stderr_by_effect(sel),
+            "measurement_noise": {
+                "sigma": pb.sigma,
+                "unit": pb.channel_unit,
+                "source": pb.noise.source,
+                "method": pb.noise.method,
+                "estimate_from_data": pb.noise.estimate,
+            },
+            "analysis_window": {"start": pb.window[0], "end": pb.window[1], "unit": "s",
+                                "samples": int(pb.idx.size)},
+            "disagreement_after": [w.to_json() for w in sel.after.windows],
+            "check_before": sel.before.to_json(),
+            "check_after": sel.after.to_json(),
+            "steps": [
+                [c.to_json() | {"model": "+".join(c.fit.spec.names)} for c in step]
+                for step in sel.steps
+            ],
+            "tests": {
+                "information_criterion": "BIC = chi2 + k ln n; delta_bic = BIC(with) - "
+                "BIC(without), an effect is added when delta_bic < -threshold",
+                "add_threshold": S.ADD_THRESHOLD[self.experiment],
+                "goodness_of_fit": "z-test of chi2/dof of the whitened residuals, one-sided",
+                "fit_alpha": S.FIT_ALPHA,
+                "windows": "window-mean z-test (and chi2 for the tensile test) over dyadic "
+                "windows, Bonferroni-corrected",
+                "window_alpha": WINDOW_ALPHA,
+                "whiteness": "Ljung-Box on the whitened residuals",
+            },
+            "data": str(self.data.path),
+            "wall_time_s": self.wall_time_s,
+        }
+
+
+def analyse(csv_path: str | Path, progress=None) -> Result:
+    tic = time.perf_counter()
+    dataset = D.load(csv_path)
+    problem = make_problem(dataset)
+    sel = S.select(problem, progress)
+    return Result(dataset, problem, sel, time.perf_counter() - tic)
