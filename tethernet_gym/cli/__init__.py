@@ -17,6 +17,7 @@ from tethernet_gym.cli._common import EXIT_BAD_INPUT, EXIT_FAILURE, ArgumentPars
 SUBCOMMANDS = (
     "tethernet_gym.cli.simulate",
     "tethernet_gym.cli.tensile",
+    "tethernet_gym.cli.discrepancy",  # discrepancy, effects, synth
 )
 
 

@@ -31,7 +31,10 @@ def register(sub) -> None:
         description="Deploy the net of a preset carrying the bands of a design "
         "(stitch stiffness per band class, paper eq. (13)).",
     )
-    p.add_argument("--preset", default="chen2019", help=f"one of {', '.join(PRESETS)}")
+    p.add_argument(
+        "--preset", default=None,
+        help=f"one of {', '.join(PRESETS)} (default: chen2019, or the --model's)",
+    )
     p.add_argument(
         "--design",
         default=None,
@@ -44,6 +47,13 @@ def register(sub) -> None:
         action="append",
         metavar="KEY=VALUE",
         help="override a preset field (value parsed as a JSON literal); repeatable",
+    )
+    p.add_argument(
+        "--model",
+        metavar="FILE",
+        default=None,
+        help="a corrected model (DIR/model.json of tethernet discrepancy --out): its preset, "
+        "design and overrides; --preset, --design and --set apply on top",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
@@ -59,12 +69,23 @@ def run(args) -> int:
     from tethernet_gym.simulation import simulate  # noqa: PLC0415 - keep --help fast
 
     overrides = parse_assignments(args.overrides)
+    model_design = None
+    if args.model:
+        from tethernet_gym.discrepancy.model import load_model  # noqa: PLC0415
+
+        model = load_model(args.model)
+        model._need("deployment")
+        overrides = {**model.overrides(), **overrides}
+        args.preset = args.preset or model.preset
+        model_design = model.design
+    args.preset = args.preset or "chen2019"
     cfg = resolve_config(args.preset, overrides)
-    design = (
-        np.zeros(cfg.design_length)
-        if args.design is None
-        else parse_float_list(args.design, field="--design")
-    )
+    if args.design is not None:
+        design = parse_float_list(args.design, field="--design")
+    elif model_design is not None:
+        design = np.asarray(model_design, dtype=float)
+    else:
+        design = np.zeros(cfg.design_length)
     if args.plot:
         overrides = {**overrides, "snapshot_interval": overrides.get("snapshot_interval", 0.05)}
     tic = time.perf_counter()

@@ -24,6 +24,13 @@ def register(sub) -> None:
         "Cs_Ns_per_m, pull_speed_m_per_s, initial_length_m, final_length_m, "
         "sample_rate_hz); repeatable",
     )
+    p.add_argument(
+        "--model",
+        metavar="FILE",
+        default=None,
+        help="a corrected model (DIR/model.json of tethernet discrepancy --out): its band and "
+        "fitted band-law effects; --set applies on top",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
         "--csv",
@@ -38,8 +45,15 @@ def register(sub) -> None:
 def run(args) -> int:
     from tethernet_gym.tensile import TensileConfig, run_tensile  # noqa: PLC0415
 
-    cfg = TensileConfig().replace(**parse_assignments(args.overrides))
-    result = run_tensile(cfg)
+    if args.model:
+        from tethernet_gym.discrepancy.model import load_model  # noqa: PLC0415
+
+        model = load_model(args.model)
+        cfg = model.config(**parse_assignments(args.overrides))
+        result = model.tensile(cfg)
+    else:
+        cfg = TensileConfig().replace(**parse_assignments(args.overrides))
+        result = run_tensile(cfg)
     summary = result.summary
     if args.csv:
         from tethernet_gym.io import write_csv_atomic  # noqa: PLC0415

@@ -270,8 +270,10 @@ def _tensile(path: Path, side: Path, sidecar: dict, frame: pd.DataFrame) -> Tens
         raise DataError(f"{side}: band: missing (an object with {', '.join(_BAND_KEYS)})")
     for key in _BAND_KEYS:
         if key not in band:
-            raise DataError(f"{side}: band.{key}: missing (a tensile sidecar gives all of "
-                            f"{', '.join(_BAND_KEYS)})")
+            raise DataError(
+                f"{side}: band.{key}: missing (a tensile sidecar gives all of "
+                f"{', '.join(_BAND_KEYS)})"
+            )
     unknown = sorted(set(band) - set(_BAND_KEYS))
     if unknown:
         raise DataError(f"{side}: band.{unknown[0]}: unknown key; known: {', '.join(_BAND_KEYS)}")
@@ -362,10 +364,13 @@ def _deployment(path: Path, side: Path, sidecar: dict, frame: pd.DataFrame) -> D
     pos = frame[list(DEPLOYMENT_COLUMNS[1:])].to_numpy().reshape(len(frame), 4, 3)
     big = np.abs(pos).max()
     if big > 1e3:
-        i, j = np.unravel_index(int(np.argmax(np.abs(pos).reshape(len(frame), 12))), (len(frame), 12))
+        i, j = np.unravel_index(
+            int(np.argmax(np.abs(pos).reshape(len(frame), 12))), (len(frame), 12)
+        )
+        value = pos.reshape(-1, 12)[i, j]
         raise DataError(
-            f"{path}: column {DEPLOYMENT_COLUMNS[1 + j]}, row {i + 2}: {pos.reshape(-1, 12)[i, j]:g} "
-            "m from the launcher; are the positions in millimetres? The format wants metres"
+            f"{path}: column {DEPLOYMENT_COLUMNS[1 + j]}, row {i + 2}: {value:g} m from the "
+            "launcher; are the positions in millimetres? The format wants metres"
         )
     rate = None
     if "frame_rate_hz" in sidecar:

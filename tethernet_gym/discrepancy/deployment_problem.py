@@ -166,13 +166,13 @@ class DeploymentProblem:
         """Outputs (M, n, 16) of runs of ``specs`` from folded nets of ``seeds``."""
         from tethernet_gym.simulation import simulate_launches  # noqa: PLC0415
 
-        cfgs = [self._config(s.overrides(self.cfg0), seed=seed)
-                for s, seed in zip(specs, seeds, strict=True)]
+        cfgs = [
+            self._config(s.overrides(self.cfg0), seed=seed)
+            for s, seed in zip(specs, seeds, strict=True)
+        ]
         self.sims += len(cfgs)
         ref = cfgs[0]
-        same_net = all(
-            c.replace(launch_speed=ref.launch_speed, seed=ref.seed) == ref for c in cfgs
-        )
+        same_net = all(c.replace(launch_speed=ref.launch_speed, seed=ref.seed) == ref for c in cfgs)
         if same_net:  # one batch across the cores (only launch and fold differ)
             runs = simulate_launches([self.design] * len(cfgs), cfgs)
         else:
@@ -217,8 +217,9 @@ class DeploymentProblem:
 
     def evaluate(self, spec: ModelSpec, base: Base) -> Fit:
         r = self.whiten(base.mean[:, N_RAW:], base)
-        return Fit(spec, float(r @ r), free_parameters(self, spec), int(r.size),
-                   prediction=base.mean)
+        return Fit(
+            spec, float(r @ r), free_parameters(self, spec), int(r.size), prediction=base.mean
+        )
 
     def fit_residuals(self, spec: ModelSpec, base: Base) -> np.ndarray:
         if spec is not base.spec and spec != base.spec:
@@ -230,8 +231,9 @@ class DeploymentProblem:
 
         return fit_ensemble(self, spec, base)
 
-    def raw(self, spec: ModelSpec, base: Base, prediction: np.ndarray | None = None
-            ) -> RawResiduals:
+    def raw(
+        self, spec: ModelSpec, base: Base, prediction: np.ndarray | None = None
+    ) -> RawResiduals:
         pred = base.mean if prediction is None else prediction
         n = self.t.size
         sd = np.concatenate(
@@ -254,7 +256,12 @@ class DeploymentProblem:
         out = []
         for c, name in enumerate(raw.channels):
             out += R.scan(
-                name, raw.x, raw.residual[:, c], raw.sd[:, c], chaos=raw.chaos[:, :, c],
-                n_tests=n_tests, alpha=alpha,
+                name,
+                raw.x,
+                raw.residual[:, c],
+                raw.sd[:, c],
+                chaos=raw.chaos[:, :, c],
+                n_tests=n_tests,
+                alpha=alpha,
             )
         return out

@@ -172,7 +172,12 @@ _DEPLOYMENT = (
         "air_density.",
         (
             Parameter(
-                "air_density_kg_per_m3", "kg/m^3", 0.0, 2.0, 1.225, "air density (sea level 1.225)",
+                "air_density_kg_per_m3",
+                "kg/m^3",
+                0.0,
+                2.0,
+                1.225,
+                "air density (sea level 1.225)",
                 probe=0.2,
             ),
         ),
@@ -198,7 +203,12 @@ _DEPLOYMENT = (
         "friction in the barrels). Bounded by half the nominal launch speed.",
         (
             Parameter(
-                "speed_loss_m_per_s", "m/s", 0.0, 1.0e3, 1.0, "launch speed deficit (all pilots)",
+                "speed_loss_m_per_s",
+                "m/s",
+                0.0,
+                1.0e3,
+                1.0,
+                "launch speed deficit (all pilots)",
                 probe=0.3,
             ),
         ),
@@ -219,8 +229,10 @@ def get_effect(name: str, experiment: str | None = None) -> Effect:
     effect = EFFECTS[name]
     if experiment is not None and effect.experiment != experiment:
         names = ", ".join(e.name for e in effects_for(experiment))
-        raise ValueError(f"effect {name!r} belongs to the {effect.experiment} experiment; "
-                         f"{experiment} effects: {names}")
+        raise ValueError(
+            f"effect {name!r} belongs to the {effect.experiment} experiment; "
+            f"{experiment} effects: {names}"
+        )
     return effect
 
 

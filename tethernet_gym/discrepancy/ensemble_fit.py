@@ -68,10 +68,12 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
 
     slots, lo, hi, theta = _layout(problem, spec)
     p = len(slots)
-    probe = np.array([
-        next(q.probe for q in spec.terms[i].effect.parameters if q.name == name)
-        for i, name in slots
-    ])
+    probe = np.array(
+        [
+            next(q.probe for q in spec.terms[i].effect.parameters if q.name == name)
+            for i, name in slots
+        ]
+    )
     delta = probe.copy()
     n, n_out = base.mean.shape
     # every run made so far (and the base's, when the start is the base model): a regression
@@ -92,10 +94,13 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         seeds = [ENSEMBLE_SEED + SEED_OFFSET + k for k in range(m)]
         Y_new = problem.member_outputs(specs, seeds).reshape(m, -1)
         sims += m
-        Y = np.concatenate([np.array([pool_y[k] for k in near]).reshape(len(near), Y_new.shape[1]),
-                            Y_new])
-        d = np.concatenate([np.array([pool_theta[k] for k in near]).reshape(len(near), p),
-                            thetas]) - theta
+        Y = np.concatenate(
+            [np.array([pool_y[k] for k in near]).reshape(len(near), Y_new.shape[1]), Y_new]
+        )
+        d = (
+            np.concatenate([np.array([pool_theta[k] for k in near]).reshape(len(near), p), thetas])
+            - theta
+        )
         pool_theta += list(thetas)
         pool_y += list(Y_new)
         distinct = np.unique(np.round(d / delta, 9), axis=0).shape[0]
@@ -117,12 +122,25 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         a = np.maximum(lo, theta - 2.0 * delta)
         b = np.minimum(hi, theta + 2.0 * delta)
         start = np.clip(theta, a + 1e-12 * (b - a), b - 1e-12 * (b - a))
-        sol = least_squares(resid, start, jac=jac, bounds=(a, b), method="trf",
-                            x_scale=delta, ftol=1e-10, xtol=1e-10, gtol=1e-12)
+        sol = least_squares(
+            resid,
+            start,
+            jac=jac,
+            bounds=(a, b),
+            method="trf",
+            x_scale=delta,
+            ftol=1e-10,
+            xtol=1e-10,
+            gtol=1e-12,
+        )
         step = sol.x - theta
         x_best = _basis(step[None, :], delta, quadratic)[0]
-        result = (sol.x.copy(), float(2.0 * sol.cost), np.tensordot(x_best, coef_all, axes=1),
-                  jac(sol.x))
+        result = (
+            sol.x.copy(),
+            float(2.0 * sol.cost),
+            np.tensordot(x_best, coef_all, axes=1),
+            jac(sol.x),
+        )
         inside = np.all(np.abs(step) <= delta * (1.0 + 1e-9))
         theta = sol.x
         # done when the step is small against the finest box (absolute, not relative to a box
@@ -140,5 +158,13 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
     stderr: dict = {}
     for (i, name), s in zip(slots, se, strict=True):
         stderr.setdefault(i, {})[name] = float(s)
-    return Fit(final, chi2, free_parameters(problem, final), problem.n_fit, stderr=stderr,
-               nfev=sims, message=f"ensemble Gauss-Newton, {sims} runs", prediction=prediction)
+    return Fit(
+        final,
+        chi2,
+        free_parameters(problem, final),
+        problem.n_fit,
+        stderr=stderr,
+        nfev=sims,
+        message=f"ensemble Gauss-Newton, {sims} runs",
+        prediction=prediction,
+    )

@@ -64,8 +64,9 @@ def _layout(problem, spec: ModelSpec):
     for i, term in enumerate(spec.terms):
         if not term.effect.fitted:
             continue
-        for p, (a, b) in zip(term.effect.parameters, term.effect.bounds(problem.context),
-                             strict=True):
+        for p, (a, b) in zip(
+            term.effect.parameters, term.effect.bounds(problem.context), strict=True
+        ):
             slots.append((i, p.name))
             lo.append(a)
             hi.append(b)

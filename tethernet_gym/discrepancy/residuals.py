@@ -7,8 +7,10 @@ variance the noise gives it, sigma^2 / W, plus, for the deployment, the variance
 spread of the ensemble gives the same window mean (correlated over the window, so it does
 not shrink with W). ``z = m / sd(m)`` is tested two-sided, and for the tensile test also the
 sum of squares against chi^2_W (a misfit of either sign inside the window); the level is
-Bonferroni-corrected over every window of every size and channel. Flagged windows that
-overlap are merged into one disagreement window.
+Bonferroni-corrected over every window of every size and channel. A flagged window counts
+only where no smaller flagged window lies inside it (so a disagreement is placed where it
+is, not smeared over every larger window around it); flagged windows that overlap are
+merged into one disagreement window.
 """
 
 from __future__ import annotations
@@ -102,6 +104,9 @@ def scan(
     if chaos is not None:
         c_d = np.concatenate([np.zeros((chaos.shape[0], 1)), np.cumsum(chaos, axis=1)], axis=1)
     flagged: list[tuple[int, int, float]] = []
+    # finest scale first: a window is kept only where no smaller window was flagged, so a
+    # disagreement is located where it is, not smeared over every larger window around it
+    kept_smaller: list[tuple[int, int]] = []
     for w in _sizes(n):
         s = _starts(n, w)
         e = s + w
@@ -112,8 +117,14 @@ def scan(
         p = 2.0 * stats.norm.sf(np.abs(mean) / np.sqrt(var))
         if chi2_test:
             p = np.minimum(p, stats.chi2.sf(c_z2[e] - c_z2[s], w))
+        this_size = []
         for i in np.flatnonzero(p < level):
-            flagged.append((int(s[i]), int(e[i]) - 1, float(p[i])))
+            a, b = int(s[i]), int(e[i]) - 1
+            if any(a <= kb and ka <= b for ka, kb in kept_smaller):
+                continue
+            flagged.append((a, b, float(p[i])))
+            this_size.append((a, b))
+        kept_smaller += this_size
     if not flagged:
         return []
     flagged.sort()

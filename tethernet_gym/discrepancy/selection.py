@@ -83,8 +83,11 @@ class Check:
             "z": self.z,
             "p_value": self.p_value,
             "windows": len(self.windows),
-            "ljung_box": {"q": self.ljung_box_q, "p_value": self.ljung_box_p,
-                          "lags": self.ljung_box_lags},
+            "ljung_box": {
+                "q": self.ljung_box_q,
+                "p_value": self.ljung_box_p,
+                "lags": self.ljung_box_lags,
+            },
             "passed": self.passed,
         }
 
@@ -137,8 +140,9 @@ def select(problem, progress=None) -> Selection:
         for eff in remaining:
             term = Term(eff, {p.name: p.initial for p in eff.parameters})
             f = fit(problem, spec.with_term(term), base)
-            cand = Candidate(eff.name, f, f.bic - current.bic,
-                             rms_of(problem, f.spec, base, f.prediction))
+            cand = Candidate(
+                eff.name, f, f.bic - current.bic, rms_of(problem, f.spec, base, f.prediction)
+            )
             say(f"  {'+'.join(spec.names + [eff.name])}: delta_bic {cand.delta_bic:.1f}")
             trials.append(cand)
         steps.append(trials)

@@ -52,8 +52,9 @@ class ModelSpec:
         for t in self.terms:
             item = {"name": t.name, "parameters": dict(t.values)}
             if t.state:
-                item["state"] = {k: list(v) if isinstance(v, tuple) else v
-                                 for k, v in t.state.items()}
+                item["state"] = {
+                    k: list(v) if isinstance(v, tuple) else v for k, v in t.state.items()
+                }
             out.append(item)
         return out
 

@@ -32,8 +32,12 @@ from tethernet_gym.io import write_csv_atomic, write_json_atomic
 
 DEFAULTS = {
     "tensile": {"drop_rate": 0.005},
-    "deployment": {"drop_rate": 0.02, "frame_rate_hz": 120.0, "duration_s": 1.0,
-                   "start_noise": 1.0e-3},
+    "deployment": {
+        "drop_rate": 0.02,
+        "frame_rate_hz": 120.0,
+        "duration_s": 1.0,
+        "start_noise": 1.0e-3,
+    },
 }
 
 
@@ -62,9 +66,7 @@ class SynthSpec:
     hide_noise: bool = False
 
 
-def resolve_effects(
-    experiment: str, names: list[str], params: dict[str, Any]
-) -> list[Hidden]:
+def resolve_effects(experiment: str, names: list[str], params: dict[str, Any]) -> list[Hidden]:
     """Effect names (``none`` for none) and ``key=value`` parameters: ``key`` alone when only
     one hidden effect has it, else ``effect.key``."""
     names = [n for n in names if n != "none"]
@@ -162,13 +164,16 @@ def _tensile(spec: SynthSpec) -> tuple[pd.DataFrame, dict, dict]:
             slack = p["slack_m"]
     force = band_force(cfg, np.maximum(L - slack, 0.0), v, BandLaw(**law))[0]
     force = gain * force + offset + rng_noise.normal(0.0, spec.noise, n)
-    keep = _drop(rng_drop, n, DEFAULTS["tensile"]["drop_rate"] if spec.drop_rate is None
-                 else spec.drop_rate)
+    keep = _drop(
+        rng_drop, n, DEFAULTS["tensile"]["drop_rate"] if spec.drop_rate is None else spec.drop_rate
+    )
     frame = pd.DataFrame({"time_s": t[keep], "elongation_m": L[keep], "force_N": force[keep]})
     sidecar = {
         "experiment": "tensile",
-        "band": {k: getattr(cfg, k) for k in ("L0_m", "LN_m", "n_stitches", "a", "Ks_N_per_m",
-                                               "Cs_Ns_per_m")},
+        "band": {
+            k: getattr(cfg, k)
+            for k in ("L0_m", "LN_m", "n_stitches", "a", "Ks_N_per_m", "Cs_Ns_per_m")
+        },
         "pull_speed_m_per_s": cfg.pull_speed_m_per_s,
         "sample_rate_hz": cfg.sample_rate_hz,
     }
@@ -211,8 +216,12 @@ def _deployment(spec: SynthSpec) -> tuple[pd.DataFrame, dict, dict]:
     every = max(1, int(round(1.0e-3 / dt)))
     t_max = spec.duration_s + max(delay, 0.0) + 4 * every * dt
     cfg = nominal.replace(
-        **hidden, w_end=1e-9, t_max=t_max, snapshot_interval=every * dt,
-        start_noise=spec.start_noise, seed=fold_seed,
+        **hidden,
+        w_end=1e-9,
+        t_max=t_max,
+        snapshot_interval=every * dt,
+        start_noise=spec.start_noise,
+        seed=fold_seed,
     )
     run = simulate(design, cfg)
     from scipy.interpolate import CubicSpline  # noqa: PLC0415
@@ -239,9 +248,11 @@ def _deployment(spec: SynthSpec) -> tuple[pd.DataFrame, dict, dict]:
         "overrides": {k: list(v) if isinstance(v, tuple) else v for k, v in spec.config.items()},
         "frame_rate_hz": fps,
     }
-    realisation = {"start_noise": spec.start_noise, "fold_seed": fold_seed,
-                   "hidden_overrides": {k: list(v) if isinstance(v, tuple) else v
-                                        for k, v in hidden.items()}}
+    realisation = {
+        "start_noise": spec.start_noise,
+        "fold_seed": fold_seed,
+        "hidden_overrides": {k: list(v) if isinstance(v, tuple) else v for k, v in hidden.items()},
+    }
     return frame, sidecar, realisation
 
 

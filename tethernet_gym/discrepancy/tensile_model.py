@@ -104,9 +104,7 @@ def length_rate(time_s: np.ndarray, elongation: np.ndarray) -> np.ndarray:
     return np.gradient(elongation, time_s)
 
 
-def tensile_curve(
-    cfg, law: BandLaw = BandLaw(), *, elongation=None, time_s=None
-) -> pd.DataFrame:
+def tensile_curve(cfg, law: BandLaw = BandLaw(), *, elongation=None, time_s=None) -> pd.DataFrame:
     """The curve ``run_tensile`` gives (same columns), for the band law ``law``.
 
     Without ``elongation`` the band is pulled at ``cfg.pull_speed_m_per_s`` from

@@ -141,13 +141,42 @@ class TensileProblem:
                 if gain[best] < gain[cur] - 1e-9:
                     factors[k] = float(np.clip(f_mid[best - 1], lo, hi))
                     changed = True
+            changed |= self._swap_pass(factors, kw, rest, lsmax, lo, hi)
             if not changed:
                 break
-        new_term = Term(term.effect, {"break_scatter": scatter_of(factors)},
-                        {"break_factors": tuple(float(f) for f in factors)})
+        new_term = Term(
+            term.effect,
+            {"break_scatter": scatter_of(factors)},
+            {"break_factors": tuple(float(f) for f in factors)},
+        )
         terms = list(spec.terms)
         terms[i_sc] = new_term
         return ModelSpec(tuple(terms))
+
+    def _sse(self, law: BandLaw) -> float:
+        r = (band_force(self.cfg, self.L, self.rate, law)[0] - self.F)[self.idx]
+        return float(r @ r)
+
+    def _swap_pass(self, factors, kw, rest, lsmax, lo, hi) -> bool:
+        """Try exchanging the break lengths of neighbouring stitches: one stitch at a time
+        cannot undo two stitches that took each other's force drop."""
+        changed = False
+        n_st = rest.size
+        best = self._sse(BandLaw(**{**kw, "break_factors": tuple(factors)}))
+        for k in range(n_st):
+            for j in range(k + 1, min(k + 4, n_st)):
+                bk, bj = rest[k] + lsmax * factors[k], rest[j] + lsmax * factors[j]
+                fk, fj = (bj - rest[k]) / lsmax, (bk - rest[j]) / lsmax
+                if not (lo <= fk <= hi and lo <= fj <= hi):
+                    continue
+                trial = factors.copy()
+                trial[k], trial[j] = fk, fj
+                sse = self._sse(BandLaw(**{**kw, "break_factors": tuple(trial)}))
+                if sse < best - 1e-9:
+                    factors[:] = trial
+                    best = sse
+                    changed = True
+        return changed
 
     def _per_stitch(self, law: BandLaw) -> np.ndarray:
         """Each stitch's force as if it never broke, (n, N_xi)."""
@@ -171,8 +200,13 @@ class TensileProblem:
         raw = self.raw(spec, base)
         n_tests = R.count_tests(raw.x.size, chi2_test=True)
         return R.scan(
-            "force_N", raw.x, raw.residual[:, 0], raw.sd[:, 0], chi2_test=True,
-            n_tests=n_tests, alpha=alpha,
+            "force_N",
+            raw.x,
+            raw.residual[:, 0],
+            raw.sd[:, 0],
+            chi2_test=True,
+            n_tests=n_tests,
+            alpha=alpha,
         )
 
     def x_label(self) -> str:

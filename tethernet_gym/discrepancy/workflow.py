@@ -1,10 +1,10 @@
 """The whole workflow for one data set: load, compare, select, verdict; JSON, report, model.
 
-    >>> from tethernet_gym.discrepancy import analyse
-    >>> result = analyse("run.csv")                 # doctest: +SKIP
-    >>> result.to_json()["named_effect"]            # doctest: +SKIP
-    'stitch_friction'
-    >>> result.write("report_dir")                  # report.md, figures, model.json  # doctest: +SKIP
+>>> from tethernet_gym.discrepancy import analyse
+>>> result = analyse("run.csv")                 # doctest: +SKIP
+>>> result.to_json()["named_effect"]            # doctest: +SKIP
+'stitch_friction'
+>>> result.write("out")           # out/report.md, figures, model.json  # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -39,6 +39,23 @@ class Result:
     def experiment(self) -> str:
         return self.data.experiment
 
+    def summary(self) -> dict:
+        """``to_json()``, computed once."""
+        if not hasattr(self, "_summary"):
+            self._summary = self.to_json()
+        return self._summary
+
+    def write(self, out) -> list:
+        """``out/report.md``, the figures and ``out/model.json``."""
+        from tethernet_gym.discrepancy.report import write_all  # noqa: PLC0415
+
+        return write_all(self, out)
+
+    def model(self):
+        from tethernet_gym.discrepancy.model import from_result  # noqa: PLC0415
+
+        return from_result(self)
+
     def to_json(self) -> dict:
         sel, pb = self.selection, self.problem
         nominal = S.ModelSpec()
@@ -64,8 +81,12 @@ class Result:
                 "method": pb.noise.method,
                 "estimate_from_data": pb.noise.estimate,
             },
-            "analysis_window": {"start": pb.window[0], "end": pb.window[1], "unit": "s",
-                                "samples": int(pb.idx.size)},
+            "analysis_window": {
+                "start": pb.window[0],
+                "end": pb.window[1],
+                "unit": "s",
+                "samples": int(pb.idx.size),
+            },
             "disagreement_after": [w.to_json() for w in sel.after.windows],
             "check_before": sel.before.to_json(),
             "check_after": sel.after.to_json(),
