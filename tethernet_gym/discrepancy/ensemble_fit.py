@@ -29,7 +29,7 @@ SEED_OFFSET = 0  # candidate ensembles share the base's folded nets (common rand
 
 
 def members_for(p: int, reuse_base: bool) -> int:
-    return (6 if reuse_base else 8) + 2 * p
+    return (5 if reuse_base else 7) + 2 * p
 
 
 def design(p: int, m: int) -> np.ndarray:
@@ -86,6 +86,12 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         pool_y += list(base.members.reshape(base.members.shape[0], -1))
     sims = 0
     result = None
+    # the effects already in the base: refitting them on the first surrogate with the new
+    # effect held at "no effect" gives the reference the candidate must beat (the candidate
+    # refits them too, against the new base's covariance)
+    last = len(spec.terms) - 1
+    old = np.array([k for k, (i, _) in enumerate(slots) if i != last], dtype=int)
+    reference = None
     for it in range(MAX_ITERATIONS):
         near = [k for k, th in enumerate(pool_theta) if np.all(np.abs(th - theta) <= 2 * delta)]
         m = members_for(p, len(near) >= 8)
@@ -121,18 +127,26 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         # the surrogate is only trusted near its box: search within twice its half-width
         a = np.maximum(lo, theta - 2.0 * delta)
         b = np.minimum(hi, theta + 2.0 * delta)
-        start = np.clip(theta, a + 1e-12 * (b - a), b - 1e-12 * (b - a))
-        sol = least_squares(
-            resid,
-            start,
-            jac=jac,
-            bounds=(a, b),
-            method="trf",
-            x_scale=delta,
-            ftol=1e-10,
-            xtol=1e-10,
-            gtol=1e-12,
-        )
+        # the surrogate costs microseconds: start from the centre and a few points of the
+        # region (trust-region reflective can stall when it starts on a bound)
+        sol = None
+        for x0 in [theta] + list(a + (b - a) * (0.5 + 0.45 * design(p, 4))):
+            x0 = np.clip(x0, a + 1e-3 * (b - a), b - 1e-3 * (b - a))
+            s = least_squares(
+                resid,
+                x0,
+                jac=jac,
+                bounds=(a, b),
+                method="trf",
+                x_scale=delta,
+                ftol=1e-12,
+                xtol=1e-12,
+                gtol=1e-12,
+            )
+            if sol is None or s.cost < sol.cost:
+                sol = s
+        if it == 0 and old.size:
+            reference = _reference(resid, jac, theta, old, a, b, delta)
         step = sol.x - theta
         x_best = _basis(step[None, :], delta, quadratic)[0]
         result = (
@@ -167,4 +181,31 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         nfev=sims,
         message=f"ensemble Gauss-Newton, {sims} runs",
         prediction=prediction,
+        reference_chi2=reference,
     )
+
+
+def _reference(resid, jac, theta, old, a, b, delta) -> float:
+    def r_old(v):
+        th = theta.copy()
+        th[old] = v
+        return resid(th)
+
+    def j_old(v):
+        th = theta.copy()
+        th[old] = v
+        return jac(th)[:, old]
+
+    x0 = np.clip(theta[old], a[old] + 1e-3 * (b[old] - a[old]), b[old] - 1e-3 * (b[old] - a[old]))
+    s = least_squares(
+        r_old,
+        x0,
+        jac=j_old,
+        bounds=(a[old], b[old]),
+        method="trf",
+        x_scale=delta[old],
+        ftol=1e-12,
+        xtol=1e-12,
+        gtol=1e-12,
+    )
+    return float(2.0 * s.cost)

@@ -42,6 +42,7 @@ class Fit:
     nfev: int = 0
     message: str = ""
     prediction: object = None  # the deployment's predicted outputs, when not recomputable
+    reference_chi2: float | None = None  # the base refitted on the candidate's own surrogate
 
     @property
     def bic(self) -> float:

@@ -140,9 +140,12 @@ def select(problem, progress=None) -> Selection:
         for eff in remaining:
             term = Term(eff, {p.name: p.initial for p in eff.parameters})
             f = fit(problem, spec.with_term(term), base)
-            cand = Candidate(
-                eff.name, f, f.bic - current.bic, rms_of(problem, f.spec, base, f.prediction)
-            )
+            # a candidate refits the effects already added; it must beat the base refitted
+            # the same way (the deployment's surrogate gives that for free)
+            ref = current.bic
+            if f.reference_chi2 is not None:
+                ref = min(current.chi2, f.reference_chi2) + current.bic - current.chi2
+            cand = Candidate(eff.name, f, f.bic - ref, rms_of(problem, f.spec, base, f.prediction))
             say(f"  {'+'.join(spec.names + [eff.name])}: delta_bic {cand.delta_bic:.1f}")
             trials.append(cand)
         steps.append(trials)
@@ -154,12 +157,6 @@ def select(problem, progress=None) -> Selection:
         base = problem.prepare(spec)
         current = evaluate(problem, spec, base)
         current.stderr = best.fit.stderr
-        if problem.experiment == "deployment":
-            # candidates refit the effects already added against the new base (its own
-            # ensemble and chaos); the reference they beat must have had the same chance
-            refit = fit(problem, spec, base)
-            if refit.chi2 < current.chi2:
-                current = Fit(spec, refit.chi2, current.k, current.n, current.stderr)
     after = check(problem, spec, base, current.k)
     return Selection(spec, current, base, nominal_base, steps, before, after)
 
