@@ -139,6 +139,8 @@ class OneStepEnvObjective:
     zero-argument factory. The env is made once per process and kept (``_ENV_CACHE``), so a
     process pool does not rebuild it for every point. The value of a design is
     ``info["objective"]`` when the env provides it (``TetherNet-v0``: -de), else ``-reward``.
+    The design is passed in the action space's dtype: a float32 env evaluates the float32
+    rounding of the design recorded (``tethernet_problem`` evaluates float64 designs exactly).
     """
 
     def __init__(self, env: str | Callable[[], Any], make_kwargs: dict[str, Any] | None = None,
@@ -214,9 +216,9 @@ class ProblemEnv(_gym_env_base()):  # type: ignore[misc]
         import gymnasium
 
         self.problem = problem
-        self.action_space = gymnasium.spaces.Box(
-            low=problem.lower.astype(np.float32), high=problem.upper.astype(np.float32),
-            dtype=np.float32)
+        # float64, so that the env's bounds are the problem's exactly
+        self.action_space = gymnasium.spaces.Box(low=problem.lower.copy(),
+                                                 high=problem.upper.copy(), dtype=np.float64)
         self.observation_space = gymnasium.spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):

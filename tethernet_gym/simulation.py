@@ -192,6 +192,17 @@ def _largest_eigenvalue(
     return max(float(value), 0.0)
 
 
+def distance_weights(cfg: NetConfig, topo: NetTopology) -> np.ndarray:
+    """m_i / M over the nodes whose centre of mass defines the forward distance."""
+    include = np.zeros(topo.n_nodes, dtype=bool)
+    if cfg.distance_reference in ("net", "system"):
+        include[: topo.n_nodes - 4] = True
+    if cfg.distance_reference in ("pilots", "system"):
+        include[topo.pilots] = True
+    w = np.where(include, topo.masses, 0.0)
+    return w / w.sum()
+
+
 @dataclass(eq=False)
 class KernelInputs:
     """The arrays one call of the kernel needs, for a batch of runs of one net."""
@@ -254,6 +265,7 @@ def prepare(
     params[K.P_SPEED_LIMIT] = cfg.divergence_speed_factor * (cfg.launch_speed + g * cfg.t_max)
     params[K.P_HAS_DRAG] = float(cfg.air_density > 0 and topo.drag_area.max() > 0)
     params[K.P_HAS_FIELD] = float(np.any(field_matrix) or np.any(field_accel))
+    params[K.P_FIELD_EVERY] = sample_every
     return KernelInputs(
         pos=np.ascontiguousarray(pos),
         vel=np.ascontiguousarray(vel),
@@ -328,6 +340,7 @@ def _run(
         topo.element_damping,
         topo.band_nodes,
     )
+    dist_weight = distance_weights(cfg, topo)
     tic = time.perf_counter()
     if parallel and runs > 1:
         K.run_batch(
@@ -339,6 +352,7 @@ def _run(
             inp.s_k,
             inp.s_c,
             topo.pilots,
+            dist_weight,
             inp.params,
             inp.field_matrix,
             inp.field_accel,
@@ -359,6 +373,7 @@ def _run(
                 inp.s_k[r],
                 inp.s_c[r],
                 topo.pilots,
+                dist_weight,
                 inp.params,
                 inp.field_matrix,
                 inp.field_accel,
