@@ -40,8 +40,6 @@ def run_discrepancy(args) -> int:
     from tethernet_gym.discrepancy import analyse  # noqa: PLC0415
 
     say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr))
-    if say:
-        say(f"tethernet discrepancy: {args.data}")
     result = analyse(args.data, progress=say)
     payload = result.summary()
     if args.out:

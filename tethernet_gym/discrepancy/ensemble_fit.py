@@ -158,11 +158,15 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         inside = np.all(np.abs(step) <= delta * (1.0 + 1e-9))
         theta = sol.x
         # done when the step is small against the finest box (absolute, not relative to a box
-        # that may have been widened for a large effect)
-        if inside and (np.all(np.abs(step) <= 0.25 * probe) or it == MAX_ITERATIONS - 1):
+        # that may have been widened for a large effect) and the box itself is that fine (a
+        # quadratic over a wide box is not accurate enough to stop on)
+        fine = np.all(delta <= probe * (1.0 + 1e-9))
+        if inside and np.all(np.abs(step) <= 0.25 * probe) and fine:
             break
-        if inside:
-            delta = np.maximum(0.5 * delta, 0.25 * probe)
+        if it == MAX_ITERATIONS - 1:
+            break
+        if inside:  # shrink around the minimum
+            delta = np.maximum(0.5 * probe, np.minimum(0.5 * delta, 4.0 * np.abs(step)))
         else:  # the minimum lies beyond the box: the effect is large, widen the box
             delta = np.where(np.abs(step) > delta, 2.0 * delta, delta)
     theta_best, chi2, prediction, J = result

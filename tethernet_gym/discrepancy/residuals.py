@@ -9,8 +9,8 @@ not shrink with W). ``z = m / sd(m)`` is tested two-sided, and for the tensile t
 sum of squares against chi^2_W (a misfit of either sign inside the window); the level is
 Bonferroni-corrected over every window of every size and channel. A flagged window counts
 only where no smaller flagged window lies inside it (so a disagreement is placed where it
-is, not smeared over every larger window around it); flagged windows that overlap are
-merged into one disagreement window.
+is, not smeared over every larger window around it); flagged windows that overlap, or
+that a gap short against them separates, are merged into one disagreement window.
 """
 
 from __future__ import annotations
@@ -131,7 +131,10 @@ def scan(
     merged = []
     a, b, pmin = flagged[0]
     for s, e, p in flagged[1:]:
-        if s <= b + 1:
+        # overlapping, touching, or split by a gap short against the pieces (fine windows
+        # flag a disagreement piecewise where noise dips inside it)
+        gap = s - b - 1
+        if gap <= max(1, 0.5 * min(b - a + 1, e - s + 1)):
             b, pmin = max(b, e), min(pmin, p)
         else:
             merged.append((a, b, pmin))

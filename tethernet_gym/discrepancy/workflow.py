@@ -114,5 +114,11 @@ def analyse(csv_path: str | Path, progress=None) -> Result:
     tic = time.perf_counter()
     dataset = D.load(csv_path)
     problem = make_problem(dataset)
+    if progress:
+        progress(
+            f"{dataset.path}: {dataset.experiment}, {dataset.n_samples} samples, noise sigma "
+            f"{problem.sigma:.3g} {problem.channel_unit} ({problem.noise.source}); window "
+            f"{problem.window[0]:.3g}-{problem.window[1]:.3g} s"
+        )
     sel = S.select(problem, progress)
     return Result(dataset, problem, sel, time.perf_counter() - tic)
