@@ -121,9 +121,10 @@ def cases(calibrate: bool = False, quick: bool = False) -> list[dict]:
         })
 
     if calibrate:
-        for exp in ("tensile", "deployment"):
+        # the deployment's tail (chaos covariance estimated from a finite ensemble) needs more
+        for exp, n_cal in (("tensile", 20), ("deployment", 40)):
             for noise in NOISE[exp]:
-                for s in range(CALIBRATION_SEED, CALIBRATION_SEED + (2 if quick else 20)):
+                for s in range(CALIBRATION_SEED, CALIBRATION_SEED + (2 if quick else n_cal)):
                     add("null", exp, [], {}, noise, s, "none")
         return out
     n_lib, n_null, n_off, n_pair = (1, 1, 1, 1) if quick else (5, 20, 5, 10)
@@ -237,6 +238,9 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
     df = df.copy()
     df["small_rms"] = df["rms_after"] <= 1.3 * df["noise_floor"]
     df["halved"] = df["rms_after"] <= 0.5 * df["rms_before"]
+    gap_b = np.sqrt(np.clip(df["rms_before"] ** 2 - df["noise_floor"] ** 2, 0, None))
+    gap_a = np.sqrt(np.clip(df["rms_after"] ** 2 - df["noise_floor"] ** 2, 0, None))
+    df["gap_halved"] = gap_a <= 0.5 * gap_b
     lib = df[df.group == "library"]
     for eff, g in lib.groupby("hidden"):
         right = g.named_effect == eff
@@ -246,7 +250,9 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
             "cases": len(g), "named_right": right.mean(),
             "parameter_within_20pct": (right & ok_par).mean(),
             "rms_after_within_1.3_floor": g.small_rms.mean(),
+            "gap_halved": g.gap_halved.mean(),
             "rms_halved": g.halved.mean(),
+            "all_criteria": (right & ok_par & g.small_rms & g.gap_halved).mean(),
             "median_parameter_error": g.max_parameter_error.median(),
             "median_rms_before_over_floor": (g.rms_before / g.noise_floor).median(),
             "median_wall_s": g.wall_time_s.median(),
@@ -309,12 +315,18 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
         "",
         "Noise levels: tensile 0.05 and 0.2 N; deployment 5 and 20 mm. Odd seeds leave "
         "noise_std out of the sidecar (estimated from the data). Thresholds were calibrated "
-        "on null data (calibration.json, seeds >= 10001) before this evaluation.",
+        "on null data (calibration/calibration.json, seeds >= 10001) before this evaluation: "
+        f"{meta.get('thresholds', '')}.",
+        "",
+        "RMS gap = sqrt(rms^2 - noise_floor^2), the disagreement beyond the noise; "
+        "`gap_halved` asks gap_after <= gap_before / 2, `rms_halved` the plain "
+        "rms_after <= rms_before / 2.",
         "",
     ]
     for grp, cols in (
         ("library", ["experiment", "hidden", "cases", "named_right", "parameter_within_20pct",
-                     "rms_after_within_1.3_floor", "rms_halved", "median_parameter_error",
+                     "rms_after_within_1.3_floor", "gap_halved", "rms_halved", "all_criteria",
+                     "median_parameter_error",
                      "median_rms_before_over_floor", "median_wall_s"]),
         ("null", ["experiment", "cases", "named_none", "median_wall_s"]),
         ("off_library", ["experiment", "hidden", "cases", "named_unexplained", "named_none",
@@ -374,8 +386,33 @@ def calibration_table(out: Path) -> dict:
             "sigma_ratio_estimated": float((g.sigma[g.sigma_source == "estimated"]
                                             / g.noise[g.sigma_source == "estimated"]).mean()),
         }
+    # the rule, fixed before any case with a hidden effect was run (docs/discrepancy.md)
+    info["thresholds"] = {
+        "rule": "ADD_THRESHOLD = max(10, ceil(-(most negative null delta_bic) + 5)); "
+        "FIT_ALPHA = 0.001 while the largest null z stays below 3.09",
+        "add_threshold": {
+            exp: float(max(10, math.ceil(-info[exp]["min_delta_bic"]["min"] + 5)))
+            for exp in ("tensile", "deployment") if exp in info
+        },
+        "fit_alpha_ok": all(info[e]["z_after"]["max"] < 3.09
+                            for e in ("tensile", "deployment") if e in info),
+    }
     write_json_atomic(out / "calibration.json", info)
     return info
+
+
+def check_thresholds(root: Path) -> str:
+    """Whether the thresholds in the code are those the calibration's rule gives."""
+    from tethernet_gym.discrepancy import selection  # noqa: PLC0415
+
+    path = root / "calibration" / "calibration.json"
+    if not path.exists():
+        return "no calibration.json: run --calibrate first"
+    want = json.loads(path.read_text())["thresholds"]["add_threshold"]
+    have = selection.ADD_THRESHOLD
+    if any(abs(have[k] - v) > 1e-9 for k, v in want.items()):
+        return f"thresholds in the code {have} differ from the calibration's {want}"
+    return f"thresholds {have} = the calibration's rule applied to {path}"
 
 
 def main(argv=None) -> int:
@@ -414,6 +451,9 @@ def main(argv=None) -> int:
     if args.calibrate:
         print(json.dumps(calibration_table(out), indent=2))
     else:
+        meta["thresholds"] = check_thresholds(Path(args.out))
+        write_json_atomic(meta_path, meta)
+        print(meta["thresholds"], file=sys.stderr)
         table = write_tables(out, meta)
         print(table.to_string(), file=sys.stderr)
     print(f"total wall time {meta['wall_time_s']:.0f} s", file=sys.stderr)

@@ -52,7 +52,7 @@ from tethernet_gym.discrepancy.tensile_problem import RawResiduals
 #: Folding imperfection assumed when the sidecar's overrides give no ``start_noise`` (m).
 DEFAULT_START_NOISE = 1.0e-3
 #: Runs in the ensemble that gives a base model's mean and chaotic covariance.
-BASE_ENSEMBLE = 16
+BASE_ENSEMBLE = 24
 #: Seeds of the folded nets (far from any a user would pick; common to every ensemble).
 ENSEMBLE_SEED = 2_000_000_000
 #: Weight of the ensemble covariance's diagonal added back to it (shrinkage).
