@@ -109,16 +109,18 @@ def cases(calibrate: bool = False, quick: bool = False) -> list[dict]:
     out = []
 
     def add(group, experiment, effects, params, noise, seed, tag):
-        out.append({
-            "id": f"{group}-{experiment}-{tag}-n{noise:g}-s{seed}",
-            "group": group,
-            "experiment": experiment,
-            "effects": effects,
-            "params": params,
-            "noise": noise,
-            "seed": seed,
-            "hide_noise": seed % 2 == 1,
-        })
+        out.append(
+            {
+                "id": f"{group}-{experiment}-{tag}-n{noise:g}-s{seed}",
+                "group": group,
+                "experiment": experiment,
+                "effects": effects,
+                "params": params,
+                "noise": noise,
+                "seed": seed,
+                "hide_noise": seed % 2 == 1,
+            }
+        )
 
     if calibrate:
         # the deployment's tail (chaos covariance estimated from a finite ensemble) needs more
@@ -133,8 +135,15 @@ def cases(calibrate: bool = False, quick: bool = False) -> list[dict]:
             for noise in NOISE[exp]:
                 for s in range(1, 1 + n_lib):
                     seed = s + 10 * level + (100 if noise == NOISE[exp][1] else 0)
-                    add("library", exp, [eff], {eff: _params(eff, level, seed)}, noise, seed,
-                        f"{eff}-m{level}")
+                    add(
+                        "library",
+                        exp,
+                        [eff],
+                        {eff: _params(eff, level, seed)},
+                        noise,
+                        seed,
+                        f"{eff}-m{level}",
+                    )
     for exp in ("tensile", "deployment"):
         for noise in NOISE[exp]:
             for s in range(1, 1 + n_null):
@@ -148,8 +157,15 @@ def cases(calibrate: bool = False, quick: bool = False) -> list[dict]:
         for s in range(1, 1 + n_pair):
             noise = NOISE[exp][s % 2]
             seed = 400 + s
-            add("pair", exp, [a, b], {a: _params(a, 1, seed), b: _params(b, 1, seed)}, noise,
-                seed, f"{a}+{b}")
+            add(
+                "pair",
+                exp,
+                [a, b],
+                {a: _params(a, 1, seed), b: _params(b, 1, seed)},
+                noise,
+                seed,
+                f"{a}+{b}",
+            )
     return out
 
 
@@ -199,8 +215,9 @@ def run_case(case: dict, workdir: str) -> dict:
         if eff in js["parameters"]:
             errs[eff] = _relative_error(js["parameters"][eff], tp)
     row["parameter_errors"] = errs
-    row["max_parameter_error"] = max(errs.values()) if errs and len(errs) == len(
-        truth["parameters"]) else math.nan
+    row["max_parameter_error"] = (
+        max(errs.values()) if errs and len(errs) == len(truth["parameters"]) else math.nan
+    )
     return row
 
 
@@ -245,48 +262,77 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
     for eff, g in lib.groupby("hidden"):
         right = g.named_effect == eff
         ok_par = g.max_parameter_error <= 0.2
-        groups.append({
-            "group": "library", "experiment": g.experiment.iloc[0], "hidden": eff,
-            "cases": len(g), "named_right": right.mean(),
-            "parameter_within_20pct": (right & ok_par).mean(),
-            "rms_after_within_1.3_floor": g.small_rms.mean(),
-            "gap_halved": g.gap_halved.mean(),
-            "rms_halved": g.halved.mean(),
-            "all_criteria": (right & ok_par & g.small_rms & g.gap_halved).mean(),
-            "median_parameter_error": g.max_parameter_error.median(),
-            "median_rms_before_over_floor": (g.rms_before / g.noise_floor).median(),
-            "median_wall_s": g.wall_time_s.median(),
-        })
+        groups.append(
+            {
+                "group": "library",
+                "experiment": g.experiment.iloc[0],
+                "hidden": eff,
+                "cases": len(g),
+                "named_right": right.mean(),
+                "parameter_within_20pct": (right & ok_par).mean(),
+                "rms_after_within_1.3_floor": g.small_rms.mean(),
+                "gap_halved": g.gap_halved.mean(),
+                "rms_halved": g.halved.mean(),
+                "all_criteria": (right & ok_par & g.small_rms & g.gap_halved).mean(),
+                "median_parameter_error": g.max_parameter_error.median(),
+                "median_rms_before_over_floor": (g.rms_before / g.noise_floor).median(),
+                "median_wall_s": g.wall_time_s.median(),
+            }
+        )
     for exp, g in df[df.group == "null"].groupby("experiment"):
-        groups.append({"group": "null", "experiment": exp, "hidden": "none", "cases": len(g),
-                       "named_none": (g.named_effect == "none").mean(),
-                       "median_wall_s": g.wall_time_s.median()})
+        groups.append(
+            {
+                "group": "null",
+                "experiment": exp,
+                "hidden": "none",
+                "cases": len(g),
+                "named_none": (g.named_effect == "none").mean(),
+                "median_wall_s": g.wall_time_s.median(),
+            }
+        )
     off = df[df.group == "off_library"]
     for eff, g in off.groupby("hidden"):
         wrong = ~g.named_effect.isin(["unexplained", "none"])
-        groups.append({
-            "group": "off_library", "experiment": g.experiment.iloc[0], "hidden": eff,
-            "cases": len(g), "named_unexplained": (g.named_effect == "unexplained").mean(),
-            "named_none": (g.named_effect == "none").mean(),
-            "wrong_name": wrong.mean(), "wrong_name_small_rms": (wrong & g.small_rms).sum(),
-            "median_rms_before_over_floor": (g.rms_before / g.noise_floor).median(),
-            "median_wall_s": g.wall_time_s.median(),
-        })
+        groups.append(
+            {
+                "group": "off_library",
+                "experiment": g.experiment.iloc[0],
+                "hidden": eff,
+                "cases": len(g),
+                "named_unexplained": (g.named_effect == "unexplained").mean(),
+                "named_none": (g.named_effect == "none").mean(),
+                "wrong_name": wrong.mean(),
+                "wrong_name_small_rms": (wrong & g.small_rms).sum(),
+                "median_rms_before_over_floor": (g.rms_before / g.noise_floor).median(),
+                "median_wall_s": g.wall_time_s.median(),
+            }
+        )
     for exp, g in off.groupby("experiment"):
         wrong = ~g.named_effect.isin(["unexplained", "none"])
-        groups.append({"group": "off_library_all", "experiment": exp, "hidden": "(all)",
-                       "cases": len(g),
-                       "named_unexplained": (g.named_effect == "unexplained").mean(),
-                       "wrong_name_small_rms": int((wrong & g.small_rms).sum())})
+        groups.append(
+            {
+                "group": "off_library_all",
+                "experiment": exp,
+                "hidden": "(all)",
+                "cases": len(g),
+                "named_unexplained": (g.named_effect == "unexplained").mean(),
+                "wrong_name_small_rms": int((wrong & g.small_rms).sum()),
+            }
+        )
     for pair, g in df[df.group == "pair"].groupby("hidden"):
         a, b = pair.split("+")
-        both = g.effects_found.apply(lambda s: set(s.split("+")) >= {a, b})
-        groups.append({
-            "group": "pair", "experiment": g.experiment.iloc[0], "hidden": pair,
-            "cases": len(g), "both_named": (both & (g.named_effect != "unexplained")).mean(),
-            "median_parameter_error": g.max_parameter_error.median(),
-            "median_wall_s": g.wall_time_s.median(),
-        })
+        both = g.effects_found.apply(lambda s, want={a, b}: set(s.split("+")) >= want)
+        groups.append(
+            {
+                "group": "pair",
+                "experiment": g.experiment.iloc[0],
+                "hidden": pair,
+                "cases": len(g),
+                "both_named": (both & (g.named_effect != "unexplained")).mean(),
+                "median_parameter_error": g.max_parameter_error.median(),
+                "median_wall_s": g.wall_time_s.median(),
+            }
+        )
     table = pd.DataFrame(groups)
     return table, lines
 
@@ -299,9 +345,19 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
         errors = df.iloc[0:0]
     ok = df.drop(index=errors.index)
     table, _ = summarise(ok)
-    flat = ok.drop(columns=[c for c in ("truth_parameters", "fitted_parameters",
-                                        "parameter_errors", "params", "effects")
-                            if c in ok.columns])
+    flat = ok.drop(
+        columns=[
+            c
+            for c in (
+                "truth_parameters",
+                "fitted_parameters",
+                "parameter_errors",
+                "params",
+                "effects",
+            )
+            if c in ok.columns
+        ]
+    )
     from tethernet_gym.io import write_csv_atomic  # noqa: PLC0415
 
     write_csv_atomic(flat, out / "cases.csv")
@@ -324,18 +380,50 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
         "",
     ]
     for grp, cols in (
-        ("library", ["experiment", "hidden", "cases", "named_right", "parameter_within_20pct",
-                     "rms_after_within_1.3_floor", "gap_halved", "rms_halved", "all_criteria",
-                     "median_parameter_error",
-                     "median_rms_before_over_floor", "median_wall_s"]),
+        (
+            "library",
+            [
+                "experiment",
+                "hidden",
+                "cases",
+                "named_right",
+                "parameter_within_20pct",
+                "rms_after_within_1.3_floor",
+                "gap_halved",
+                "rms_halved",
+                "all_criteria",
+                "median_parameter_error",
+                "median_rms_before_over_floor",
+                "median_wall_s",
+            ],
+        ),
         ("null", ["experiment", "cases", "named_none", "median_wall_s"]),
-        ("off_library", ["experiment", "hidden", "cases", "named_unexplained", "named_none",
-                         "wrong_name", "wrong_name_small_rms", "median_rms_before_over_floor",
-                         "median_wall_s"]),
-        ("off_library_all", ["experiment", "cases", "named_unexplained",
-                             "wrong_name_small_rms"]),
-        ("pair", ["experiment", "hidden", "cases", "both_named", "median_parameter_error",
-                  "median_wall_s"]),
+        (
+            "off_library",
+            [
+                "experiment",
+                "hidden",
+                "cases",
+                "named_unexplained",
+                "named_none",
+                "wrong_name",
+                "wrong_name_small_rms",
+                "median_rms_before_over_floor",
+                "median_wall_s",
+            ],
+        ),
+        ("off_library_all", ["experiment", "cases", "named_unexplained", "wrong_name_small_rms"]),
+        (
+            "pair",
+            [
+                "experiment",
+                "hidden",
+                "cases",
+                "both_named",
+                "median_parameter_error",
+                "median_wall_s",
+            ],
+        ),
     ):
         sub = table[table.group == grp]
         if sub.empty:
@@ -343,9 +431,13 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
         md += [f"## {grp}", "", markdown_table(sub[cols]), ""]
     if "single_call" in meta:
         sc = meta["single_call"]
-        md += ["## One `tethernet discrepancy` call on a deployment", "",
-               f"`{sc['command']}`: {sc['wall_time_s']:.1f} s (limit 60 s), named "
-               f"{sc['named_effect']}.", ""]
+        md += [
+            "## One `tethernet discrepancy` call on a deployment",
+            "",
+            f"`{sc['command']}`: {sc['wall_time_s']:.1f} s (limit 60 s), named "
+            f"{sc['named_effect']}.",
+            "",
+        ]
     if len(errors):
         md += ["## Failed cases", ""] + [f"- {r.id}: {r.error}" for r in errors.itertuples()]
     write_text_atomic(out / "README.md", "\n".join(md) + "\n")
@@ -357,17 +449,45 @@ def single_call(out: Path, workdir: str) -> dict:
     data = Path(workdir) / "ground.csv"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     base = [sys.executable, "-m", "tethernet_gym"]
-    subprocess.run(base + ["synth", "--experiment", "deployment", "--effect",
-                           "aero_drag,gravity", "--param", "air_density_kg_per_m3=1.2",
-                           "--param", "g_y_m_per_s2=-9.81", "--noise", "0.01", "--seed", "1",
-                           "--out", str(data)], check=True, env=env, capture_output=True)
+    subprocess.run(
+        base
+        + [
+            "synth",
+            "--experiment",
+            "deployment",
+            "--effect",
+            "aero_drag,gravity",
+            "--param",
+            "air_density_kg_per_m3=1.2",
+            "--param",
+            "g_y_m_per_s2=-9.81",
+            "--noise",
+            "0.01",
+            "--seed",
+            "1",
+            "--out",
+            str(data),
+        ],
+        check=True,
+        env=env,
+        capture_output=True,
+    )
     tic = time.perf_counter()
-    res = subprocess.run(base + ["discrepancy", str(data), "--json", "--quiet"], check=True,
-                         env=env, capture_output=True, text=True)
+    res = subprocess.run(
+        base + ["discrepancy", str(data), "--json", "--quiet"],
+        check=True,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     wall = time.perf_counter() - tic
     js = json.loads(res.stdout)
-    return {"command": "tethernet discrepancy ground.csv --json", "wall_time_s": wall,
-            "named_effect": js["named_effect"], "effects": js["effects"]}
+    return {
+        "command": "tethernet discrepancy ground.csv --json",
+        "wall_time_s": wall,
+        "named_effect": js["named_effect"],
+        "effects": js["effects"],
+    }
 
 
 def calibration_table(out: Path) -> dict:
@@ -377,14 +497,23 @@ def calibration_table(out: Path) -> dict:
         info[exp] = {
             "cases": len(g),
             "named_none": float((g.named_effect == "none").mean()),
-            "min_delta_bic": {"min": float(g.min_delta_bic.min()),
-                              "q01": float(g.min_delta_bic.quantile(0.01)),
-                              "median": float(g.min_delta_bic.median())},
-            "z_after": {"max": float(g.z_after.max()), "q99": float(g.z_after.quantile(0.99)),
-                        "mean": float(g.z_after.mean()), "sd": float(g.z_after.std())},
+            "min_delta_bic": {
+                "min": float(g.min_delta_bic.min()),
+                "q01": float(g.min_delta_bic.quantile(0.01)),
+                "median": float(g.min_delta_bic.median()),
+            },
+            "z_after": {
+                "max": float(g.z_after.max()),
+                "q99": float(g.z_after.quantile(0.99)),
+                "mean": float(g.z_after.mean()),
+                "sd": float(g.z_after.std()),
+            },
             "windows_after_nonzero": float((g.windows_after > 0).mean()),
-            "sigma_ratio_estimated": float((g.sigma[g.sigma_source == "estimated"]
-                                            / g.noise[g.sigma_source == "estimated"]).mean()),
+            "sigma_ratio_estimated": float(
+                (
+                    g.sigma[g.sigma_source == "estimated"] / g.noise[g.sigma_source == "estimated"]
+                ).mean()
+            ),
         }
     # the rule, fixed before any case with a hidden effect was run (docs/discrepancy.md)
     info["thresholds"] = {
@@ -392,10 +521,12 @@ def calibration_table(out: Path) -> dict:
         "FIT_ALPHA = 0.001 while the largest null z stays below 3.09",
         "add_threshold": {
             exp: float(max(10, math.ceil(-info[exp]["min_delta_bic"]["min"] + 5)))
-            for exp in ("tensile", "deployment") if exp in info
+            for exp in ("tensile", "deployment")
+            if exp in info
         },
-        "fit_alpha_ok": all(info[e]["z_after"]["max"] < 3.09
-                            for e in ("tensile", "deployment") if e in info),
+        "fit_alpha_ok": all(
+            info[e]["z_after"]["max"] < 3.09 for e in ("tensile", "deployment") if e in info
+        ),
     }
     write_json_atomic(out / "calibration.json", info)
     return info
@@ -426,8 +557,11 @@ def main(argv=None) -> int:
     if args.quick:
         out = out / "quick"
     (out / "cases").mkdir(parents=True, exist_ok=True)
-    todo = [c for c in cases(args.calibrate, args.quick)
-            if not (out / "cases" / f"{c['id']}.json").exists()]
+    todo = [
+        c
+        for c in cases(args.calibrate, args.quick)
+        if not (out / "cases" / f"{c['id']}.json").exists()
+    ]
     print(f"{len(todo)} cases to run into {out} ({args.workers} workers)", file=sys.stderr)
     tic = time.perf_counter()
     meta_path = out / "meta.json"
@@ -440,11 +574,16 @@ def main(argv=None) -> int:
             for k, f in enumerate(as_completed(futs), 1):
                 cid = f.result()
                 if k % 10 == 0 or k == len(futs):
-                    print(f"  {k}/{len(futs)} done ({cid}), {time.perf_counter() - tic:.0f} s",
-                          file=sys.stderr)
+                    print(
+                        f"  {k}/{len(futs)} done ({cid}), {time.perf_counter() - tic:.0f} s",
+                        file=sys.stderr,
+                    )
         meta["wall_time_s"] = meta.get("wall_time_s", 0.0) + time.perf_counter() - tic
-        meta["command"] = "python benchmarks/discrepancy_eval.py" + (
-            " --calibrate" if args.calibrate else "") + (" --quick" if args.quick else "")
+        meta["command"] = (
+            "python benchmarks/discrepancy_eval.py"
+            + (" --calibrate" if args.calibrate else "")
+            + (" --quick" if args.quick else "")
+        )
         if not args.calibrate and ("single_call" not in meta or todo):
             meta["single_call"] = single_call(out, work)
     write_json_atomic(meta_path, meta)

@@ -62,10 +62,14 @@ def D_effect(name):
         (lambda f: f.assign(extra=1.0), "unexpected column extra"),
         (lambda f: f.rename(columns={"force_N": "force_kN"}), "column force_kN has the wrong unit"),
         (lambda f: f.assign(force_N=f.force_N.where(f.index != 7)), "column force_N, row 9"),
-        (lambda f: f.assign(time_s=f.time_s.where(f.index != 5, f.time_s[4])),
-         "row 7: duplicate time stamp"),
-        (lambda f: f.assign(time_s=f.time_s.where(f.index != 5, f.time_s[3])),
-         "row 7: time goes backwards"),
+        (
+            lambda f: f.assign(time_s=f.time_s.where(f.index != 5, f.time_s[4])),
+            "row 7: duplicate time stamp",
+        ),
+        (
+            lambda f: f.assign(time_s=f.time_s.where(f.index != 5, f.time_s[3])),
+            "row 7: time goes backwards",
+        ),
         (lambda f: f.iloc[:20], "20 samples"),
         (lambda f: f.assign(elongation_m=f.elongation_m * 1000), "millimetres"),
     ],
@@ -159,12 +163,45 @@ def test_cli_bad_input_is_one_line_exit_2(tensile_files, tmp_path, capsys):
     assert main(["discrepancy", str(path), "--json"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "missing column force_N" in err[0] and "Traceback" not in err[0]
-    assert main(["synth", "--experiment", "tensile", "--effect", "gravity", "--noise", "0.1",
-                 "--seed", "1", "--out", str(tmp_path / "x.csv")]) == 2
+    assert (
+        main(
+            [
+                "synth",
+                "--experiment",
+                "tensile",
+                "--effect",
+                "gravity",
+                "--noise",
+                "0.1",
+                "--seed",
+                "1",
+                "--out",
+                str(tmp_path / "x.csv"),
+            ]
+        )
+        == 2
+    )
     assert "belongs to the deployment experiment" in capsys.readouterr().err
-    assert main(["synth", "--experiment", "tensile", "--effect", "stitch_friction", "--param",
-                 "frictio_N=1", "--noise", "0.1", "--seed", "1",
-                 "--out", str(tmp_path / "x.csv")]) == 2
+    assert (
+        main(
+            [
+                "synth",
+                "--experiment",
+                "tensile",
+                "--effect",
+                "stitch_friction",
+                "--param",
+                "frictio_N=1",
+                "--noise",
+                "0.1",
+                "--seed",
+                "1",
+                "--out",
+                str(tmp_path / "x.csv"),
+            ]
+        )
+        == 2
+    )
     assert "stitch_friction.friction_N" in capsys.readouterr().err
 
 

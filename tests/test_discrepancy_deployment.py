@@ -15,8 +15,9 @@ from tethernet_gym.discrepancy.synth import SynthSpec, resolve_effects, synthesi
 
 def _run(tmp_path, effects, params, noise=0.01, seed=1, hide=False):
     path = tmp_path / f"{'+'.join(effects) or 'none'}-{seed}.csv"
-    spec = SynthSpec("deployment", resolve_effects("deployment", effects, params), noise, seed,
-                     hide_noise=hide)
+    spec = SynthSpec(
+        "deployment", resolve_effects("deployment", effects, params), noise, seed, hide_noise=hide
+    )
     truth = synthesize(spec, path)
     return truth, analyse(path)
 
@@ -72,9 +73,28 @@ def test_features_are_symmetric_averages():
 def test_ground_test_drag_and_gravity(tmp_path, capsys):
     """The README's second worked example, through the command line."""
     csv = tmp_path / "ground.csv"
-    assert main(["synth", "--experiment", "deployment", "--effect", "aero_drag,gravity",
-                 "--param", "air_density_kg_per_m3=1.2", "--param", "g_y_m_per_s2=-9.81",
-                 "--noise", "0.01", "--seed", "1", "--out", str(csv)]) == 0
+    assert (
+        main(
+            [
+                "synth",
+                "--experiment",
+                "deployment",
+                "--effect",
+                "aero_drag,gravity",
+                "--param",
+                "air_density_kg_per_m3=1.2",
+                "--param",
+                "g_y_m_per_s2=-9.81",
+                "--noise",
+                "0.01",
+                "--seed",
+                "1",
+                "--out",
+                str(csv),
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     out = tmp_path / "report"
     assert main(["discrepancy", str(csv), "--json", "--quiet", "--out", str(out)]) == 0
@@ -90,9 +110,9 @@ def test_ground_test_drag_and_gravity(tmp_path, capsys):
 
 
 def test_model_json_drives_simulate(tmp_path, capsys):
+    from tethernet_gym.discrepancy.effects import EFFECTS
     from tethernet_gym.discrepancy.model import CorrectedModel
     from tethernet_gym.discrepancy.spec import ModelSpec, Term
-    from tethernet_gym.discrepancy.effects import EFFECTS
 
     spec = ModelSpec((Term(EFFECTS["aero_drag"], {"air_density_kg_per_m3": 1.0}),))
     m = CorrectedModel("deployment", spec, preset="chen2019", design=[0.0] * 5)

@@ -16,8 +16,7 @@ def test_window_scan_false_alarms_are_rare():
     hits = 0
     for _ in range(200):
         r = rng.normal(0, 1.0, n)
-        hits += bool(R.scan("c", x, r, np.ones(n), chi2_test=True,
-                            n_tests=R.count_tests(n, True)))
+        hits += bool(R.scan("c", x, r, np.ones(n), chi2_test=True, n_tests=R.count_tests(n, True)))
     assert hits <= 8  # family-wise alpha 0.01: about 2 in 200
 
 
@@ -57,8 +56,15 @@ def test_effects_command_lists_the_canonical_names(capsys):
     assert main(["effects", "--json"]) == 0
     js = json.loads(capsys.readouterr().out)
     names = {e["name"] for e in js["effects"]}
-    assert names == {"stitch_friction", "stiffness_hardening", "stitch_strength_scatter",
-                     "extra_damping", "aero_drag", "gravity", "launch_speed_loss"}
+    assert names == {
+        "stitch_friction",
+        "stiffness_hardening",
+        "stitch_strength_scatter",
+        "extra_damping",
+        "aero_drag",
+        "gravity",
+        "launch_speed_loss",
+    }
     for e in js["effects"]:
         for p in e["parameters"]:
             assert p["unit"] and p["lower"] < p["upper"]

@@ -51,8 +51,9 @@ def test_effects_change_the_law_as_documented():
 def _run(tmp_path, effects, params, noise, seed, hide=False):
     path = tmp_path / f"{'+'.join(effects) or 'none'}-{seed}.csv"
     truth = synthesize(
-        SynthSpec("tensile", resolve_effects("tensile", effects, params), noise, seed,
-                  hide_noise=hide),
+        SynthSpec(
+            "tensile", resolve_effects("tensile", effects, params), noise, seed, hide_noise=hide
+        ),
         path,
     )
     return truth, analyse(path)
@@ -73,8 +74,7 @@ def test_each_effect_is_found(tmp_path, effect, params, seed, noise):
     js = res.summary()
     assert js["named_effect"] == effect
     (key,) = truth["parameters"][effect]
-    assert js["parameters"][effect][key] == pytest.approx(truth["parameters"][effect][key],
-                                                          rel=0.2)
+    assert js["parameters"][effect][key] == pytest.approx(truth["parameters"][effect][key], rel=0.2)
     assert js["rms_after"] <= 1.3 * js["noise_floor"]
     assert js["disagreement"] and not js["disagreement_after"]
 
@@ -103,14 +103,41 @@ def test_two_effects(tmp_path):
 
 def test_json_keys_report_and_model(tmp_path, capsys):
     csv = tmp_path / "run.csv"
-    assert main(["synth", "--experiment", "tensile", "--effect", "stitch_friction", "--param",
-                 "friction_N=1.5", "--noise", "0.1", "--seed", "1", "--out", str(csv)]) == 0
+    assert (
+        main(
+            [
+                "synth",
+                "--experiment",
+                "tensile",
+                "--effect",
+                "stitch_friction",
+                "--param",
+                "friction_N=1.5",
+                "--noise",
+                "0.1",
+                "--seed",
+                "1",
+                "--out",
+                str(csv),
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     out = tmp_path / "report"
     assert main(["discrepancy", str(csv), "--json", "--quiet", "--out", str(out)]) == 0
     js = json.loads(capsys.readouterr().out)
-    for key in ("experiment", "effects", "named_effect", "parameters", "rms_before", "rms_after",
-                "noise_floor", "candidates", "disagreement"):
+    for key in (
+        "experiment",
+        "effects",
+        "named_effect",
+        "parameters",
+        "rms_before",
+        "rms_after",
+        "noise_floor",
+        "candidates",
+        "disagreement",
+    ):
         assert key in js
     assert set(js["candidates"][0]) == {"effect", "parameters", "rms", "delta_bic"}
     assert set(js["disagreement"][0]) == {"channel", "start", "end", "peak_residual"}

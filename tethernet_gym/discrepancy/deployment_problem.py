@@ -33,6 +33,12 @@ method (:mod:`tethernet_gym.discrepancy.ensemble_fit`).
 
 The raw channels (the 12 coordinates) are compared too: their residual RMS is the headline
 number, and the window scan tests them against noise plus the ensemble's spread.
+
+Held out: the frames after full opening (up to ``HOLDOUT_FACTOR`` times the opening time)
+are never fitted. The corrected model must predict them too, within its ensemble's spread:
+the rebound depends on the pilots' momentum against the net in ways the opening phase alone
+cannot always tell apart (lighter pilots and a little drag with a little speed loss, say),
+so a model that merely mimics the opening fails there.
 """
 
 from __future__ import annotations
@@ -61,6 +67,10 @@ SHRINKAGE = 0.5
 SNAPSHOT_SPACING = 1.0e-3
 #: Fewest frames the opening phase must hold.
 MIN_WINDOW_FRAMES = 10
+#: The held-out check uses the frames after full opening up to this many times its time.
+HOLDOUT_FACTOR = 1.35
+#: Fewest held-out frames for a held-out check (fewer: none is made, and the JSON says so).
+MIN_HOLDOUT_FRAMES = 5
 
 FEATURES = ("centroid_x_m", "centroid_y_m", "centroid_z_m", "mean_radius_m")
 CHANNELS = tuple(f"p{i}_{a}_m" for i in range(1, 5) for a in ("x", "y", "z"))
@@ -91,6 +101,7 @@ class Base:
     chaos: np.ndarray  # (M, n, 16) deviations from the mean, scaled to count (1 + 1/M)
     chol: np.ndarray  # lower Cholesky factor of the feature covariance (4n, 4n)
     members: np.ndarray  # (M, n, 16) the runs themselves
+    hold: Base | None = None  # the same for the held-out frames (rebound phase)
 
 
 class DeploymentProblem:
@@ -131,7 +142,20 @@ class DeploymentProblem:
         self.f_data = self.Y[:, N_RAW:]
         self.n_fit = int(self.f_data.size)
         self.window = (float(self.t[0]), float(self.t[-1]))
-        self.t_sim = float(self.t[-1]) + 2 * self.every * self.cfg0.dt
+        margin = 2 * self.every * self.cfg0.dt
+        self.t_sim = float(self.t[-1]) + margin
+        # held out: the rebound after full opening, never fitted, only predicted
+        hold = np.flatnonzero(
+            (self.t_all > self.t_open + 1e-12) & (self.t_all <= HOLDOUT_FACTOR * self.t_open)
+        )
+        self.has_holdout = hold.size >= MIN_HOLDOUT_FRAMES
+        self.idx_hold = hold if self.has_holdout else hold[:0]
+        self.t_hold = self.t_all[self.idx_hold]
+        self.Y_hold = outputs(data.positions[self.idx_hold])
+        self.holdout_window = (
+            (float(self.t_hold[0]), float(self.t_hold[-1])) if self.has_holdout else None
+        )
+        self.t_sim_hold = float(self.t_hold[-1]) + margin if self.has_holdout else self.t_sim
 
     # -- simulation ---------------------------------------------------------------------------
     def _config(self, overrides: dict, t_max: float | None = None, seed: int | None = None):
@@ -150,24 +174,27 @@ class DeploymentProblem:
         self.sims += 1
         return simulate(self.design, cfg)
 
-    def _pilots(self, run) -> np.ndarray:
-        """Pilot positions at the window's frames, (n, 4, 3), from the stored shapes."""
+    def _pilots(self, run, t: np.ndarray | None = None) -> np.ndarray:
+        """Pilot positions at frames ``t`` (the window's), (n, 4, 3), from the stored shapes."""
+        t = self.t if t is None else t
         snaps = run.snapshots
         step = self.every * run.config.dt
         n_grid = min(snaps.positions.shape[0], int(round(run.metrics["steps"] / self.every)) + 1)
         ts = np.arange(n_grid) * step
         P = snaps.positions[:n_grid][:, run.topology.pilots].reshape(n_grid, N_RAW)
         if n_grid < 4:
-            return np.repeat(P[-1:], self.t.size, axis=0).reshape(self.t.size, 4, 3)
-        out = CubicSpline(ts, P, axis=0)(np.clip(self.t, 0.0, ts[-1]))
-        return out.reshape(self.t.size, 4, 3)
+            return np.repeat(P[-1:], t.size, axis=0).reshape(t.size, 4, 3)
+        out = CubicSpline(ts, P, axis=0)(np.clip(t, 0.0, ts[-1]))
+        return out.reshape(t.size, 4, 3)
 
-    def member_outputs(self, specs: list[ModelSpec], seeds: list[int]) -> np.ndarray:
-        """Outputs (M, n, 16) of runs of ``specs`` from folded nets of ``seeds``."""
+    def member_outputs(self, specs: list[ModelSpec], seeds: list[int], *, holdout=False):
+        """Outputs (M, n, 16) of runs of ``specs`` from folded nets of ``seeds``; with
+        ``holdout`` also those at the held-out frames, (M, n_hold, 16)."""
         from tethernet_gym.simulation import simulate_launches  # noqa: PLC0415
 
+        t_max = self.t_sim_hold if holdout else self.t_sim
         cfgs = [
-            self._config(s.overrides(self.cfg0), seed=seed)
+            self._config(s.overrides(self.cfg0), t_max=t_max, seed=seed)
             for s, seed in zip(specs, seeds, strict=True)
         ]
         self.sims += len(cfgs)
@@ -179,13 +206,43 @@ class DeploymentProblem:
             from tethernet_gym.simulation import simulate  # noqa: PLC0415
 
             runs = [simulate(self.design, c) for c in cfgs]
-        return np.array([outputs(self._pilots(r)) for r in runs])
+        out = np.array([outputs(self._pilots(r)) for r in runs])
+        if not holdout:
+            return out
+        return out, np.array([outputs(self._pilots(r, self.t_hold)) for r in runs])
 
     # -- the fitting problem ------------------------------------------------------------------
-    def prepare(self, spec: ModelSpec) -> Base:
+    def prepare(self, spec: ModelSpec, fit=None) -> Base:
+        """The base ensemble of ``spec``. With the ``fit`` that found its parameters, the runs
+        spread over their uncertainty (a fixed normal design through the parameters'
+        covariance, clipped to the bounds): the ensemble is then the posterior predictive,
+        chaos and parameter error together, which is what the held-out frames, predicted
+        beyond the window the parameters were fitted in, must be judged against."""
         m = self.base_ensemble
-        out = self.member_outputs([spec] * m, [ENSEMBLE_SEED + i for i in range(m)])
-        return self.base_from(spec, out)
+        seeds = [ENSEMBLE_SEED + i for i in range(m)]
+        specs = [spec] * m
+        if fit is not None and fit.covariance is not None and spec.terms:
+            specs = self._posterior_specs(spec, fit.covariance, m)
+        if not self.has_holdout:
+            return self.base_from(spec, self.member_outputs(specs, seeds))
+        out, hold = self.member_outputs(specs, seeds, holdout=True)
+        base = self.base_from(spec, out)
+        base.hold = self.base_from(spec, hold)
+        return base
+
+    def _posterior_specs(self, spec: ModelSpec, covariance, m: int) -> list[ModelSpec]:
+        from tethernet_gym.discrepancy.fitting import _layout, _with  # noqa: PLC0415
+
+        slots, cov = covariance
+        own, lo, hi, theta = _layout(self, spec)
+        if [s for s in own] != list(slots):
+            return [spec] * m
+        w, v = np.linalg.eigh(0.5 * (cov + cov.T))
+        root = v * np.sqrt(np.clip(w, 0.0, None))
+        z = np.random.default_rng(ENSEMBLE_SEED).standard_normal((m, len(slots)))
+        z -= z.mean(axis=0)  # the design's mean is the fitted point
+        thetas = np.clip(theta + z @ root.T, lo, hi)
+        return [_with(spec, slots, th) for th in thetas]
 
     def base_from(self, spec: ModelSpec, members: np.ndarray) -> Base:
         """A base from an ensemble of runs of one model.
@@ -204,10 +261,11 @@ class DeploymentProblem:
         chol = linalg.cholesky(cov, lower=True, check_finite=False)
         return Base(spec, mean, chaos, chol, members)
 
-    def whiten(self, f: np.ndarray, base: Base) -> np.ndarray:
+    def whiten(self, f: np.ndarray, base: Base, data: np.ndarray | None = None) -> np.ndarray:
         """Whitened feature residuals of predicted features ``f`` (n, 4)."""
+        data = self.f_data if data is None else data
         return linalg.solve_triangular(
-            base.chol, (f - self.f_data).ravel(), lower=True, check_finite=False
+            base.chol, (f - data).ravel(), lower=True, check_finite=False
         )
 
     def whiten_columns(self, J: np.ndarray, base: Base) -> np.ndarray:
@@ -245,12 +303,27 @@ class DeploymentProblem:
     def curves(self, spec: ModelSpec, base: Base, prediction=None) -> np.ndarray:
         return base.mean if prediction is None else prediction
 
+    def holdout(self, spec: ModelSpec, base: Base):
+        """Whitened feature residuals and raw residuals of the held-out frames (the rebound
+        after full opening, which no fit has seen), or None without enough such frames."""
+        if base.hold is None:
+            return None
+        h = base.hold
+        r = self.whiten(h.mean[:, N_RAW:], h, self.Y_hold[:, N_RAW:])
+        n = self.t_hold.size
+        sd = np.concatenate(
+            [np.full((n, N_RAW), self.sigma), np.full((n, len(FEATURES)), 0.5 * self.sigma)],
+            axis=1,
+        )
+        raw = RawResiduals(self.t_hold, self.Y_hold - h.mean, sd, CHANNELS + FEATURES, h.chaos)
+        return r, raw
+
     def noise_floor_value(self, spec: ModelSpec, base: Base) -> float:
         """Measurement noise and the ensemble's chaotic spread, RMS over the 12 coordinates."""
         return float(np.sqrt(self.sigma**2 + np.mean(base.chaos[:, :, :N_RAW] ** 2)))
 
-    def scan(self, spec: ModelSpec, base: Base, alpha: float = R.WINDOW_ALPHA) -> list:
-        raw = self.raw(spec, base)
+    def scan(self, spec: ModelSpec, base: Base, alpha: float = R.WINDOW_ALPHA, raw=None) -> list:
+        raw = self.raw(spec, base) if raw is None else raw
         n_ch = len(raw.channels)
         n_tests = R.count_tests(raw.x.size, chi2_test=False) * n_ch
         out = []

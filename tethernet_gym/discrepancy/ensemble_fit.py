@@ -186,6 +186,7 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         message=f"ensemble Gauss-Newton, {sims} runs",
         prediction=prediction,
         reference_chi2=reference,
+        covariance=(slots, cov),
     )
 
 

@@ -43,6 +43,7 @@ class Fit:
     message: str = ""
     prediction: object = None  # the deployment's predicted outputs, when not recomputable
     reference_chi2: float | None = None  # the base refitted on the candidate's own surrogate
+    covariance: tuple | None = None  # (slots, cov) of the fitted parameters, deployment
 
     @property
     def bic(self) -> float:

@@ -11,7 +11,6 @@ matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from tethernet_gym.discrepancy import selection as S  # noqa: E402
 from tethernet_gym.discrepancy.spec import ModelSpec  # noqa: E402
 from tethernet_gym.io import write_text_atomic  # noqa: E402
 
@@ -298,6 +297,3 @@ def write_all(result, out: str | Path) -> list[Path]:
     model_path = from_result(result).save(out / "model.json")
     report = write_report(result, out, figs)
     return [report, model_path, *figs]
-
-
-__all__ = ["S", "write_all", "write_report"]

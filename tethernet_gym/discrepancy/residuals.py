@@ -5,7 +5,9 @@ Window test. For each channel the standardised residual is scanned with windows 
 ... samples (each size stepping by half its width). In a window the mean residual m has the
 variance the noise gives it, sigma^2 / W, plus, for the deployment, the variance the chaotic
 spread of the ensemble gives the same window mean (correlated over the window, so it does
-not shrink with W). ``z = m / sd(m)`` is tested two-sided, and for the tensile test also the
+not shrink with W). ``z = m / sd(m)`` is tested two-sided (against Student's t when part
+of the variance comes from an ensemble of M runs, with Welch-Satterthwaite degrees of
+freedom), and for the tensile test also the
 sum of squares against chi^2_W (a misfit of either sign inside the window); the level is
 Bonferroni-corrected over every window of every size and channel. A flagged window counts
 only where no smaller flagged window lies inside it (so a disagreement is placed where it
@@ -112,9 +114,15 @@ def scan(
         e = s + w
         mean = (c_r[e] - c_r[s]) / w
         var = (c_v[e] - c_v[s]) / (w * w)
-        if c_d is not None:
-            var = var + np.var((c_d[:, e] - c_d[:, s]) / w, axis=0)
-        p = 2.0 * stats.norm.sf(np.abs(mean) / np.sqrt(var))
+        if c_d is None:
+            p = 2.0 * stats.norm.sf(np.abs(mean) / np.sqrt(var))
+        else:
+            # the chaos part of the variance is estimated from M runs: Student's t with the
+            # Welch-Satterthwaite degrees of freedom (the noise part is known exactly)
+            v_chaos = np.mean(((c_d[:, e] - c_d[:, s]) / w) ** 2, axis=0)
+            var = var + v_chaos
+            dof = (c_d.shape[0] - 1) * var**2 / np.maximum(v_chaos**2, 1e-300)
+            p = 2.0 * stats.t.sf(np.abs(mean) / np.sqrt(var), np.minimum(dof, 1e6))
         if chi2_test:
             p = np.minimum(p, stats.chi2.sf(c_z2[e] - c_z2[s], w))
         this_size = []

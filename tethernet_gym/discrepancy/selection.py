@@ -14,7 +14,9 @@ Verdict. After the last round the model is checked against the noise it claims:
 * goodness of fit: chi^2 of the whitened residuals against its degrees of freedom,
   z = (chi^2 / dof - 1) / sqrt(2 / dof + v), v the relative variance of sigma^2 when sigma
   was estimated from the data (0 when the sidecar gives it); one-sided p-value;
-* the window scan of :mod:`tethernet_gym.discrepancy.residuals` finds no window left.
+* the window scan of :mod:`tethernet_gym.discrepancy.residuals` finds no window left;
+* deployment: both again on the held-out frames (the rebound after full opening, which no fit
+  has seen), the model's ensemble predicting them.
 
 If both pass, the added effects explain the data: ``named_effect`` is the first one added, or
 ``"none"`` when none was needed. If either fails, a disagreement remains that no candidate
@@ -72,10 +74,12 @@ class Check:
     ljung_box_q: float
     ljung_box_p: float
     ljung_box_lags: int
+    holdout: Check | None = None  # deployment: the rebound frames no fit has seen
 
     @property
     def passed(self) -> bool:
-        return self.p_value >= FIT_ALPHA and not self.windows
+        own = self.p_value >= FIT_ALPHA and not self.windows
+        return own and (self.holdout is None or self.holdout.passed)
 
     def to_json(self) -> dict:
         return {
@@ -91,6 +95,7 @@ class Check:
                 "lags": self.ljung_box_lags,
             },
             "passed": self.passed,
+            "holdout": None if self.holdout is None else self.holdout.to_json(),
         }
 
 
@@ -117,15 +122,23 @@ def rms_of(problem, spec: ModelSpec, base, prediction=None) -> float:
     return R.rms(raw.residual[:, :n_meas])
 
 
-def check(problem, spec: ModelSpec, base, k: int) -> Check:
-    r = problem.fit_residuals(spec, base)
+def _check(problem, r: np.ndarray, k: int, windows: list) -> Check:
     chi2 = float(r @ r)
     dof = max(int(r.size) - k, 1)
     var = 2.0 / dof + problem.noise.rel_var
     z = (chi2 / dof - 1.0) / math.sqrt(var)
     p = float(stats.norm.sf(z))
     q, lb_p, lags = R.ljung_box(r)
-    return Check(chi2, dof, z, p, problem.scan(spec, base), q, lb_p, lags)
+    return Check(chi2, dof, z, p, windows, q, lb_p, lags)
+
+
+def check(problem, spec: ModelSpec, base, k: int) -> Check:
+    out = _check(problem, problem.fit_residuals(spec, base), k, problem.scan(spec, base))
+    held = problem.holdout(spec, base) if hasattr(problem, "holdout") else None
+    if held is not None:
+        r, raw = held
+        out.holdout = _check(problem, r, 0, problem.scan(spec, base, raw=raw))
+    return out
 
 
 def select(problem, progress=None) -> Selection:
@@ -156,7 +169,11 @@ def select(problem, progress=None) -> Selection:
             break
         spec = best.fit.spec
         remaining = [e for e in remaining if e.name != best.effect]
-        base = problem.prepare(spec)
+        base = (
+            problem.prepare(spec, best.fit)
+            if problem.experiment == "deployment"
+            else (problem.prepare(spec))
+        )
         current = evaluate(problem, spec, base)
         current.stderr = best.fit.stderr
     after = check(problem, spec, base, current.k)
@@ -169,7 +186,3 @@ def stderr_by_effect(sel: Selection) -> dict:
         if i in sel.fit.stderr:
             out[term.name] = sel.fit.stderr[i]
     return out
-
-
-def _finite(x: float) -> float | None:
-    return x if np.isfinite(x) else None

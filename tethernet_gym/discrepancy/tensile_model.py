@@ -16,7 +16,7 @@ stiffness_hardening     f_k = Ks s (1 + h (s / lsmax)^2): a stitch stiffens as i
 stitch_strength_scatter stitch k breaks at stretch ``lsmax * factor_k`` instead of lsmax;
 extra_damping           the stitch damping is Cs + ``extra_Cs`` per taut stitch.
 
-``stitch_stiffness_factor`` and ``force_offset_N``/``force_gain`` exist only so that
+``stitch_stiffness_factor`` and ``stick_slip_N`` exist only so that
 :mod:`tethernet_gym.discrepancy.synth` can hide effects outside the library; no candidate
 uses them.
 """

@@ -88,6 +88,21 @@ class Result:
                 "samples": int(pb.idx.size),
             },
             "disagreement_after": [w.to_json() for w in sel.after.windows],
+            "holdout_window": (
+                None
+                if getattr(pb, "holdout_window", None) is None
+                else {
+                    "start": pb.holdout_window[0],
+                    "end": pb.holdout_window[1],
+                    "unit": "s",
+                    "samples": int(pb.idx_hold.size),
+                }
+            ),
+            "disagreement_holdout_after": (
+                []
+                if sel.after.holdout is None
+                else [w.to_json() for w in sel.after.holdout.windows]
+            ),
             "check_before": sel.before.to_json(),
             "check_after": sel.after.to_json(),
             "steps": [
