@@ -204,6 +204,8 @@ def run_case(case: dict, workdir: str) -> dict:
         "sigma_source": js["measurement_noise"]["source"],
         "z_after": js["check_after"]["z"],
         "windows_after": js["check_after"]["windows"],
+        "z_holdout": (js["check_after"]["holdout"] or {}).get("z", math.nan),
+        "windows_holdout": (js["check_after"]["holdout"] or {}).get("windows", 0),
         "min_delta_bic": min(c["delta_bic"] for c in js["candidates"]),
         "best_candidate": min(js["candidates"], key=lambda c: c["delta_bic"])["effect"],
         "wall_time_s": wall,
@@ -509,6 +511,8 @@ def calibration_table(out: Path) -> dict:
                 "sd": float(g.z_after.std()),
             },
             "windows_after_nonzero": float((g.windows_after > 0).mean()),
+            "z_holdout_max": float(g.z_holdout.max()) if g.z_holdout.notna().any() else None,
+            "windows_holdout_nonzero": float((g.windows_holdout > 0).mean()),
             "sigma_ratio_estimated": float(
                 (
                     g.sigma[g.sigma_source == "estimated"] / g.noise[g.sigma_source == "estimated"]
@@ -525,7 +529,9 @@ def calibration_table(out: Path) -> dict:
             if exp in info
         },
         "fit_alpha_ok": all(
-            info[e]["z_after"]["max"] < 3.09 for e in ("tensile", "deployment") if e in info
+            info[e]["z_after"]["max"] < 3.09 and (info[e]["z_holdout_max"] or 0.0) < 3.09
+            for e in ("tensile", "deployment")
+            if e in info
         ),
     }
     write_json_atomic(out / "calibration.json", info)
