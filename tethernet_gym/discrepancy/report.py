@@ -263,10 +263,36 @@ def write_report(result, out: Path, figures: list[Path]) -> Path:
         f"{cb['windows']} | {cb['ljung_box']['p_value']:.3g} |",
         f"| after | {ca['chi2_per_dof']:.3f} | {ca['z']:.2f} | {ca['p_value']:.3g} | "
         f"{ca['windows']} | {ca['ljung_box']['p_value']:.3g} |",
+        *(
+            [
+                f"| after, held out ({js['holdout_window']['start']:.3g}-"
+                f"{js['holdout_window']['end']:.3g} s) | {ca['holdout']['chi2_per_dof']:.3f} | "
+                f"{ca['holdout']['z']:.2f} | {ca['holdout']['p_value']:.3g} | "
+                f"{ca['holdout']['windows']} | {ca['holdout']['ljung_box']['p_value']:.3g} |"
+            ]
+            if ca.get("holdout")
+            else []
+        ),
         "",
         f"The corrected model explains the data when p >= {js['tests']['fit_alpha']} and no "
-        "window remains. Ljung-Box (on the whitened residuals) is reported, not used in the "
-        "verdict.",
+        "window remains"
+        + (
+            ", in the analysis window and on the held-out frames after full opening (never "
+            "fitted; predicted by an ensemble spread over the fitted parameters' uncertainty)"
+            if ca.get("holdout")
+            else ""
+        )
+        + ". Ljung-Box (on the whitened residuals) is reported, not used in the verdict.",
+        *(
+            [
+                "",
+                "Windows left on the held-out frames:",
+                "",
+                *_windows_table(js["disagreement_holdout_after"], unit),
+            ]
+            if ca.get("holdout")
+            else []
+        ),
         "",
         "## Figures",
         "",
