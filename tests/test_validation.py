@@ -24,7 +24,8 @@ def test_bad_designs(design, needle):
 
 @pytest.mark.parametrize(
     "overrides, needle",
-    [({"no_such_key": 1}, "no_such_key"), ({"band_end_ratio": 0.01}, "band_end_ratio"),
+    [({"no_such_key": 1}, "no_such_key"),
+     ({"band_start_ratio": 0.5, "band_end_ratio": 0.4}, "band_end_ratio"),
      ({"n_knots": 1}, "n_knots"), ({"dt": 1e-2}, "dt="), ({"thread_EA": -5.0}, "thread_EA"),
      ({"n_knots": 2.5}, "n_knots"), ({"diagonals": "spiral"}, "diagonals"),
      ({"side_length": float("nan")}, "side_length")],
@@ -55,9 +56,9 @@ def test_a_time_step_above_the_bound_diverges_and_is_flagged():
                      inp.params, inp.field_matrix, inp.field_accel, samples,
                      np.empty((0, topo.n_nodes, 3)), np.empty((0, topo.n_elements)),
                      np.empty((0, topo.n_bands), dtype=np.int64), summary)
-    from tethernet_gym.metrics import deployment_metrics, timeseries_frame
+    from tethernet_gym.metrics import deployment_metrics
 
-    m = deployment_metrics(summary, timeseries_frame(samples[: int(summary[K.S_N_SAMPLES])]))
+    m = deployment_metrics(summary, samples[: int(summary[K.S_N_SAMPLES])])
     assert m["end_reason"] == "diverged" and m["diverged"] is True
     assert np.isnan(m["de"])
 
