@@ -132,8 +132,14 @@ def test_zero_design_is_a_net_without_bands():
 
 def test_ledger_balances_under_ground_gravity_and_drag(x_star):
     """A ground test: 1 g across the launch axis and air drag; their work enters the ledger."""
-    run = tg.simulate(x_star, gravity_model="uniform", gravity_vector=(0.0, -9.81, 0.0),
-                      air_density=1.2, pilot_drag_area=2e-3, snapshot_interval=0.0)
+    run = tg.simulate(
+        x_star,
+        gravity_model="uniform",
+        gravity_vector=(0.0, -9.81, 0.0),
+        air_density=1.2,
+        pilot_drag_area=2e-3,
+        snapshot_interval=0.0,
+    )
     ts = run.timeseries
     e = _ledger(run)
     assert abs(ts.external_work.iloc[-1]) > 0.05 * e[0]  # gravity and drag really worked

@@ -50,7 +50,7 @@ def test_null_is_none(tmp_path):
     js = res.summary()
     assert js["named_effect"] == "none" and js["disagreement"] == []
     # the analysis window is the opening phase: launch to the nominal w peak
-    assert 0.3 < js["analysis_window"]["end"] < 1.0
+    assert 0.3 < js["analysis_window"]["end"] < 1.5
 
 
 def test_off_library_is_unexplained(tmp_path):

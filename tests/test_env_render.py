@@ -18,8 +18,9 @@ COARSE = "chen2019-coarse"
 def run():
     # bands that end at half a mesh length are sure to tear once the net opens, whatever the
     # calibrated preset's band geometry is
-    return tg.simulate([0.5, 0.5, 0.5], COARSE, snapshot_interval=0.1, band_start_ratio=0.1,
-                       band_end_ratio=0.5)
+    return tg.simulate(
+        [0.5, 0.5, 0.5], COARSE, snapshot_interval=0.1, band_start_ratio=0.1, band_end_ratio=0.5
+    )
 
 
 def red_pixels(img):

@@ -7,8 +7,14 @@ import pytest
 
 from benchmarks.functions import FUNCTIONS, get_function
 
-HALF = {"ellipsoid": 5.12, "rosenbrock": 2.048, "ackley": 32.768, "griewank": 600.0,
-        "rastrigin": 5.12, "sphere": 100.0}
+HALF = {
+    "ellipsoid": 5.12,
+    "rosenbrock": 2.048,
+    "ackley": 32.768,
+    "griewank": 600.0,
+    "rastrigin": 5.12,
+    "sphere": 100.0,
+}
 
 
 @pytest.mark.parametrize("family", FUNCTIONS)
@@ -57,8 +63,9 @@ def test_any_dimension_and_case():
     assert get_function("ellipsoid-1d").dim == 1
 
 
-@pytest.mark.parametrize("bad", ["foo-10d", "ellipsoid", "ellipsoid-0d", "rosenbrock-1d",
-                                 "ellipsoid-10", "", None, 3])
+@pytest.mark.parametrize(
+    "bad", ["foo-10d", "ellipsoid", "ellipsoid-0d", "rosenbrock-1d", "ellipsoid-10", "", None, 3]
+)
 def test_bad_names(bad):
     with pytest.raises(ValueError, match="problem"):
         get_function(bad)

@@ -10,15 +10,13 @@ from optimizers.jade import JADE, jade
 
 def test_sphere_30d_at_most_10x_published_mean():
     # Zhang and Sanderson (2009), JADE with archive, f1, 1500 generations: mean 1.3e-54
-    best = [jade(sphere, ([-100] * 30, [100] * 30), generations=1500, seed=s).fun
-            for s in range(3)]
+    best = [jade(sphere, ([-100] * 30, [100] * 30), generations=1500, seed=s).fun for s in range(3)]
     assert np.mean(best) <= 10 * 1.3e-54
 
 
 def test_ackley_30d_at_most_10x_published_mean():
     # f10, 2000 generations: mean 4.4e-15
-    best = [jade(ackley, ([-32] * 30, [32] * 30), generations=2000, seed=s).fun
-            for s in range(3)]
+    best = [jade(ackley, ([-32] * 30, [32] * 30), generations=2000, seed=s).fun for s in range(3)]
     assert np.mean(best) <= 10 * 4.4e-15
 
 

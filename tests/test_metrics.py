@@ -51,7 +51,7 @@ def test_de_is_the_distance_between_the_w_crossings():
     w, d = ts["w"].to_numpy(), ts["distance"].to_numpy()
     up = np.flatnonzero((w[:-1] < 0.6) & (w[1:] >= 0.6))[0]
     assert d[up] <= m["open_distance"] <= d[up + 1]
-    down = up + np.flatnonzero((w[up:-1] >= 0.6) & (w[up + 1:] < 0.6))[0]
+    down = up + np.flatnonzero((w[up:-1] >= 0.6) & (w[up + 1 :] < 0.6))[0]
     assert d[down] <= m["close_distance"] <= d[down + 1]
     assert m["end_reason"] == "w_below_end" and w[-1] < 0.05
     assert m["w_max"] >= w.max() - 1e-12

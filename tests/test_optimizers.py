@@ -19,8 +19,9 @@ ROOT = Path(__file__).resolve().parents[1]
 NAMES = ("rbfbs", "nsga2", "cmaes", "ppo", "random", "lhs", "optuna-tpe", "optuna-gp", "jade")
 # small, fast settings per optimiser for interface tests (the algorithms are unchanged)
 FAST = {
-    "rbfbs": dict(n0=6, nsga_pop_size=20, nsga_generations=10, jade_pop_size=20,
-                  jade_generations=10),
+    "rbfbs": dict(
+        n0=6, nsga_pop_size=20, nsga_generations=10, jade_pop_size=20, jade_generations=10
+    ),
     "nsga2": dict(pop_size=6),
     "jade": dict(pop_size=6),
     "ppo": dict(n_steps=8, minibatch_size=4),
@@ -30,8 +31,9 @@ BUDGET = 14
 
 
 def _run(name, fun=ellipsoid, bounds=([-2] * 3, [2] * 3), budget=BUDGET, **kw):
-    return optimizers.minimize(fun, bounds, budget, optimizer=name, seed=0,
-                               **{**FAST.get(name, {}), **kw})
+    return optimizers.minimize(
+        fun, bounds, budget, optimizer=name, seed=0, **{**FAST.get(name, {}), **kw}
+    )
 
 
 def test_available_names():
@@ -64,15 +66,18 @@ def test_every_optimizer_spends_the_budget_within_bounds(name):
 @pytest.mark.parametrize("name", NAMES)
 def test_same_seed_same_history(name):
     a, b = _run(name), _run(name)
-    pd.testing.assert_frame_equal(a.history[["x", "f", "batch_index", "origin"]],
-                                  b.history[["x", "f", "batch_index", "origin"]])
+    pd.testing.assert_frame_equal(
+        a.history[["x", "f", "batch_index", "origin"]],
+        b.history[["x", "f", "batch_index", "origin"]],
+    )
 
 
 @pytest.mark.parametrize("name", ["rbfbs", "cmaes", "nsga2", "random", "optuna-tpe"])
 def test_seeds_differ(name):
     a = _run(name)
-    b = optimizers.minimize(ellipsoid, ([-2] * 3, [2] * 3), BUDGET, optimizer=name, seed=1,
-                            **FAST.get(name, {}))
+    b = optimizers.minimize(
+        ellipsoid, ([-2] * 3, [2] * 3), BUDGET, optimizer=name, seed=1, **FAST.get(name, {})
+    )
     assert a.history.x.tolist() != b.history.x.tolist()
 
 
@@ -94,8 +99,9 @@ def test_failed_evaluations_are_recorded_and_never_best(name):
     assert res.nfev == 20
 
 
-@pytest.mark.parametrize("name", ["rbfbs", "cmaes", "nsga2", "random", "lhs", "optuna-tpe",
-                                  "jade", "ppo"])
+@pytest.mark.parametrize(
+    "name", ["rbfbs", "cmaes", "nsga2", "random", "lhs", "optuna-tpe", "jade", "ppo"]
+)
 def test_everything_failed(name):
     res = _run(name, fun=lambda X: np.full(len(X), np.nan), budget=12)
     assert res.nfev == 12 and res.history.failed.all()
@@ -110,8 +116,9 @@ def test_callback_gets_each_batch_and_can_stop():
         seen.append(rows)
         return len(seen) == 2
 
-    res = optimizers.minimize(ellipsoid, ([-1] * 2, [1] * 2), 30, optimizer="random",
-                              batch_size=4, callback=cb)
+    res = optimizers.minimize(
+        ellipsoid, ([-1] * 2, [1] * 2), 30, optimizer="random", batch_size=4, callback=cb
+    )
     assert len(seen) == 2 and res.nfev == 8 and res.nit == 2
     assert res.message == "stopped by callback" and res.success
     assert all(list(r.columns) == list(HISTORY_COLUMNS) for r in seen)
@@ -136,8 +143,9 @@ def test_dask_executor():
     distributed = pytest.importorskip("dask.distributed")
     f = get_function("ellipsoid-3d")
     kw = dict(budget=15, optimizer="rbfbs", seed=0, **FAST["rbfbs"])
-    with distributed.Client(processes=False, n_workers=2, threads_per_worker=1,
-                            dashboard_address=None) as client:
+    with distributed.Client(
+        processes=False, n_workers=2, threads_per_worker=1, dashboard_address=None
+    ) as client:
         res = optimizers.minimize(f, executor=client.get_executor(), **kw)
     assert res.history.f.tolist() == optimizers.minimize(f, **kw).history.f.tolist()
 
@@ -166,16 +174,19 @@ def test_ask_tell_by_hand_matches_minimize():
 
 
 # -- bad input -------------------------------------------------------------------------------
-@pytest.mark.parametrize("bounds, pattern", [
-    (([0, 1], [1, 1]), "lower must be < upper"),
-    (([2], [1]), "lower must be < upper"),
-    (([0, -np.inf], [1, 1]), "finite"),
-    (([0, np.nan], [1, 1]), "finite"),
-    (([0, 0], [1, 1, 1]), "same non-zero length"),
-    (([], []), "same non-zero length"),
-    ((0, 1, 2), "pair"),
-    ((["a"], ["b"]), "numeric"),
-])
+@pytest.mark.parametrize(
+    "bounds, pattern",
+    [
+        (([0, 1], [1, 1]), "lower must be < upper"),
+        (([2], [1]), "lower must be < upper"),
+        (([0, -np.inf], [1, 1]), "finite"),
+        (([0, np.nan], [1, 1]), "finite"),
+        (([0, 0], [1, 1, 1]), "same non-zero length"),
+        (([], []), "same non-zero length"),
+        ((0, 1, 2), "pair"),
+        ((["a"], ["b"]), "numeric"),
+    ],
+)
 def test_bad_bounds(bounds, pattern):
     with pytest.raises(ValueError, match=f"bounds: .*{pattern}"):
         optimizers.minimize(ellipsoid, bounds, 20, optimizer="random")
@@ -250,8 +261,7 @@ def test_one_step_env_round_trip():
             np.testing.assert_array_equal(p.lower, f.lower)
             X = np.array([[0.0, 0.0], [1.0, 1.0], [0.5, -1.0]])
             np.testing.assert_allclose(p(X), f(X), rtol=1e-6)
-        res = optimizers.minimize(env_problem("OneStepRosenbrock-v0"), budget=12,
-                                  optimizer="lhs")
+        res = optimizers.minimize(env_problem("OneStepRosenbrock-v0"), budget=12, optimizer="lhs")
         assert res.nfev == 12
     finally:
         gymnasium.registry.pop("OneStepRosenbrock-v0", None)
@@ -288,13 +298,19 @@ def test_problem_validation():
 
 
 def test_torch_and_optuna_are_imported_lazily():
-    code = ("import sys, numpy as np, optimizers;"
-            "optimizers.minimize(lambda X: X.sum(1), ([0], [1]), 20, optimizer='rbfbs', n0=4);"
-            "optimizers.minimize(lambda X: X.sum(1), ([0], [1]), 20, optimizer='cmaes');"
-            "bad = [m for m in ('torch', 'optuna', 'stable_baselines3') if m in sys.modules];"
-            "assert not bad, bad")
-    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT,
-                   env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    code = (
+        "import sys, numpy as np, optimizers;"
+        "optimizers.minimize(lambda X: X.sum(1), ([0], [1]), 20, optimizer='rbfbs', n0=4);"
+        "optimizers.minimize(lambda X: X.sum(1), ([0], [1]), 20, optimizer='cmaes');"
+        "bad = [m for m in ('torch', 'optuna', 'stable_baselines3') if m in sys.modules];"
+        "assert not bad, bad"
+    )
+    subprocess.run(
+        [sys.executable, "-c", code],
+        check=True,
+        cwd=ROOT,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+    )
 
 
 @pytest.mark.parametrize("name", ["cmaes", "ppo"])
@@ -317,11 +333,13 @@ def test_cmaes_converges_on_a_smooth_problem():
 
 def test_nsga2_and_tpe_improve_on_random():
     f = get_function("ellipsoid-4d")
-    rand = np.median([optimizers.minimize(f, budget=150, optimizer="random", seed=s).fun
-                      for s in range(3)])
+    rand = np.median(
+        [optimizers.minimize(f, budget=150, optimizer="random", seed=s).fun for s in range(3)]
+    )
     for name in ("nsga2", "optuna-tpe"):
-        med = np.median([optimizers.minimize(f, budget=150, optimizer=name, seed=s).fun
-                         for s in range(3)])
+        med = np.median(
+            [optimizers.minimize(f, budget=150, optimizer=name, seed=s).fun for s in range(3)]
+        )
         assert med < rand, name
 
 

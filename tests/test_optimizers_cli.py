@@ -28,9 +28,22 @@ def run_cli(monkeypatch, capsys):
 
 def test_optimize_json(run_cli, tmp_path):
     hist = tmp_path / "h.csv"
-    code, out, err = run_cli("optimize", "--optimizer", "lhs", "--budget", "3", "--seed", "1",
-                             "--preset", "chen2019-coarse", "--batch-size", "2", "--json",
-                             "--history", str(hist))
+    code, out, err = run_cli(
+        "optimize",
+        "--optimizer",
+        "lhs",
+        "--budget",
+        "3",
+        "--seed",
+        "1",
+        "--preset",
+        "chen2019-coarse",
+        "--batch-size",
+        "2",
+        "--json",
+        "--history",
+        str(hist),
+    )
     assert code == 0, err
     payload = json.loads(out)  # exactly one JSON object on stdout
     for key in ("optimizer", "best_design", "best_de", "n_evaluations"):
@@ -44,17 +57,22 @@ def test_optimize_json(run_cli, tmp_path):
     assert "sim" in err  # the progress bar went to stderr
 
 
-@pytest.mark.parametrize("argv, field", [
-    (["--optimizer", "nope", "--budget", "3", "--seed", "0"], "--optimizer"),
-    (["--optimizer", "rbfbs", "--budget", "5", "--seed", "0"], "budget"),
-    (["--optimizer", "lhs", "--budget", "0", "--seed", "0"], "--budget"),
-    (["--optimizer", "lhs", "--budget", "3", "--seed", "0", "--preset", "moon"], "preset"),
-    (["--optimizer", "lhs", "--budget", "3", "--seed", "0", "--batch-size", "0"],
-     "--batch-size"),
-    (["--optimizer", "lhs", "--budget", "3", "--seed", "0", "--option", "foo=1"], "options"),
-    (["--optimizer", "lhs", "--budget", "x", "--seed", "0"], "--budget"),
-    (["--optimizer", "lhs", "--budget", "3"], "--seed"),
-])
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["--optimizer", "nope", "--budget", "3", "--seed", "0"], "--optimizer"),
+        (["--optimizer", "rbfbs", "--budget", "5", "--seed", "0"], "budget"),
+        (["--optimizer", "lhs", "--budget", "0", "--seed", "0"], "--budget"),
+        (["--optimizer", "lhs", "--budget", "3", "--seed", "0", "--preset", "moon"], "preset"),
+        (
+            ["--optimizer", "lhs", "--budget", "3", "--seed", "0", "--batch-size", "0"],
+            "--batch-size",
+        ),
+        (["--optimizer", "lhs", "--budget", "3", "--seed", "0", "--option", "foo=1"], "options"),
+        (["--optimizer", "lhs", "--budget", "x", "--seed", "0"], "--budget"),
+        (["--optimizer", "lhs", "--budget", "3"], "--seed"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line(run_cli, argv, field):
     code, out, err = run_cli("optimize", *argv, "--json")
     assert code == 2
@@ -65,7 +83,17 @@ def test_bad_input_exits_2_with_one_line(run_cli, argv, field):
 
 
 def test_optimize_human_output(run_cli):
-    code, out, err = run_cli("optimize", "--optimizer", "random", "--budget", "2", "--seed",
-                             "0", "--preset", "chen2019-coarse", "--no-progress")
+    code, out, err = run_cli(
+        "optimize",
+        "--optimizer",
+        "random",
+        "--budget",
+        "2",
+        "--seed",
+        "0",
+        "--preset",
+        "chen2019-coarse",
+        "--no-progress",
+    )
     assert code == 0 and "best de" in out and err == ""
     assert np.isfinite(float(out.split("best de = ")[1].split()[0]))

@@ -100,8 +100,11 @@ def _brute_force_ranks(F):
     remaining = set(range(n))
     k = 0
     while remaining:
-        front = [i for i in remaining if not any(
-            np.all(F[j] <= F[i]) and np.any(F[j] < F[i]) for j in remaining if j != i)]
+        front = [
+            i
+            for i in remaining
+            if not any(np.all(F[j] <= F[i]) and np.any(F[j] < F[i]) for j in remaining if j != i)
+        ]
         for i in front:
             ranks[i] = k
         remaining -= set(front)
@@ -151,8 +154,7 @@ def test_paper_defaults():
 
 def _fast(**kw):
     # small inner searches keep the unit tests quick; the algorithm is the same
-    return dict(nsga_pop_size=30, nsga_generations=20, jade_pop_size=30, jade_generations=20,
-                **kw)
+    return dict(nsga_pop_size=30, nsga_generations=20, jade_pop_size=30, jade_generations=20, **kw)
 
 
 def test_batches_follow_algorithm_1():
@@ -188,8 +190,12 @@ def test_duplicate_proposals_are_replaced_by_maximin_points():
     opt = RBFBS(bounds=([0, 0], [1, 1]), seed=0)
     D = np.array([[0.1, 0.1], [0.9, 0.9], [0.5, 0.2]])
     fresh = np.array([0.3, 0.7])
-    proposals = [("x_f1", D[0].copy()), ("x_s", D[2] + 1e-9), ("x_star", fresh),
-                 ("extra", fresh + 1e-8)]
+    proposals = [
+        ("x_f1", D[0].copy()),
+        ("x_s", D[2] + 1e-9),
+        ("x_star", fresh),
+        ("extra", fresh + 1e-8),
+    ]
     opt.batch_size = 4
     out = opt._assemble(proposals, D, front=np.zeros((0, 2)))
     assert opt.last_origins == ["maximin", "maximin", "x_star", "maximin"]
@@ -222,15 +228,17 @@ def test_failed_evaluations_stay_out_of_the_surrogate():
 
 
 def test_all_failed_uses_maximin_and_reports():
-    res = optimizers.minimize(lambda X: np.full(len(X), np.inf), ([0, 0], [1, 1]), budget=18,
-                              seed=0, **_fast())
+    res = optimizers.minimize(
+        lambda X: np.full(len(X), np.inf), ([0, 0], [1, 1]), budget=18, seed=0, **_fast()
+    )
     assert not res.success and res.fun == np.inf and np.isnan(res.x).all()
     assert set(res.history.origin[12:]) == {"maximin"}
     assert res.history.failed.all()
 
 
-@pytest.mark.parametrize("q, expected", [(1, {"x_f1"}), (2, {"x_f1", "x_s"}),
-                                         (5, {"x_f1", "x_s", "x_star", "front"})])
+@pytest.mark.parametrize(
+    "q, expected", [(1, {"x_f1"}), (2, {"x_f1", "x_s"}), (5, {"x_f1", "x_s", "x_star", "front"})]
+)
 def test_batch_size_semantics(q, expected):
     f = get_function("ellipsoid-3d")
     res = optimizers.minimize(f, budget=12 + 2 * q, seed=0, batch_size=q, **_fast())
@@ -254,8 +262,9 @@ def test_warm_start_skips_part_of_the_initial_design():
     assert len(opt.ask()) == 9
 
 
-@pytest.mark.parametrize("name, budget, tol", [("ellipsoid-2d", 45, 1e-3),
-                                               ("rosenbrock-2d", 60, 0.1)])
+@pytest.mark.parametrize(
+    "name, budget, tol", [("ellipsoid-2d", 45, 1e-3), ("rosenbrock-2d", 60, 0.1)]
+)
 def test_converges_on_easy_problems(name, budget, tol):
     f = get_function(name)
     res = optimizers.minimize(f, budget=budget, seed=0)
@@ -279,8 +288,10 @@ def test_candidates_inside_bounds():
 
 def test_pairs_of_seeds_differ():
     f = get_function("ellipsoid-2d")
-    xs = [np.array(optimizers.minimize(f, budget=15, seed=s, **_fast()).history.x.tolist())
-          for s in (0, 1)]
+    xs = [
+        np.array(optimizers.minimize(f, budget=15, seed=s, **_fast()).history.x.tolist())
+        for s in (0, 1)
+    ]
     assert not np.array_equal(*xs)
     assert all(len(x) == 15 for x in xs)
 

@@ -13,9 +13,13 @@ from tethernet_gym import simulation as S
 
 @pytest.mark.parametrize(
     "design, needle",
-    [([1, 2, 3], "expected 5 values"), ([1, np.nan, 1, 1, 1], "design[1]"),
-     ([1, 1, np.inf, 1, 1], "design[2]"), ([1, 1, 1, -0.5, 1], "design[3]"),
-     ("abc", "design")],
+    [
+        ([1, 2, 3], "expected 5 values"),
+        ([1, np.nan, 1, 1, 1], "design[1]"),
+        ([1, 1, np.inf, 1, 1], "design[2]"),
+        ([1, 1, 1, -0.5, 1], "design[3]"),
+        ("abc", "design"),
+    ],
 )
 def test_bad_designs(design, needle):
     with pytest.raises(ValueError, match=needle.replace("[", r"\[").replace("]", r"\]")):
@@ -24,11 +28,16 @@ def test_bad_designs(design, needle):
 
 @pytest.mark.parametrize(
     "overrides, needle",
-    [({"no_such_key": 1}, "no_such_key"),
-     ({"band_start_ratio": 0.5, "band_end_ratio": 0.4}, "band_end_ratio"),
-     ({"n_knots": 1}, "n_knots"), ({"dt": 1e-2}, "dt="), ({"thread_EA": -5.0}, "thread_EA"),
-     ({"n_knots": 2.5}, "n_knots"), ({"diagonals": "spiral"}, "diagonals"),
-     ({"side_length": float("nan")}, "side_length")],
+    [
+        ({"no_such_key": 1}, "no_such_key"),
+        ({"band_start_ratio": 0.5, "band_end_ratio": 0.4}, "band_end_ratio"),
+        ({"n_knots": 1}, "n_knots"),
+        ({"dt": 1e-2}, "dt="),
+        ({"thread_EA": -5.0}, "thread_EA"),
+        ({"n_knots": 2.5}, "n_knots"),
+        ({"diagonals": "spiral"}, "diagonals"),
+        ({"side_length": float("nan")}, "side_length"),
+    ],
 )
 def test_bad_configurations(overrides, needle):
     with pytest.raises(ValueError, match=needle):
@@ -49,13 +58,31 @@ def test_a_time_step_above_the_bound_diverges_and_is_flagged():
     inp.params[K.P_DT] = 2.5 * bound
     samples = np.empty((inp.n_samples, K.N_COLUMNS))
     summary = np.zeros(K.N_SUMMARY)
-    K.run_deployment(inp.pos[0], inp.vel[0], topo.masses, 0 * topo.drag_area,
-                     topo.element_nodes, topo.element_rest, topo.element_stiffness,
-                     topo.element_damping, topo.band_nodes, inp.s_rest[0], inp.s_break[0],
-                     inp.s_k[0], inp.s_c[0], topo.pilots, S.distance_weights(cfg, topo),
-                     inp.params, inp.field_matrix, inp.field_accel, samples,
-                     np.empty((0, topo.n_nodes, 3)), np.empty((0, topo.n_elements)),
-                     np.empty((0, topo.n_bands), dtype=np.int64), summary)
+    K.run_deployment(
+        inp.pos[0],
+        inp.vel[0],
+        topo.masses,
+        0 * topo.drag_area,
+        topo.element_nodes,
+        topo.element_rest,
+        topo.element_stiffness,
+        topo.element_damping,
+        topo.band_nodes,
+        inp.s_rest[0],
+        inp.s_break[0],
+        inp.s_k[0],
+        inp.s_c[0],
+        topo.pilots,
+        S.distance_weights(cfg, topo),
+        inp.params,
+        inp.field_matrix,
+        inp.field_accel,
+        samples,
+        np.empty((0, topo.n_nodes, 3)),
+        np.empty((0, topo.n_elements)),
+        np.empty((0, topo.n_bands), dtype=np.int64),
+        summary,
+    )
     from tethernet_gym.metrics import deployment_metrics
 
     m = deployment_metrics(summary, samples[: int(summary[K.S_N_SAMPLES])])
@@ -71,17 +98,24 @@ def test_runs_at_the_bound_are_stable():
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "tethernet_gym", *args], capture_output=True,
-                          text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "tethernet_gym", *args], capture_output=True, text=True, timeout=300
+    )
 
 
 @pytest.mark.parametrize(
     "args",
-    [["simulate", "--design", "1,2"], ["simulate", "--set", "nope=1"],
-     ["simulate", "--design", "1,nan,1,1,1"], ["simulate", "--preset", "nope"],
-     ["simulate", "--set", "n_knots=1"], ["simulate", "--set", "band_end_ratio=0.0"],
-     ["simulate", "--design", "a,b"], ["tensile", "--set", "LN_m=0.001"],
-     ["simulate", "--bogus-flag"]],
+    [
+        ["simulate", "--design", "1,2"],
+        ["simulate", "--set", "nope=1"],
+        ["simulate", "--design", "1,nan,1,1,1"],
+        ["simulate", "--preset", "nope"],
+        ["simulate", "--set", "n_knots=1"],
+        ["simulate", "--set", "band_end_ratio=0.0"],
+        ["simulate", "--design", "a,b"],
+        ["tensile", "--set", "LN_m=0.001"],
+        ["simulate", "--bogus-flag"],
+    ],
 )
 def test_cli_bad_input_exits_2_with_one_line(args):
     r = _cli(*args)

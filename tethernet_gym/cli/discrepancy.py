@@ -185,9 +185,9 @@ def _register_synth(sub) -> None:
     p.add_argument(
         "--duration",
         type=float,
-        default=1.0,
+        default=2.0,
         metavar="S",
-        help="deployment: seconds filmed from launch (default 1)",
+        help="deployment: seconds filmed from launch (default 2)",
     )
     p.add_argument(
         "--drop-rate",

@@ -46,7 +46,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
 from scipy.interpolate import CubicSpline
 
 from tethernet_gym.discrepancy import residuals as R
@@ -93,13 +92,39 @@ def outputs(P: np.ndarray) -> np.ndarray:
 
 
 @dataclass(eq=False)
+class Whitener:
+    """W with W^T W = Sigma^-1 for Sigma = D + U U^T (D diagonal, U of low rank M).
+
+    With V = D^-1/2 U = Q S R^T (thin SVD), Sigma = D^1/2 (I + Q S^2 Q^T) D^1/2 and
+    W = (I + Q (diag((1 + s^2)^-1/2) - I) Q^T) D^-1/2: applying it costs O(n M), no dense
+    factorisation of the (4n, 4n) covariance."""
+
+    dinv_sqrt: np.ndarray  # (d,)
+    q: np.ndarray  # (d, r)
+    c: np.ndarray  # (r,)
+
+    @classmethod
+    def of(cls, diag: np.ndarray, u: np.ndarray) -> Whitener:
+        dinv_sqrt = 1.0 / np.sqrt(diag)
+        q, s, _ = np.linalg.svd(dinv_sqrt[:, None] * u, full_matrices=False)
+        return cls(dinv_sqrt, q, 1.0 / np.sqrt(1.0 + s * s) - 1.0)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """W x for a vector (d,) or the columns of a matrix (d, k)."""
+        y = self.dinv_sqrt * x if x.ndim == 1 else self.dinv_sqrt[:, None] * x
+        if x.ndim == 1:
+            return y + self.q @ (self.c * (self.q.T @ y))
+        return y + self.q @ (self.c[:, None] * (self.q.T @ y))
+
+
+@dataclass(eq=False)
 class Base:
     """A base model's ensemble: its mean outputs, the members' deviations, the whitening."""
 
     spec: ModelSpec
     mean: np.ndarray  # (n, 16)
     chaos: np.ndarray  # (M, n, 16) deviations from the mean, scaled to count (1 + 1/M)
-    chol: np.ndarray  # lower Cholesky factor of the feature covariance (4n, 4n)
+    white: Whitener  # x -> W x with W^T W the inverse of the feature covariance
     members: np.ndarray  # (M, n, 16) the runs themselves
     hold: Base | None = None  # the same for the held-out frames (rebound phase)
 
@@ -254,24 +279,18 @@ class DeploymentProblem:
         dev = members - mean
         dof = m - 1
         chaos = dev * np.sqrt((1.0 + 1.0 / m) * m / max(dof, 1))
-        d = chaos[:, :, N_RAW:].reshape(m, -1)
-        cov = d.T @ d / m
-        cov[np.diag_indices_from(cov)] *= 1.0 + SHRINKAGE
-        cov[np.diag_indices_from(cov)] += 0.25 * self.sigma**2
-        chol = linalg.cholesky(cov, lower=True, check_finite=False)
-        return Base(spec, mean, chaos, chol, members)
+        u = chaos[:, :, N_RAW:].reshape(m, -1).T / np.sqrt(m)  # covariance U U^T
+        diag = SHRINKAGE * np.sum(u * u, axis=1) + 0.25 * self.sigma**2
+        return Base(spec, mean, chaos, Whitener.of(diag, u), members)
 
     def whiten(self, f: np.ndarray, base: Base, data: np.ndarray | None = None) -> np.ndarray:
         """Whitened feature residuals of predicted features ``f`` (n, 4)."""
         data = self.f_data if data is None else data
-        return linalg.solve_triangular(
-            base.chol, (f - data).ravel(), lower=True, check_finite=False
-        )
+        return base.white((f - data).ravel())
 
     def whiten_columns(self, J: np.ndarray, base: Base) -> np.ndarray:
         """Whitened feature sensitivities: ``J`` (p, n, 4) -> (4n, p)."""
-        cols = J.reshape(J.shape[0], -1).T
-        return linalg.solve_triangular(base.chol, cols, lower=True, check_finite=False)
+        return base.white(J.reshape(J.shape[0], -1).T)
 
     def evaluate(self, spec: ModelSpec, base: Base) -> Fit:
         r = self.whiten(base.mean[:, N_RAW:], base)

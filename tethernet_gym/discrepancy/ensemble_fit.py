@@ -112,17 +112,22 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         distinct = np.unique(np.round(d / delta, 9), axis=0).shape[0]
         quadratic = distinct - (1 + 2 * p) >= 3
         X = _basis(d, delta, quadratic)
-        coef, *_ = np.linalg.lstsq(X, Y, rcond=None)
+        coef = np.linalg.pinv(X) @ Y  # X is small (runs x basis): one pseudo-inverse
         coef_all = coef.reshape(coef.shape[0], n, n_out)
         coef_f = coef_all[:, :, N_RAW:]
 
-        def resid(th, theta=theta, delta=delta, coef_f=coef_f, quadratic=quadratic):
-            x = _basis((th - theta)[None, :], delta, quadratic)[0]
-            return problem.whiten(np.tensordot(x, coef_f, axes=1), base)
+        # the surrogate is linear in its coefficients: whiten them once, then every
+        # evaluation is a small matrix product
+        wcoef = problem.whiten_columns(coef_f, base)  # (4n, n_basis)
+        wdata = problem.whiten(np.zeros_like(problem.f_data), base)  # = -W data
 
-        def jac(th, theta=theta, delta=delta, coef_f=coef_f, quadratic=quadratic):
+        def resid(th, theta=theta, delta=delta, wcoef=wcoef, wdata=wdata, quadratic=quadratic):
+            x = _basis((th - theta)[None, :], delta, quadratic)[0]
+            return wcoef @ x + wdata
+
+        def jac(th, theta=theta, delta=delta, wcoef=wcoef, quadratic=quadratic):
             g = _basis_grad((th - theta) / delta, quadratic) / delta[None, :]
-            return problem.whiten_columns(np.tensordot(g.T, coef_f, axes=1), base)
+            return wcoef @ g
 
         # the surrogate is only trusted near its box: search within twice its half-width
         a = np.maximum(lo, theta - 2.0 * delta)

@@ -35,7 +35,7 @@ DEFAULTS = {
     "deployment": {
         "drop_rate": 0.02,
         "frame_rate_hz": 120.0,
-        "duration_s": 1.0,
+        "duration_s": 2.0,
         "start_noise": 1.0e-3,
     },
 }
@@ -61,7 +61,7 @@ class SynthSpec:
     design: list | None = None
     drop_rate: float | None = None
     frame_rate_hz: float = 120.0
-    duration_s: float = 1.0
+    duration_s: float = 2.0
     start_noise: float = 1.0e-3
     hide_noise: bool = False
 
