@@ -40,10 +40,11 @@ from tethernet_gym.discrepancy.effects import effects_for
 from tethernet_gym.discrepancy.fitting import Fit, evaluate, fit
 from tethernet_gym.discrepancy.spec import ModelSpec, Term
 
-#: An effect is added when it lowers the BIC by more than this: max(10, the most negative
-#: delta_bic seen on null data + 5), from ``results/discrepancy/calibration/calibration.json``
-#: (null calibration: tensile 40 cases, most negative +3.5; deployment 80 cases, -12.0).
-ADD_THRESHOLD = {"tensile": 10.0, "deployment": 17.0}
+#: An effect is added when it lowers the BIC by more than this: max(10, 5 more than the most
+#: negative delta_bic seen on null data), from ``results/discrepancy/calibration/
+#: calibration.json`` (null calibration with the calibrated chen2019 preset: tensile 40 cases,
+#: most negative +3.5; deployment 80 cases, -2.4).
+ADD_THRESHOLD = {"tensile": 10.0, "deployment": 10.0}
 #: Goodness-of-fit level: a model whose chi^2 is this improbable does not explain the data.
 FIT_ALPHA = 0.001
 
