@@ -369,7 +369,8 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
         "",
         f"Written by `{meta['command']}` on {time.strftime('%Y-%m-%d %H:%M')}: "
         f"{len(ok)} cases in {meta.get('wall_time_s', float('nan')):.0f} s of wall time "
-        f"({os.cpu_count()} cores, shared), {len(errors)} failed.",
+        f"({os.cpu_count()} cores, shared; 1-minute load average {_loads(meta)}), "
+        f"{len(errors)} failed.",
         "",
         "Noise levels: tensile 0.05 and 0.2 N; deployment 5 and 20 mm. Odd seeds leave "
         "noise_std out of the sidecar (estimated from the data). Thresholds were calibrated "
@@ -444,6 +445,15 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
         md += ["## Failed cases", ""] + [f"- {r.id}: {r.error}" for r in errors.itertuples()]
     write_text_atomic(out / "README.md", "\n".join(md) + "\n")
     return table
+
+
+def _loads(meta: dict) -> str:
+    runs = meta.get("load_average", [])
+    if not runs:
+        return "not recorded"
+    return "; ".join(
+        f"{a.get('start', 0):.1f} at the start, {a.get('end', 0):.1f} at the end" for a in runs
+    )
 
 
 def single_call(out: Path, workdir: str) -> dict:
@@ -549,7 +559,11 @@ def check_thresholds(root: Path) -> str:
     have = selection.ADD_THRESHOLD
     if any(abs(have[k] - v) > 1e-9 for k, v in want.items()):
         return f"thresholds in the code {have} differ from the calibration's {want}"
-    return f"thresholds {have} = the calibration's rule applied to {path}"
+    try:
+        shown = path.relative_to(ROOT)
+    except ValueError:
+        shown = path
+    return f"thresholds {have} = the calibration's rule applied to {shown}"
 
 
 def main(argv=None) -> int:
@@ -572,6 +586,8 @@ def main(argv=None) -> int:
     tic = time.perf_counter()
     meta_path = out / "meta.json"
     meta = json.loads(meta_path.read_text()) if meta_path.exists() else {"wall_time_s": 0.0}
+    if todo:  # the machine is shared: say how busy it was
+        meta.setdefault("load_average", []).append({"start": os.getloadavg()[0]})
     with tempfile.TemporaryDirectory(prefix="disc-eval-") as work:
         # deployments first: they are the long ones, so the two workers finish together
         todo.sort(key=lambda c: c["experiment"] != "deployment")
@@ -585,6 +601,8 @@ def main(argv=None) -> int:
                         file=sys.stderr,
                     )
         meta["wall_time_s"] = meta.get("wall_time_s", 0.0) + time.perf_counter() - tic
+        if todo:
+            meta["load_average"][-1]["end"] = os.getloadavg()[0]
         meta["command"] = (
             "python benchmarks/discrepancy_eval.py"
             + (" --calibrate" if args.calibrate else "")
