@@ -142,7 +142,10 @@ class DeploymentProblem:
         self.context = self.cfg0
         self.design = np.asarray(data.design, dtype=float)
         self.base_ensemble = int(base_ensemble)
-        self.start_noise = self.cfg0.start_noise or DEFAULT_START_NOISE
+        # the fold of a real net: the sidecar may state it; the preset's own default (a tenth
+        # of a millimetre, there to keep round-off out of single runs) is not a statement
+        # about the test's folding
+        self.start_noise = float(data.overrides.get("start_noise") or DEFAULT_START_NOISE)
         self.t_all = data.time_s
         self.noise = noise_floor("deployment", self.t_all, data.channels(), data.noise_std)
         self.sigma = self.noise.sigma
