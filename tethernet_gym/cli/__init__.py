@@ -19,6 +19,7 @@ SUBCOMMANDS = (
     "tethernet_gym.cli.tensile",
     "tethernet_gym.cli.animate",
     "tethernet_gym.cli.optimize",
+    "tethernet_gym.cli.discrepancy",  # discrepancy, effects, synth
 )
 
 
