@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 import tethernet_gym as tg
-from tethernet_gym import kernels as K
 from tethernet_gym import simulation as S
 
 
@@ -52,40 +51,11 @@ def test_unknown_preset():
 def test_a_time_step_above_the_bound_diverges_and_is_flagged():
     """Forced past the refusal, the kernel's own detector ends the run as diverged."""
     cfg = tg.get_preset("chen2019").replace(snapshot_interval=0.0, t_max=2.0)
-    bound = tg.stable_time_step(cfg)
-    topo = S._cached_topology(cfg)
-    inp = S.prepare(cfg, np.zeros((1, 5)))
-    inp.params[K.P_DT] = 2.5 * bound
-    samples = np.empty((inp.n_samples, K.N_COLUMNS))
-    summary = np.zeros(K.N_SUMMARY)
-    K.run_deployment(
-        inp.pos[0],
-        inp.vel[0],
-        topo.masses,
-        0 * topo.drag_area,
-        topo.element_nodes,
-        topo.element_rest,
-        topo.element_stiffness,
-        topo.element_damping,
-        topo.band_nodes,
-        inp.s_rest[0],
-        inp.s_break[0],
-        inp.s_k[0],
-        inp.s_c[0],
-        topo.pilots,
-        S.distance_weights(cfg, topo),
-        inp.params,
-        inp.field_matrix,
-        inp.field_accel,
-        samples,
-        np.empty((0, topo.n_nodes, 3)),
-        np.empty((0, topo.n_elements)),
-        np.empty((0, topo.n_bands), dtype=np.int64),
-        summary,
-    )
-    from tethernet_gym.metrics import deployment_metrics
-
-    m = deployment_metrics(summary, samples[: int(summary[K.S_N_SAMPLES])])
+    unstable = cfg.replace(dt=2.5 * tg.stable_time_step(cfg))
+    with pytest.raises(ValueError, match="stability bound"):
+        tg.simulate(np.zeros(5), unstable)
+    (run,) = S._run(unstable, np.zeros((1, 5)), None, parallel=False, check_stability=False)
+    m = run.metrics
     assert m["end_reason"] == "diverged" and m["diverged"] is True
     assert np.isnan(m["de"])
 

@@ -525,13 +525,13 @@ def run_batch(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c,
               field_matrix, field_accel, samples, snap_pos, snap_tension, snap_broken, summary):
     """``run_deployment`` for every run r of a batch; arrays indexed by run on axis 0.
 
-    Runs share the net (masses, threads, bands' node pairs, parameters) and differ in their
-    initial state and stitch properties.
+    Runs share the net (masses, threads, bands' node pairs) and differ in their initial
+    state, stitch properties, drag, external field and parameters.
     """
     for r in prange(pos.shape[0]):
-        run_deployment(pos[r], vel[r], mass, drag_factor, e_nodes, e_rest, e_k, e_c,
+        run_deployment(pos[r], vel[r], mass, drag_factor[r], e_nodes, e_rest, e_k, e_c,
                        b_nodes, s_rest[r], s_break[r], s_k[r], s_c[r], pilots, dist_weight,
-                       params, field_matrix, field_accel, samples[r], snap_pos[r],
+                       params[r], field_matrix[r], field_accel[r], samples[r], snap_pos[r],
                        snap_tension[r], snap_broken[r], summary[r])
 
 

@@ -29,7 +29,7 @@ from tethernet_gym.bands import BandGeometry
 from tethernet_gym.config import EARTH_MU, ConfigError, NetConfig
 from tethernet_gym.metrics import deployment_metrics, timeseries_frame
 from tethernet_gym.presets import resolve_config
-from tethernet_gym.topology import NetTopology, build_topology
+from tethernet_gym.topology import TOPOLOGY_FIELDS, NetTopology, build_topology
 
 
 class DesignError(ValueError):
@@ -56,9 +56,27 @@ def validate_design(design: Any, cfg: NetConfig) -> np.ndarray:
     return x
 
 
+def net_topology(cfg: NetConfig) -> NetTopology:
+    """The topology of ``cfg``'s net, built once per distinct net (seeds, launches, drag and
+    gravity do not change it)."""
+    return _topology_for(topology_key(cfg))
+
+
+def topology_key(cfg: NetConfig) -> NetConfig:
+    """``cfg`` with every field outside ``TOPOLOGY_FIELDS`` at its default: a cache key."""
+    return NetConfig(**{f: getattr(cfg, f) for f in TOPOLOGY_FIELDS})
+
+
 @lru_cache(maxsize=32)
-def _cached_topology(cfg: NetConfig) -> NetTopology:
-    return build_topology(cfg)
+def _topology_for(key: NetConfig) -> NetTopology:
+    return build_topology(key)
+
+
+def drag_factor(cfg: NetConfig, topo: NetTopology) -> np.ndarray:
+    """rho Cd A / 2 of every node: threads by their lumped length, pilots by their own area."""
+    area = cfg.thread_drag_coefficient * cfg.thread_diameter * topo.lumped_length
+    area[topo.pilots] += cfg.pilot_drag_area
+    return 0.5 * cfg.air_density * area
 
 
 def band_stitches(cfg: NetConfig, topo: NetTopology, design: np.ndarray):
@@ -135,7 +153,7 @@ def stable_time_step(cfg: NetConfig, design: Any | None = None) -> float:
     2 / gamma for a pure damper. Taking the worst omega and the worst gamma together makes the
     bound a little conservative.
     """
-    topo = _cached_topology(cfg)
+    topo = net_topology(cfg)
     x = np.zeros(cfg.design_length) if design is None else validate_design(design, cfg)
     _, _, s_k, s_c = band_stitches(cfg, topo, x)
     return _bound_for(cfg, s_k, s_c)
@@ -145,12 +163,12 @@ def _bound_for(cfg: NetConfig, s_k: np.ndarray, s_c: np.ndarray) -> float:
     taut = _max_taut_stitches(cfg)
     k_band = float(s_k.max(initial=0.0)) * taut
     c_band = float(s_c.max(initial=0.0)) * taut
-    return _time_step_bound(cfg, round(k_band, 9), round(c_band, 9))
+    return _time_step_bound(topology_key(cfg), round(k_band, 9), round(c_band, 9))
 
 
 @lru_cache(maxsize=64)
-def _time_step_bound(cfg: NetConfig, band_stiffness: float, band_damping: float) -> float:
-    topo = _cached_topology(cfg)
+def _time_step_bound(key: NetConfig, band_stiffness: float, band_damping: float) -> float:
+    topo = _topology_for(key)
     pairs = [topo.element_nodes]
     stiff = [topo.element_stiffness]
     damp = [topo.element_damping]
@@ -214,11 +232,13 @@ class KernelInputs:
     s_break: np.ndarray
     s_k: np.ndarray
     s_c: np.ndarray
-    params: np.ndarray
-    field_matrix: np.ndarray
-    field_accel: np.ndarray
+    params: np.ndarray  # (R, N_PARAMS)
+    drag_factor: np.ndarray  # (R, n_nodes)
+    field_matrix: np.ndarray  # (R, 3, 3)
+    field_accel: np.ndarray  # (R, 3)
     n_samples: int
     n_snapshots: int
+    snapshot_every: int
 
 
 def _check_time_step(cfg: NetConfig, s_k: np.ndarray, s_c: np.ndarray) -> None:
@@ -231,11 +251,13 @@ def _check_time_step(cfg: NetConfig, s_k: np.ndarray, s_c: np.ndarray) -> None:
 
 
 def prepare(
-    cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None = None
+    cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None = None,
+    check_stability: bool = True,
 ) -> KernelInputs:
     """Kernel inputs for ``designs`` (R, d); ``launches`` may give each run its own config
-    (launch conditions, start noise, band constants) on the same net."""
-    topo = _cached_topology(cfg)
+    (launch conditions, start noise, band constants, drag, gravity) on the same net.
+    ``check_stability=False`` lets a test run past the time-step bound."""
+    topo = net_topology(cfg)
     runs = launches if launches is not None else [cfg] * len(designs)
     pos, vel, s_rest, s_break, s_k, s_c = [], [], [], [], [], []
     for run_cfg, x in zip(runs, designs, strict=True):
@@ -248,25 +270,34 @@ def prepare(
         s_k.append(k)
         s_c.append(c)
     s_k_arr = np.asarray(s_k)
-    _check_time_step(cfg, s_k_arr, np.asarray(s_c))
+    if check_stability:
+        _check_time_step(cfg, s_k_arr, np.asarray(s_c))
     max_steps = int(round(cfg.t_max / cfg.dt))
     sample_every = max(1, int(round(cfg.sample_interval / cfg.dt)))
     snapshot_every = int(round(cfg.snapshot_interval / cfg.dt)) if cfg.snapshot_interval else 0
-    field_matrix, field_accel = field_terms(cfg)
-    g = float(np.linalg.norm(field_accel))
-    params = np.zeros(K.N_PARAMS)
-    params[K.P_DT] = cfg.dt
-    params[K.P_MAX_STEPS] = max_steps
-    params[K.P_SAMPLE_EVERY] = sample_every
-    params[K.P_SNAPSHOT_EVERY] = snapshot_every
-    params[K.P_NET_AREA] = topo.net_area
-    params[K.P_W_OPEN] = cfg.w_open
-    params[K.P_W_END] = cfg.w_end
-    params[K.P_W_ARM] = cfg.w_arm
-    params[K.P_SPEED_LIMIT] = cfg.divergence_speed_factor * (cfg.launch_speed + g * cfg.t_max)
-    params[K.P_HAS_DRAG] = float(cfg.air_density > 0 and topo.drag_area.max() > 0)
-    params[K.P_HAS_FIELD] = float(np.any(field_matrix) or np.any(field_accel))
-    params[K.P_FIELD_EVERY] = sample_every
+    params, drag, matrices, accels = [], [], [], []
+    for run_cfg in runs:
+        field_matrix, field_accel = field_terms(run_cfg)
+        g = float(np.linalg.norm(field_accel))
+        p = np.zeros(K.N_PARAMS)
+        p[K.P_DT] = cfg.dt
+        p[K.P_MAX_STEPS] = max_steps
+        p[K.P_SAMPLE_EVERY] = sample_every
+        p[K.P_SNAPSHOT_EVERY] = snapshot_every
+        p[K.P_NET_AREA] = topo.net_area
+        p[K.P_W_OPEN] = run_cfg.w_open
+        p[K.P_W_END] = run_cfg.w_end
+        p[K.P_W_ARM] = run_cfg.w_arm
+        p[K.P_SPEED_LIMIT] = run_cfg.divergence_speed_factor * (
+            run_cfg.launch_speed + g * cfg.t_max)
+        run_drag = drag_factor(run_cfg, topo)
+        p[K.P_HAS_DRAG] = float(run_drag.max() > 0)
+        p[K.P_HAS_FIELD] = float(np.any(field_matrix) or np.any(field_accel))
+        p[K.P_FIELD_EVERY] = sample_every
+        params.append(p)
+        drag.append(run_drag)
+        matrices.append(field_matrix)
+        accels.append(field_accel)
     return KernelInputs(
         pos=np.ascontiguousarray(pos),
         vel=np.ascontiguousarray(vel),
@@ -274,11 +305,13 @@ def prepare(
         s_break=np.ascontiguousarray(s_break),
         s_k=np.ascontiguousarray(s_k_arr),
         s_c=np.ascontiguousarray(s_c),
-        params=params,
-        field_matrix=field_matrix,
-        field_accel=field_accel,
+        params=np.ascontiguousarray(params),
+        drag_factor=np.ascontiguousarray(drag),
+        field_matrix=np.ascontiguousarray(matrices),
+        field_accel=np.ascontiguousarray(accels),
         n_samples=max_steps // sample_every + 2,
         n_snapshots=(max_steps // snapshot_every + 2) if snapshot_every else 0,
+        snapshot_every=snapshot_every,
     )
 
 
@@ -314,7 +347,7 @@ class Deployment:
 
     @property
     def topology(self) -> NetTopology:
-        return _cached_topology(self.config)
+        return net_topology(self.config)
 
     @property
     def preset(self) -> str:
@@ -322,71 +355,36 @@ class Deployment:
 
 
 def _run(
-    cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None, parallel: bool
+    cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None, parallel: bool,
+    check_stability: bool = True,
 ) -> list[Deployment]:
-    topo = _cached_topology(cfg)
-    inp = prepare(cfg, designs, launches)
+    topo = net_topology(cfg)
+    inp = prepare(cfg, designs, launches, check_stability)
     runs = len(designs)
     samples = np.empty((runs, inp.n_samples, K.N_COLUMNS))
     snap_pos = np.empty((runs, inp.n_snapshots, topo.n_nodes, 3))
     snap_tension = np.empty((runs, inp.n_snapshots, topo.n_elements))
     snap_broken = np.empty((runs, inp.n_snapshots, topo.n_bands), dtype=np.int64)
     summary = np.zeros((runs, K.N_SUMMARY))
-    shared = (
-        topo.masses,
-        0.5 * (launches or [cfg])[0].air_density * topo.drag_area,
-        topo.element_nodes,
-        topo.element_rest,
-        topo.element_stiffness,
-        topo.element_damping,
-        topo.band_nodes,
-    )
+    net = (topo.element_nodes, topo.element_rest, topo.element_stiffness,
+           topo.element_damping, topo.band_nodes)
     dist_weight = distance_weights(cfg, topo)
     tic = time.perf_counter()
     if parallel and runs > 1:
-        K.run_batch(
-            inp.pos,
-            inp.vel,
-            *shared,
-            inp.s_rest,
-            inp.s_break,
-            inp.s_k,
-            inp.s_c,
-            topo.pilots,
-            dist_weight,
-            inp.params,
-            inp.field_matrix,
-            inp.field_accel,
-            samples,
-            snap_pos,
-            snap_tension,
-            snap_broken,
-            summary,
-        )
+        K.run_batch(inp.pos, inp.vel, topo.masses, inp.drag_factor, *net, inp.s_rest,
+                    inp.s_break, inp.s_k, inp.s_c, topo.pilots, dist_weight, inp.params,
+                    inp.field_matrix, inp.field_accel, samples, snap_pos, snap_tension,
+                    snap_broken, summary)
     else:
         for r in range(runs):
-            K.run_deployment(
-                inp.pos[r],
-                inp.vel[r],
-                *shared,
-                inp.s_rest[r],
-                inp.s_break[r],
-                inp.s_k[r],
-                inp.s_c[r],
-                topo.pilots,
-                dist_weight,
-                inp.params,
-                inp.field_matrix,
-                inp.field_accel,
-                samples[r],
-                snap_pos[r],
-                snap_tension[r],
-                snap_broken[r],
-                summary[r],
-            )
+            K.run_deployment(inp.pos[r], inp.vel[r], topo.masses, inp.drag_factor[r], *net,
+                             inp.s_rest[r], inp.s_break[r], inp.s_k[r], inp.s_c[r],
+                             topo.pilots, dist_weight, inp.params[r], inp.field_matrix[r],
+                             inp.field_accel[r], samples[r], snap_pos[r], snap_tension[r],
+                             snap_broken[r], summary[r])
     wall = (time.perf_counter() - tic) / runs
     out = []
-    dt_snap = cfg.snapshot_interval
+    dt_snap = inp.snapshot_every * cfg.dt  # the kernel stores every snapshot_every steps
     for r in range(runs):
         ns = int(summary[r, K.S_N_SAMPLES])
         series = timeseries_frame(samples[r, :ns])
@@ -449,8 +447,9 @@ def simulate_batch(
 def simulate_launches(designs: Any, configs: list[NetConfig]) -> list[Deployment]:
     """Run design r under ``configs[r]``, all on one net (same topology and numerics).
 
-    The configs may differ in launch conditions, start noise and band constants; the batch
-    runs in parallel like ``simulate_batch``. Used by the robust and randomised environments.
+    The configs may differ in launch conditions, start noise, band constants, drag, gravity
+    and the w thresholds; the batch runs in parallel like ``simulate_batch``. Used by the
+    robust and randomised environments and the discrepancy workflow's ensembles.
     """
     if not configs:
         return []
@@ -466,6 +465,18 @@ def simulate_launches(designs: Any, configs: list[NetConfig]) -> list[Deployment
 
 
 _PER_RUN_FIELDS = (
+    "air_density",
+    "pilot_drag_area",
+    "thread_diameter",
+    "thread_drag_coefficient",
+    "gravity_model",
+    "orbit_radius",
+    "radial_direction",
+    "gravity_vector",
+    "divergence_speed_factor",
+    "w_open",
+    "w_end",
+    "w_arm",
     "launch_speed",
     "launch_angle_deg",
     "start_noise",

@@ -42,7 +42,7 @@ class NetTopology:
     flat_positions: np.ndarray  # (n_nodes, 3) the unstretched, fully open net
     stowed_positions: np.ndarray  # (n_nodes, 3) at launch, before noise
     masses: np.ndarray  # (n_nodes,)
-    drag_area: np.ndarray  # (n_nodes,) Cd*A lumped into each node (m^2)
+    lumped_length: np.ndarray  # (n_nodes,) half the rest length of every adjacent segment (m)
     element_nodes: np.ndarray  # (n_elements, 2) int64
     element_rest: np.ndarray  # (n_elements,)
     element_kind: np.ndarray  # (n_elements,) CONTOUR / INNER / DIAGONAL / RISER
@@ -66,6 +66,15 @@ class NetTopology:
     @property
     def n_bands(self) -> int:
         return self.band_nodes.shape[0]
+
+
+#: The fields a net's topology (and its time-step bound) depends on; the rest of a config
+#: (launch, environment, numerics, start noise) leaves the net as it is.
+TOPOLOGY_FIELDS = (
+    "n_knots", "side_length", "diagonals", "riser_length", "stowed_size", "launcher_radius",
+    "pilot_mass", "net_mass", "thread_EA", "diagonal_EA", "riser_EA", "thread_damping_ratio",
+    "band_layout",
+)
 
 
 def _grid_xy(n: int, spacing: float) -> np.ndarray:
@@ -220,11 +229,9 @@ def build_topology(cfg: NetConfig) -> NetTopology:
     np.add.at(masses, nodes[:, 1], 0.5 * line_density * rest)
     masses[pilots] += cfg.pilot_mass
 
-    drag = np.zeros(n_net + 4)
-    thread_area = cfg.thread_drag_coefficient * cfg.thread_diameter * rest
-    np.add.at(drag, nodes[:, 0], 0.5 * thread_area)
-    np.add.at(drag, nodes[:, 1], 0.5 * thread_area)
-    drag[pilots] += cfg.pilot_drag_area
+    lumped = np.zeros(n_net + 4)
+    np.add.at(lumped, nodes[:, 0], 0.5 * rest)
+    np.add.at(lumped, nodes[:, 1], 0.5 * rest)
 
     stiffness = ea / rest
     mi, mj = masses[nodes[:, 0]], masses[nodes[:, 1]]
@@ -242,7 +249,7 @@ def build_topology(cfg: NetConfig) -> NetTopology:
         flat_positions=positions_flat,
         stowed_positions=positions_stowed,
         masses=masses,
-        drag_area=drag,
+        lumped_length=lumped,
         element_nodes=nodes,
         element_rest=rest,
         element_kind=kind,

@@ -400,9 +400,9 @@ def _deployment(path: Path, side: Path, sidecar: dict, frame: pd.DataFrame) -> D
 def _check_pilot_order(path: Path, side: Path, t: np.ndarray, pos: np.ndarray, cfg) -> None:
     """Pilot i of the CSV must fly out along the preset's pilot i: their azimuths about the
     centroid, in the first 0.15 s (long before any effect could turn them), must agree."""
-    from tethernet_gym.simulation import _cached_topology  # noqa: PLC0415
+    from tethernet_gym.simulation import net_topology  # noqa: PLC0415
 
-    topo = _cached_topology(cfg)
+    topo = net_topology(cfg)
     want = topo.flat_positions[topo.pilots, :2]
     want_az = np.degrees(np.arctan2(want[:, 1], want[:, 0]))
     early = np.flatnonzero((t > 0.02) & (t < 0.15))
