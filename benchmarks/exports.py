@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from benchmarks.store import Store, write_text_atomic
+from benchmarks.store import load_finished, write_text_atomic
 
 FORMATS = ("coco", "iohprofiler")
 _SUITE = "tethernet-bench"
@@ -151,13 +151,7 @@ def export(out: str | os.PathLike, formats: str = "all",
         if name not in FORMATS:
             raise ValueError(f"format: unknown export format {name!r}; expected one of "
                              f"{', '.join(FORMATS)} or all")
-    store = Store(out)
-    config = store.read_config()
-    if config is None:
-        raise ValueError(f"out: {out} holds no benchmark (no config.json)")
-    evaluations = store.evaluations()
-    if evaluations.empty:
-        raise ValueError(f"out: {out} holds no finished run yet")
+    store, config, evaluations = load_finished(out)
     to = Path(to) if to is not None else Path(out) / "exports"
     order = list(config["config"]["problems"])
     result: dict[str, Any] = {"out": str(out), "folders": {}, "files": 0}

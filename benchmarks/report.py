@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks import analysis
-from benchmarks.store import Store, write_csv_atomic, write_text_atomic
+from benchmarks.store import load_finished, write_csv_atomic, write_text_atomic
 
 TABLES = ("budget_table", "winners", "pairwise_tests", "fixed_target", "targets", "scores")
 
@@ -239,13 +239,12 @@ def plot_scores(score_frame: pd.DataFrame, path: Path) -> Path:
 def _save(fig: Any, path: Path) -> Path:
     import io
 
-    from benchmarks.store import _write_atomic
+    from tethernet_gym.io import write_bytes_atomic
 
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110)
     _pyplot().close(fig)
-    _write_atomic(path, buffer.getvalue())
-    return path
+    return write_bytes_atomic(path, buffer.getvalue())
 
 
 # -- the report ------------------------------------------------------------------------------
@@ -257,13 +256,7 @@ def write_report(out: str | os.PathLike, *, alpha: float = 0.05, baseline: str =
     out = Path(out)
     if not out.is_dir():
         raise ValueError(f"out: {out} is not a directory")
-    store = Store(out)
-    config = store.read_config()
-    if config is None:
-        raise ValueError(f"out: {out} holds no benchmark (no config.json)")
-    evaluations = store.evaluations()
-    if evaluations.empty:
-        raise ValueError(f"out: {out} holds no finished run yet")
+    store, config, evaluations = load_finished(out)
     budgets = [int(b) for b in config["config"]["budgets"]]
     summary = analysis.summarize(evaluations, budgets)
     write_csv_atomic(summary, out / "summary.csv")

@@ -13,7 +13,7 @@ Layout of ``DIR``::
                               objective returns (the evaluation cache, see below)
 
 Crash safety. Nothing is ever rewritten in place: lines are appended and fsync'ed, whole files
-are written to a temporary file, fsync'ed and renamed over (``_write_atomic``). A run is
+are written to a temporary file, fsync'ed and renamed over (``tethernet_gym.io``). A run is
 finished only when its marker exists. A process killed mid-write leaves at most a torn last
 line, which readers of a run in progress ignore and writers cut off before appending.
 
@@ -44,12 +44,21 @@ import hashlib
 import json
 import os
 import re
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from tethernet_gym.io import (
+    fsync_dir,
+    json_default,
+    write_bytes_atomic,
+    write_csv_atomic,
+    write_json_atomic,
+    write_parquet_atomic,
+    write_text_atomic,
+)
 
 FORMAT = "tethernet-bench/1"
 
@@ -108,74 +117,23 @@ def point_key(x: Any) -> bytes:
 
 
 # -- files ----------------------------------------------------------------------------------------
-def _fsync_dir(path: Path) -> None:
-    with contextlib.suppress(OSError):
-        fd = os.open(path, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+# The atomic writers are the project's own (tethernet_gym.io); re-exported for the runner's
+# modules, which import them from here.
+__all__ = ["write_bytes_atomic", "write_csv_atomic", "write_json_atomic", "write_parquet_atomic",
+           "write_text_atomic"]
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-_FILE_MODE = 0o666 & ~_umask()
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    """Write to a temporary file beside ``path``, fsync, rename over ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        os.fchmod(fd, _FILE_MODE)  # mkstemp makes 0600; results are for everyone to read
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-    _fsync_dir(path.parent)
-
-
-def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
-    path = Path(path)
-    _write_atomic(path, text.encode())
-    return path
-
-
-def write_json_atomic(path: str | os.PathLike, payload: Any) -> Path:
-    return write_text_atomic(path, json.dumps(payload, indent=2, default=_json_default) + "\n")
-
-
-def write_csv_atomic(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
-    return write_text_atomic(path, frame.to_csv(index=False))
-
-
-def write_parquet_atomic(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
-    import io
-
-    buffer = io.BytesIO()
-    frame.to_parquet(buffer, index=False)
-    path = Path(path)
-    _write_atomic(path, buffer.getvalue())
-    return path
-
-
-def _json_default(value: Any) -> Any:
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.floating):
-        return float(value)
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return str(value)
+def load_finished(out: str | os.PathLike) -> tuple[Store, dict, pd.DataFrame]:
+    """The store, configuration and evaluations of the benchmark in ``out``: a ValueError
+    naming ``out`` when it holds no benchmark or no finished run yet."""
+    store = Store(Path(out))
+    config = store.read_config()
+    if config is None:
+        raise ValueError(f"out: {out} holds no benchmark (no config.json)")
+    evaluations = store.evaluations()
+    if evaluations.empty:
+        raise ValueError(f"out: {out} holds no finished run yet")
+    return store, config, evaluations
 
 
 def read_jsonl(path: Path, *, torn_tail_ok: bool) -> list[dict[str, Any]]:
@@ -218,12 +176,12 @@ def _open_for_append(path: Path):
             os.fsync(fh.fileno())
     fh.seek(0, os.SEEK_END)
     if created:
-        _fsync_dir(path.parent)
+        fsync_dir(path.parent)
     return fh
 
 
 def _append(fh, records: list[dict[str, Any]]) -> None:
-    data = "".join(json.dumps(r, default=_json_default) + "\n" for r in records).encode()
+    data = "".join(json.dumps(r, default=json_default) + "\n" for r in records).encode()
     fh.write(data)
     fh.flush()
     os.fsync(fh.fileno())
@@ -244,7 +202,7 @@ class RunWriter:
         self.journal_path = store.journal_path(problem, run_id)
         self.segment_path.parent.mkdir(parents=True, exist_ok=True)
         self._segment = open(self.segment_path, "wb")  # noqa: SIM115 - closed by finish/close
-        _fsync_dir(self.segment_path.parent)
+        fsync_dir(self.segment_path.parent)
         self._journal = _open_for_append(self.journal_path)
 
     def record_evaluations(self, entries: list[dict[str, Any]]) -> None:
