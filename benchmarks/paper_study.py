@@ -743,6 +743,7 @@ def run_study(settings: Settings, out: Path, workers: int = 2, fresh: bool = Fal
     summary["timings"] = timings
     write_json_atomic(out / "summary.json", _clean(summary))
     write_text_atomic(out / "README.md", render_report(summary))
+    write_text_atomic(out / "readme_section.md", render_readme_section(summary))
     return summary
 
 
@@ -1387,6 +1388,54 @@ def render_report(summary: dict) -> str:
         f"{tm.get('job_seconds', math.nan) / 60:.1f} min.",
         "",
         *_last_full(tm),
+    ]
+    return "\n".join(lines)
+
+
+#: One line each for the project README: why a quantity misses the paper by over 15 %.
+SHORT_WHY = {
+    "flight distance when w falls to 0.05 (m)": "the paper's are 'about' values; ours follows "
+    "the whole system's centre of mass and rests on how fast the net closes after the de "
+    "window (band geometry, calibrated)",
+    "flight distance / that of x = 0": "follows from the flight distances",
+    "peak internal force (N)": "a 566 N peak needs lines about ten times stiffer than a net of "
+    "0.21 kg allows (diagonal_EA, riser_EA calibrated; chen2019-stiff reaches it); the ratio "
+    "to the uncontrolled peak agrees",
+    "pilot rebound speed in the xy plane (m/s)": "a residual of under 2 m/s from 14.14 m/s; "
+    "rests on the calibrated band geometry and damping",
+}
+
+
+def render_readme_section(summary: dict) -> str:
+    """The text proposed for the project README: the side-by-side table and a summary."""
+    table, _ = side_by_side(summary)
+    verdict = _verdicts(summary)
+    s = summary["settings"]
+    misses = []
+    for label, why in SHORT_WHY.items():
+        if any(f"**{label}," in n for n in side_by_side(summary)[1]):
+            misses.append(f"{label.split(' (')[0]}: {why}")
+    lines = [
+        "## The paper's study, reproduced",
+        "",
+        f"`{summary['command']}` ([results/paper/README.md](results/paper/README.md), "
+        "[docs/paper_study.md](docs/paper_study.md)) reruns Chen et al.'s optimisation: RBFBS "
+        f"with the paper's settings and five baselines, {s['seeds']} seeds x {s['budget']} "
+        "evaluations on TetherNet-v0, every optimum judged on one deterministic run (the "
+        "paper's way), on an ensemble of start-noise runs and under launch scatter; then RBFBS "
+        "on the robust objective, bands on every thread (25-D) and a sensitivity sweep of the "
+        "reconstructed Table 1. Single deterministic runs unless marked:",
+        "",
+        *table,
+        "",
+        "Over 15 % from the paper: " + "; ".join(misses) + "." if misses else "",
+        "",
+        f"- {verdict['factor']}",
+        f"- {verdict['baselines']}",
+        f"- {verdict['robust']}",
+        *([f"- {verdict['layout']}"] if "layout" in verdict else []),
+        f"- {verdict['sensitivity']}",
+        "",
     ]
     return "\n".join(lines)
 

@@ -1,0 +1,135 @@
+"""benchmarks/paper_study: the whole pipeline on tiny settings, its cache and its resume."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from benchmarks import paper_study as ps
+
+TINY = ps.Settings(optimizers=("rbfbs", "random"), seeds=2, budget=13, compare_at=12,
+                   members=2, heldout_launches=2, robust_seeds=1, robust_launches=2,
+                   robust_budget=13, layout_seeds=1, layout_budget=13, sweep_levels=(0.2,),
+                   sweep_members=2, sweep_parameters=("riser_length", "band_start_ratio"))
+
+#: Every quantity of DESIGN.md section 2 has a row in the side-by-side table.
+SECTION_2_ROWS = ("de (m)", "de / de(x = 0)", "flight distance when w falls to 0.05 (m)",
+                  "peak internal force (N)", "peak force / that of x = 0",
+                  "distance of the peak force (m)",
+                  "pilot speed in the xy plane at launch (m/s)",
+                  "lowest pilot speed in the xy plane (m/s)",
+                  "pilot rebound speed in the xy plane (m/s)",
+                  "final pilot speed along oz (m/s)", "largest w", "total mass (kg)",
+                  "stitch mass (kg)", "RBFBS settings", "EDB tensile test mean force (N)",
+                  "tensile test Pearson correlation")
+
+
+def _strict(text):
+    def no_nan(name):
+        raise ValueError(f"non-standard JSON constant {name}")
+
+    return json.loads(text, parse_constant=no_nan)
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    summary = ps.run_study(TINY, out, workers=1, log=lambda msg: None)
+    return out, summary
+
+
+def test_writes_the_report_tables_and_figures(tiny):
+    out, summary = tiny
+    for name in ("README.md", "summary.json", "convergence.csv", "optima.csv",
+                 "robustness.csv", "sensitivity.csv", "runs_log.json"):
+        assert (out / name).stat().st_size > 0, name
+    for name in ("fig18_convergence.png", "fig19_expanded_area.png",
+                 "fig21_pilot_trajectories.png", "fig22_23_pilot_speeds.png",
+                 "fig24_25_peak_tension.png", "robustness.png", "layout_all_threads.png",
+                 "sensitivity.png", "optima_single_vs_ensemble.png"):
+        assert (out / "figures" / name).stat().st_size > 0, name
+    assert list((out / "figures").glob("fig20_net_shapes_*.png"))
+    _strict((out / "summary.json").read_text())  # no NaN in the committed JSON
+    report = (out / "README.md").read_text()
+    for row in SECTION_2_ROWS:
+        assert f"| {row}" in report, row
+    conv = pd.read_csv(out / "convergence.csv")
+    # every evaluation of every run, best-so-far never decreasing
+    assert len(conv) == 2 * 2 * 13 + 13 + 13
+    for _, g in conv.groupby(["part", "optimizer", "seed"]):
+        assert np.all(np.diff(g.best_de.to_numpy()) >= 0)
+    assert set(summary["compare_at"]["optimizers"]) == {"rbfbs", "random"}
+
+
+def test_best_design_is_reported_as_the_paper_would(tiny):
+    # the single TetherNet-v0 step of each nominal optimum gives exactly the de the
+    # optimiser saw: the table's "single run" is the paper's deterministic run
+    out, _ = tiny
+    optima = pd.read_csv(out / "optima.csv")
+    nominal = optima[optima.part.isin(["study", "layout"])]
+    np.testing.assert_allclose(nominal.single_de, nominal.objective_best, rtol=0, atol=1e-4)
+
+
+def test_rerun_takes_everything_from_the_cache(tiny):
+    out, summary = tiny
+    again = ps.run_study(TINY, out, workers=1, log=lambda msg: None)
+    assert again["timings"]["jobs_computed"] == 0
+    assert again["timings"]["jobs_from_cache"] == summary["timings"]["jobs_computed"]
+    assert again["compare_at"] == summary["compare_at"]
+    assert "The last invocation that computed every job" in (out / "README.md").read_text()
+
+
+def test_killed_run_resumes_with_the_same_history(tiny, tmp_path):
+    out, _ = tiny
+    done = json.loads((out / "cache" / "runs" / "study_rbfbs_seed1.json").read_text())
+    partial = {**done, "done": False, "rows": done["rows"][:6]}
+    path = tmp_path / "run.json"
+    path.write_text(json.dumps(partial))
+    resumed = ps.run_optimisation(done["key"], str(path))
+    assert resumed["replayed"] == 6  # the cached evaluations were not simulated again
+    assert [r["x"] for r in resumed["rows"]] == [r["x"] for r in done["rows"]]
+    assert [r["f"] for r in resumed["rows"]] == [r["f"] for r in done["rows"]]
+    assert json.loads(path.read_text())["done"] is True
+
+
+def test_stale_cache_is_not_reused(tmp_path):
+    path = tmp_path / "x.json"
+    path.write_text(json.dumps({"key": {"budget": 1}, "done": True}))
+    assert ps._read_cache(path, {"budget": 2}) is None
+    assert ps._read_cache(tmp_path / "missing.json", {"budget": 2}) is None
+
+
+def test_sweep_points_respect_the_physics():
+    pts = ps.sweep_values(ps.Settings(sweep_levels=(-0.2, 0.2),
+                                      sweep_parameters=("band_start_ratio", "stitch_lag")))
+    bsr = [v for p, lv, v in pts if p == "band_start_ratio"]
+    assert len(bsr) == 1 and math.isclose(bsr[0], 0.2 * 0.81)  # upwards only, share of stroke
+    assert max(v for p, lv, v in pts if p == "stitch_lag") == 1.0  # capped at a = 1
+
+
+@pytest.mark.parametrize("kwargs, field", [({"budget": 0}, "budget"),
+                                           ({"compare_at": 200}, "compare_at"),
+                                           ({"optimizers": ("random",)}, "optimizers"),
+                                           ({"sweep_parameters": ("mass",)},
+                                            "sweep_parameters"),
+                                           ({"noise": -1.0}, "noise")])
+def test_bad_settings_name_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        ps.Settings(**kwargs)
+
+
+def test_cli_bad_input_exits_2_with_one_line(capsys):
+    with pytest.raises(SystemExit) as exc:
+        ps.main(["--workers", "0"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--workers" in err[0]
+
+
+@pytest.mark.slow
+def test_quick_form_within_five_minutes(tmp_path):
+    summary = ps.run_study(ps.QUICK, tmp_path, workers=2, log=lambda msg: None)
+    assert summary["timings"]["wall_s"] < 300
+    assert summary["optimizers"]["rbfbs"]["median_factor_single"] > 1
