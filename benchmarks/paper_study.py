@@ -23,11 +23,12 @@ Every unit of work (one optimisation run, one assessment of a design, one sweep 
 job whose result goes atomically to ``OUT/cache/<folder>/<name>.json`` with the job's settings
 as its key; a rerun reuses every finished job whose key matches, and an optimisation run that
 was killed resumes by replaying its cached evaluations (the optimisers are deterministic given
-their seed, so the replayed run asks the same points and is told the cached values). Caches
-are keyed by settings, not by code: after changing the simulator or an optimiser, rerun with
-``--fresh``. Jobs run on ``--workers`` processes (default: the cores), each with one numba
-thread. Outputs: ``OUT/README.md`` (the report), ``summary.json``, compact CSV tables and PNG
-figures; ``OUT/cache/`` is not committed.
+their seed, so the replayed run asks the same points and is told the cached values). The key
+also holds a hash of the code that computes the jobs (``benchmarks.runner.code_hash``: the
+simulator, the optimisers, the benchmark's problems), so a cache made by other code is never
+reused; ``--fresh`` deletes the caches. Jobs run on ``--workers`` processes (default: the
+cores), each with one numba thread. Outputs: ``OUT/README.md`` (the report),
+``summary.json``, compact CSV tables and PNG figures; ``OUT/cache/`` is not committed.
 """
 
 from __future__ import annotations
@@ -276,6 +277,11 @@ class Runner:
         self.log = log
         self.computed = 0
         self.reused = 0
+        # the key of every job names the code that computes it (simulator, optimisers, the
+        # benchmark's problems): a cache made by other code is never reused
+        from benchmarks.runner import code_hash
+
+        self.code = code_hash()
         self._pool: ProcessPoolExecutor | None = None
 
     def __enter__(self) -> Runner:
@@ -294,7 +300,7 @@ class Runner:
             folder: str) -> dict[str, dict]:
         results, todo = {}, {}
         for name, job in jobs.items():
-            job = _normal(job)
+            job = _normal({**job, "code": self.code})
             path = self.cache / folder / f"{name}.json"
             hit = _read_cache(path, job)
             if hit is not None and hit.get("done"):
@@ -548,7 +554,8 @@ def fig18(conv: pd.DataFrame, de0: float, path: Path) -> None:
     save_figure(fig, path)
 
 
-def fig_single_vs_ensemble(optima: pd.DataFrame, de0: float, path: Path) -> None:
+def fig_single_vs_ensemble(optima: pd.DataFrame, de0: float, factor: float,
+                           path: Path) -> None:
     import matplotlib.pyplot as plt
 
     from tethernet_gym.plots import save_figure
@@ -567,8 +574,8 @@ def fig_single_vs_ensemble(optima: pd.DataFrame, de0: float, path: Path) -> None
         ax.scatter(i + 0.2 + jitter * 0.3, g.noise_de_mean, color="C0", s=14,
                    label="mean of 0.1 mm start-noise ensemble" if i == 0 else None)
     ax.axhline(44.64, ls="--", lw=0.8, color="k", label="paper's optimum 44.64 m")
-    ax.axhline(de0 * 3.46, ls=":", lw=0.8, color="C2",
-               label=f"3.46 x uncontrolled ({3.46 * de0:.1f} m)")
+    ax.axhline(de0 * factor, ls=":", lw=0.8, color="C2",
+               label=f"{factor:.2f} x uncontrolled, what x* reaches ({factor * de0:.1f} m)")
     ax.set_xticks(range(len(opts)), [LABELS.get(o, o) for o in opts])
     ax.set_ylabel("de of the best design found (m)")
     ax.set_title("Each run's best design: as found, and re-evaluated on an ensemble")
@@ -799,7 +806,11 @@ def write_outputs(study: Study, out: Path) -> dict[str, Any]:
     de0_single = _single(study, "ref_x0")["de"]
     de0_noise = _noise(study, "ref_x0")["mean"]
     fig18(study.conv, de0_single, figs / "fig18_convergence.png")
-    fig_single_vs_ensemble(study.optima, de0_single, figs / "optima_single_vs_ensemble.png")
+    # issue 7's bar: the factor the paper's x* reaches over x = 0 in our model (single runs,
+    # as results/chen2019/targets.md reports it)
+    factor = _single(study, "ref_xstar")["de"] / de0_single
+    fig_single_vs_ensemble(study.optima, de0_single, factor,
+                           figs / "optima_single_vs_ensemble.png")
     save_all(study.figure_runs, figs)
 
     rb = study.optima[(study.optima.part == "study") & (study.optima.optimizer == "rbfbs")]
@@ -884,6 +895,7 @@ def write_outputs(study: Study, out: Path) -> dict[str, Any]:
         "settings": asdict(s),
         "command": study.command,
         "uncontrolled": {"single_de": de0_single, "noise_de_mean": de0_noise},
+        "factor_target": factor,
         "optimizers": per_opt,
         "compare_at": at,
         "compare_at_budget": at_budget,
@@ -1064,14 +1076,15 @@ def _verdicts(summary: dict) -> dict[str, str]:
     ens = summary["compare_ensembles"]
     rb = summary["optimizers"]["rbfbs"]
     rbm = at["rbfbs"]["median"]
+    bar = summary["factor_target"]
     out = {}
     out["factor"] = (
         f"Median over the {rb['n']} RBFBS seeds of the best design's de over the uncontrolled "
         f"net's: **{rb['median_factor_single']:.2f}x** judged the paper's way (single runs), "
-        f"**{rb['median_factor_noise']:.2f}x** on ensemble means (issue 7 asks for 3.46x, "
-        f"what the paper's x* reaches in our model: "
-        f"{'met' if rb['median_factor_single'] >= 3.46 else 'NOT met'} judged the paper's way, "
-        f"{'met' if rb['median_factor_noise'] >= 3.46 else 'not met'} on ensemble means).")
+        f"**{rb['median_factor_noise']:.2f}x** on ensemble means (issue 7 asks for at least "
+        f"the factor the paper's x* reaches in our model, {bar:.2f}x in single runs: "
+        f"{'met' if rb['median_factor_single'] >= bar else 'NOT met'} judged the paper's way, "
+        f"{'met' if rb['median_factor_noise'] >= bar else 'not met'} on ensemble means).")
     beaten = {o: v for o, v in at.items() if o != "rbfbs" and v["median"] > rbm}
     n = summary["compare_at"]["evaluations"]
     if beaten:
