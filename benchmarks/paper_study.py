@@ -465,6 +465,29 @@ def compare_at(conv: pd.DataFrame, n_eval: int) -> dict[str, Any]:
     return {"evaluations": n_eval, "optimizers": table}
 
 
+def proposal_diagnostics(runs: dict[str, dict], preset: str) -> dict[str, dict[str, float]]:
+    """Where each optimiser of the study puts its points after the first 12 (RBFBS's initial
+    design): the median distance, in the unit box, to the best point evaluated so far, and the
+    share of points with a coordinate on the box's boundary (within 1e-3)."""
+    import tethernet_gym as tg
+
+    lower, upper = tg.design_bounds(preset)
+    dist: dict[str, list[float]] = {}
+    edge: dict[str, list[bool]] = {}
+    for name, run in runs.items():
+        part, opt, _ = name.split("_")
+        if part != "study":
+            continue
+        X = (np.array([r["x"] for r in run["rows"]]) - lower) / (upper - lower)
+        f = np.array([r["f"] for r in run["rows"]], dtype=float)
+        f = np.where(np.isfinite(f), f, np.inf)
+        for i in range(12, len(X)):
+            dist.setdefault(opt, []).append(float(np.linalg.norm(X[i] - X[np.argmin(f[:i])])))
+            edge.setdefault(opt, []).append(bool(np.any((X[i] < 1e-3) | (X[i] > 1 - 1e-3))))
+    return {o: {"median_distance_to_best": float(np.median(dist[o])),
+                "share_on_boundary": float(np.mean(edge[o]))} for o in dist}
+
+
 def compare_ensembles(study_optima: pd.DataFrame) -> dict[str, Any]:
     """RBFBS against each baseline on the ensemble mean de of each run's final best design
     (two-sided Mann-Whitney U over the seeds, Holm-corrected)."""
@@ -848,9 +871,11 @@ def write_outputs(study: Study, out: Path) -> dict[str, Any]:
     at = compare_at(study.conv, s.compare_at)
     at_budget = compare_at(study.conv, s.budget)
     ens = compare_ensembles(study_opt)
+    proposals = proposal_diagnostics(study.runs, s.preset)
 
-    facts = {name: {**{k: float(run.metrics[k]) for k in METRICS}, **_series_facts(run)}
-             for name, run in study.figure_runs.items()}
+    facts = {name: {**{k: float(run.metrics[k]) for k in (*METRICS, "open_distance",
+                                                          "close_distance")},
+                    **_series_facts(run)} for name, run in study.figure_runs.items()}
     names = list(study.figure_runs)
     tensile = run_tensile().summary
 
@@ -900,6 +925,7 @@ def write_outputs(study: Study, out: Path) -> dict[str, Any]:
         "compare_at": at,
         "compare_at_budget": at_budget,
         "compare_ensembles": ens,
+        "proposals": proposals,
         "best": {"run": best, "design": study.sweep_designs["best design"],
                  **{k: v for k, v in refs["best"].items()}},
         "references": refs,
@@ -998,7 +1024,7 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
                      f"{_f(ne)} |")
         for which, paper, ours in (("x = 0", p0, o0), ("x*", px, ox)):
             if paper and math.isfinite(ours) and abs(ours / paper - 1) > 0.15:
-                notes.append(_note(label, which, paper, ours, lever))
+                notes.append(_note(label, which, paper, ours, lever, summary))
     w0, wx = s0["w_max"], sx["w_max"]
     notes.append(f"- **largest w**: the paper reports only that it is smaller with control; "
                  f"ours falls from {w0:.2f} (x = 0) to {wx:.2f} (x*) and {sb['w_max']:.2f} "
@@ -1016,26 +1042,54 @@ WHY = {
         "the 0.21 kg net mass (inferred); chen2019-stiff reaches the paper's peak with lines "
         "too heavy for the net. The ratio to the uncontrolled peak, the paper's own measure, "
         "agrees."),
-    "flight distance when w falls to 0.05 (m)": (
-        "The paper's values are 'about' numbers read off its Fig. 20 (and 120 m is 'almost 6 "
-        "times' 20 m). Ours follows the centre of mass of the whole 1.85 kg system "
-        "(distance_reference='system', inferred), which moves at a constant 12.5 m/s, so "
-        "flight distance measures how long the net takes to close after the de window; that "
-        "rests on how the bands and threads release their energy (band geometry and thread "
-        "damping, calibrated)."),
-    "flight distance / that of x = 0": (
-        "Follows from the two flight distances above."),
-    "pilot rebound speed in the xy plane (m/s)": (
-        "1.03 m/s is a small absolute number: our x* rebounds at under 2 m/s from 14.14 m/s, "
-        "the paper's qualitative claim (rebound tamed) holds; the residual speed is the "
-        "energy left in the threads after the last stitches break, which rests on the band "
-        "geometry (band_end_ratio, stitch_lag) and band_damping_time, all calibrated."),
+    "flight distance / that of x = 0": "Follows from the two flight distances.",
 }
 
 
-def _levers(summary: dict) -> dict[tuple[str, str], list[tuple[str, float]]]:
+def _why(label: str, which: str, summary: dict) -> str:
+    """Why a quantity misses the paper, from our own runs where the numbers can say it."""
+    if label in WHY:
+        return WHY[label]
+    facts = summary["figure_runs"]["facts"]
+    f0, fx = (facts[n] for n in summary["figure_runs"]["names"][:2])
+    if label.startswith("flight distance") and which == "x = 0":
+        left = 20.0 - (f0["open_distance"] + 13.62)
+        return (
+            "The paper gives no number here: 'about 20 m' is DESIGN.md's reading of 'about "
+            "120 m ... almost 6 times of that without control', so anything from 20 to about "
+            "22 m fits it. With our opening distance "
+            f"({f0['open_distance']:.1f} m) the paper's 13.62 m window would end at "
+            f"{f0['open_distance'] + 13.62:.1f} m and leave {left:.1f} m for w to fall from 0.6 "
+            f"to 0.05; our net, rebounding at about the paper's speed, takes "
+            f"{f0['flight_distance'] - f0['close_distance']:.1f} m. Our distance follows the "
+            "centre of mass of the whole 1.85 kg system (distance_reference='system', "
+            "inferred), which moves at a constant 12.5 m/s, so flight distance is a time.")
+    if label.startswith("flight distance"):
+        closing = fx["flight_distance"] - fx["close_distance"]
+        paper_closing = 120.0 - (fx["open_distance"] + 44.64)
+        ratio = fx["rebound_pilot_vxy"] / 1.03
+        return (
+            f"Our x*'s window matches the paper's, but after it our net falls from w = 0.6 to "
+            f"0.05 within {closing:.1f} m of flight, the paper's within about "
+            f"{paper_closing:.0f} m (120 m less its window and our opening distance). The net "
+            f"closes at the speed it rebounds with, {fx['rebound_pilot_vxy']:.2f} against "
+            f"1.03 m/s: closing {ratio:.2f} times slower would take {closing * ratio:.0f} m, a "
+            f"flight of {fx['close_distance'] + closing * ratio:.0f} m. The flight shortfall "
+            "and the rebound excess are one discrepancy: the energy left in the net once the "
+            "stitches are spent, which rests on the band geometry (band_end_ratio, stitch_lag, "
+            "band_start_ratio) and band_damping_time, all calibrated.")
+    if label.startswith("pilot rebound"):
+        return (
+            "A residual of under 2 m/s from 14.14 m/s: the paper's qualitative claim (rebound "
+            "tamed) holds, the absolute number is small. It is the energy left in the net once "
+            "the stitches are spent, the same discrepancy as the flight distance (see there); "
+            "it rests on the calibrated band geometry and damping.")
+    return ""
+
+
+def _levers(summary: dict) -> dict[tuple[str, str], list[tuple[str, float, list[float]]]]:
     """For each metric and design, the sweep parameters by how much they move its ensemble
-    mean, each with its largest relative change over the sweep's levels."""
+    mean: (parameter, its largest relative change, the changes at every level)."""
     keymap = {"de (m)": "de", "flight distance when w falls to 0.05 (m)": "flight_distance",
               "peak internal force (N)": "max_tension",
               "pilot rebound speed in the xy plane (m/s)": "rebound_pilot_vxy"}
@@ -1047,21 +1101,23 @@ def _levers(summary: dict) -> dict[tuple[str, str], list[tuple[str, float]]]:
                 changes = [v for v in by_design.get(design, {}).get(key, {}).values()
                            if math.isfinite(v)]
                 if changes:
-                    moves.append((p, max(changes, key=abs)))
+                    moves.append((p, max(changes, key=abs), changes))
             out[(label, which)] = sorted(moves, key=lambda m: -abs(m[1]))
     return out
 
 
-def _note(label: str, which: str, paper: float, ours: float, lever: dict) -> str:
-    why = WHY.get(label, "")
+def _note(label: str, which: str, paper: float, ours: float, lever: dict,
+          summary: dict) -> str:
+    why = _why(label, which, summary)
     moves = lever.get((label, which), [])
     sweep = ""
     if moves:
-        listed = ", ".join(f"`{p}` ({v:+.0%})" for p, v in moves[:3])
+        listed = ", ".join(f"`{p}` ({v:+.0%})" for p, v, _ in moves[:3])
         need = paper / ours - 1
         sweep = (f" In the sweep (section 5) it moves most with {listed}, the largest change "
                  "of its ensemble mean over the levels")
-        if not any(v * need > 0 and abs(v) >= abs(need) for _, v in moves):
+        if not any(v * need > 0 and abs(v) >= abs(need)
+                   for _, _, levels in moves for v in levels):
             sweep += (f"; matching the paper needs {need:+.0%}, more than any one "
                       "reconstructed value moves it within the sweep")
         sweep += "."
@@ -1251,6 +1307,7 @@ def render_report(summary: dict) -> str:
         "",
         "![single run against ensemble](figures/optima_single_vs_ensemble.png)",
         "",
+        *_proposal_lines(summary),
         "### Figs. 19-25: uncontrolled net, the paper's x*, our best design",
         "",
         "Our best design is the RBFBS optimum whose ensemble mean is highest "
@@ -1277,9 +1334,10 @@ def render_report(summary: dict) -> str:
         "Differences above 15 %:",
         "",
         *notes,
-        "- **our best design** is not the paper's design: it is our model's optimum (its de "
-        "is higher than the paper's optimum because our reconstructed net lets the bands "
-        "do more), reported beside the paper's optimised-net numbers for scale only.",
+        "- **our best design** is not the paper's design but an optimum of our reconstructed "
+        "model over the same box: that RBFBS finds designs far better than x* in it (on "
+        "ensembles too) says the paper's x* is not an optimum of our reconstruction; its "
+        "column is there for scale, not as a reproduction target.",
         "",
         "Also reported by the paper:",
         "",
@@ -1407,15 +1465,16 @@ def render_report(summary: dict) -> str:
 
 #: One line each for the project README: why a quantity misses the paper by over 15 %.
 SHORT_WHY = {
-    "flight distance when w falls to 0.05 (m)": "the paper's are 'about' values; ours follows "
-    "the whole system's centre of mass and rests on how fast the net closes after the de "
-    "window (band geometry, calibrated)",
+    "flight distance when w falls to 0.05 (m)": "x = 0: the paper's 'about 20 m' is a reading "
+    "of 'almost 6 times'; x*: after the de window our net closes at its rebound speed, faster "
+    "than the paper's, so the flight shortfall and the rebound excess are one discrepancy "
+    "(calibrated band geometry)",
     "flight distance / that of x = 0": "follows from the flight distances",
     "peak internal force (N)": "a 566 N peak needs lines about ten times stiffer than a net of "
     "0.21 kg allows (diagonal_EA, riser_EA calibrated; chen2019-stiff reaches it); the ratio "
     "to the uncontrolled peak agrees",
-    "pilot rebound speed in the xy plane (m/s)": "a residual of under 2 m/s from 14.14 m/s; "
-    "rests on the calibrated band geometry and damping",
+    "pilot rebound speed in the xy plane (m/s)": "x*: a residual of under 2 m/s from "
+    "14.14 m/s, the same discrepancy as its flight distance",
 }
 
 
@@ -1451,6 +1510,38 @@ def render_readme_section(summary: dict) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _proposal_lines(summary: dict) -> list[str]:
+    """Why RBFBS trails here: where its points go, beside the baselines'."""
+    prop = summary.get("proposals", {})
+    if "rbfbs" not in prop:
+        return []
+    rb = prop["rbfbs"]
+    rnd = prop.get("random", {})
+    lines = [
+        "Why RBFBS trails on this objective, most likely: it interpolates every value "
+        "exactly (eqs. 15-19 have no smoothing term), and the exact interpolant of a chaotic "
+        "objective overshoots between and beyond the points, so its predicted minima lie away "
+        "from the data. Consistent with that: after its 12 initial points, "
+        f"{rb['share_on_boundary']:.0%} of RBFBS's points have a coordinate "
+        "on the box's boundary and they lie a median "
+        f"{rb['median_distance_to_best']:.2f} (unit box) from the best point evaluated so "
+        "far"
+        + (f", further than random search's {rnd['median_distance_to_best']:.2f}" if rnd
+           else "")
+        + ": it neither exploits its best region nor samples the box evenly. On the smooth "
+        "test functions (results/optimizers/) the same code beats the published GPEME on "
+        "three of four.",
+        "",
+        "| optimiser | median distance of a new point to the best so far (unit box) | "
+        "points with a coordinate on the boundary |",
+        "|---|---|---|",
+    ]
+    for opt, v in prop.items():
+        lines.append(f"| {LABELS.get(opt, opt)} | {v['median_distance_to_best']:.2f} | "
+                     f"{v['share_on_boundary']:.0%} |")
+    return [*lines, ""]
 
 
 def _last_full(tm: dict) -> list[str]:

@@ -61,6 +61,8 @@ def test_writes_the_report_tables_and_figures(tiny):
     for _, g in conv.groupby(["part", "optimizer", "seed"]):
         assert np.all(np.diff(g.best_de.to_numpy()) >= 0)
     assert set(summary["compare_at"]["optimizers"]) == {"rbfbs", "random"}
+    assert set(summary["proposals"]) == {"rbfbs", "random"}
+    assert summary["factor_target"] > 1  # the paper's x* against x = 0 in our model
 
 
 def test_best_design_is_reported_as_the_paper_would(tiny):
