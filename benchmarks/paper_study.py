@@ -957,6 +957,8 @@ def write_outputs(study: Study, out: Path) -> dict[str, Any]:
                            "budget": s.layout_budget, "n": int(len(layout)),
                            "designs": layout.design.tolist()}},
         "sensitivity": sens,
+        "sensitivity_noise_floor": _noise_floor(study.sweep, s.sweep_members),
+        "committed_benchmark": committed_benchmark(at["evaluations"]),
         "tensile": {k: tensile[k] for k in ("mean_force_N", "quasi_static_mean_force_N",
                                             "max_force_N", "energy_J")},
         "total_mass_kg": float(tg.get_preset(s.preset).total_mass),
@@ -1125,6 +1127,67 @@ def _note(label: str, which: str, paper: float, ours: float, lever: dict,
             f"({ours / paper - 1:+.0%}). {why}{sweep}")
 
 
+def _noise_floor(sweep: pd.DataFrame, members: int) -> float:
+    """Twice the standard error of the difference of two ``members``-run ensemble means of
+    the best design's de, relative to its nominal mean: sweep changes below it are within the
+    start-noise scatter, not an effect of the parameter."""
+    nominal = sweep[(sweep.parameter == "nominal") & (sweep.design == "best design")]
+    if nominal.empty or not members:
+        return math.nan
+    row = nominal.iloc[0]
+    return float(2 * math.sqrt(2 / members) * row.de_std / row.de_mean)
+
+
+def committed_benchmark(evaluations: int,
+                        root: Path = ROOT / "results" / "benchmark") -> dict | None:
+    """TetherNet-v0's medians and RBFBS's pairwise tests at ``evaluations`` from the committed
+    benchmark (``python -m benchmarks.run_committed``), which issue 7 asks RBFBS to be judged
+    against; ``None`` when it has not been run or has no such budget. Its values are -de."""
+    tables = root / "tables"
+    try:
+        budget = pd.read_csv(tables / "budget_table.csv")
+        tests = pd.read_csv(tables / "pairwise_tests.csv")
+    except FileNotFoundError:
+        return None
+    rows = budget[(budget.problem == "tethernet-v0") & (budget.budget == evaluations)]
+    if "rbfbs" not in set(rows.optimizer):
+        return None
+    tests = tests[(tests.problem == "tethernet-v0") & (tests.budget == evaluations)]
+    out = {"path": root.relative_to(ROOT).as_posix() if root.is_relative_to(ROOT) else str(root),
+           "evaluations": int(evaluations), "optimizers": {}}
+    for r in rows.itertuples():
+        pair = tests[((tests.optimizer_a == r.optimizer) & (tests.optimizer_b == "rbfbs"))
+                     | ((tests.optimizer_a == "rbfbs") & (tests.optimizer_b == r.optimizer))]
+        out["optimizers"][r.optimizer] = {
+            "median_de": float(-r.median), "runs": int(r.runs),
+            "p_holm": float(pair.p_holm.iloc[0]) if len(pair) else math.nan}
+    return out
+
+
+def _committed_benchmark_sentence(bench: dict | None) -> str:
+    if bench is None:
+        return (" The committed benchmark (`results/benchmark/`) has no TetherNet-v0 results at "
+                "this budget to compare with.")
+    opts = bench["optimizers"]
+    rbm = opts["rbfbs"]["median_de"]
+    n = bench["evaluations"]
+    above = sorted(((o, v) for o, v in opts.items() if o != "rbfbs" and v["median_de"] > rbm),
+                   key=lambda kv: -kv[1]["median_de"])
+    below = [LABELS.get(o, o) for o, v in opts.items()
+             if o != "rbfbs" and v["median_de"] <= rbm]
+    text = (f" In the committed benchmark (`{bench['path']}/`, {opts['rbfbs']['runs']} seeds) "
+            f"RBFBS's median best de at {n} evaluations is {rbm:.1f} m")
+    if above:
+        text += (", beaten by " + "; ".join(
+            f"{LABELS.get(o, o)} by {v['median_de'] - rbm:.1f} m ({v['median_de']:.1f} m, "
+            f"Holm p = {v['p_holm']:.2g})" for o, v in above))
+    else:
+        text += ", at least as high as every baseline's"
+    if below:
+        text += "; it is at least as high as " + ", ".join(below)
+    return text + "."
+
+
 def _verdicts(summary: dict) -> dict[str, str]:
     """The plain-language answers to issue 7's questions, from the numbers."""
     s = summary["settings"]
@@ -1165,6 +1228,7 @@ def _verdicts(summary: dict) -> dict[str, str]:
     text += (f" Significant at 5 % after Holm's correction at {n} evaluations: {sig}." if sig
              else f" None of the differences at {n} evaluations is significant at 5 % after "
              "Holm's correction.")
+    text += _committed_benchmark_sentence(summary.get("committed_benchmark"))
     out["baselines"] = text
 
     rob = summary["robust"]
@@ -1215,13 +1279,19 @@ def _verdicts(summary: dict) -> dict[str, str]:
         if ch:
             moves.append((p, max(ch, key=abs)))
     moves.sort(key=lambda m: -abs(m[1]))
+    floor = summary.get("sensitivity_noise_floor", math.nan)
     big = [f"`{p}` ({v:+.0%})" for p, v in moves if abs(v) >= 0.15]
-    small = [f"`{p}`" for p, v in moves if abs(v) < 0.05]
+    small = [f"`{p}`" for p, v in moves if abs(v) < floor]
     out["sensitivity"] = (
         "The best design's ensemble-mean de moves by 15 % or more with "
         + (", ".join(big) if big else "none of the values")
-        + " (largest change over the levels); by under 5 % with "
-        + (", ".join(small) if small else "none") + ".")
+        + " (largest change over the levels)")
+    if math.isfinite(floor):
+        out["sensitivity"] += (
+            f"; within the start-noise scatter (under {floor:.0%}, twice the standard error "
+            f"of a difference of two {s['sweep_members']}-run means) it stays with "
+            + (", ".join(small) if small else "none of them"))
+    out["sensitivity"] += "."
     return out
 
 
@@ -1294,9 +1364,9 @@ def render_report(summary: dict) -> str:
         f"Uncontrolled net: de = {un['single_de']:.2f} m single run, "
         f"{un['noise_de_mean']:.2f} m ensemble mean.",
         "",
-        f"These are our own runs ({s['seeds']} seeds, the same seeds for every optimiser), "
-        "not `results/benchmark/` (the benchmark runner's results were not on main when this "
-        f"was written); the best-so-far at {at['evaluations']} evaluations is read from runs "
+        f"These are this study's own runs ({s['seeds']} seeds, the same seeds for every "
+        "optimiser; the committed benchmark's are compared in the verdict above); the "
+        f"best-so-far at {at['evaluations']} evaluations is read from runs "
         f"of {s['budget']}, which for NSGA-II means a population sized for the longer budget "
         "(`clip(budget // 10, 10, 40)`).",
         "",
