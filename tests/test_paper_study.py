@@ -135,3 +135,35 @@ def test_quick_form_within_five_minutes(tmp_path):
     summary = ps.run_study(ps.QUICK, tmp_path, workers=2, log=lambda msg: None)
     assert summary["timings"]["wall_s"] < 300
     assert summary["optimizers"]["rbfbs"]["median_factor_single"] > 1
+
+
+def _bench_tables(root, medians, p_holm):
+    tables = root / "tables"
+    tables.mkdir(parents=True)
+    pd.DataFrame({"problem": "tethernet-v0", "optimizer": list(medians), "budget": 100,
+                  "runs": 10, "median": [-v for v in medians.values()]}).to_csv(
+        tables / "budget_table.csv", index=False)
+    pd.DataFrame({"problem": "tethernet-v0", "budget": 100, "optimizer_a": list(p_holm),
+                  "optimizer_b": "rbfbs", "p_holm": list(p_holm.values())}).to_csv(
+        tables / "pairwise_tests.csv", index=False)
+
+
+def test_committed_benchmark_is_read_as_de_and_stated_plainly(tmp_path):
+    _bench_tables(tmp_path, {"rbfbs": 68.0, "nsga2": 72.5, "random": 61.0},
+                  {"nsga2": 0.28, "random": 1.0})
+    bench = ps.committed_benchmark(100, root=tmp_path)
+    assert bench["optimizers"]["nsga2"] == {"median_de": 72.5, "runs": 10, "p_holm": 0.28}
+    text = ps._committed_benchmark_sentence(bench)
+    assert "beaten by NSGA-II by 4.5 m (72.5 m, Holm p = 0.28)" in text
+    assert "at least as high as random" in text
+    assert ps.committed_benchmark(50, root=tmp_path) is None  # no such budget
+    assert ps.committed_benchmark(100, root=tmp_path / "missing") is None
+    assert "no TetherNet-v0 results" in ps._committed_benchmark_sentence(None)
+
+
+def test_noise_floor_is_twice_the_standard_error_of_a_difference():
+    sweep = pd.DataFrame({"parameter": ["nominal"], "design": ["best design"],
+                          "de_mean": [50.0], "de_std": [10.0]})
+    # two 8-run means: se of the difference = 10 * sqrt(2 / 8) = 5 m, twice that over 50 m
+    assert math.isclose(ps._noise_floor(sweep, 8), 0.2)
+    assert math.isnan(ps._noise_floor(sweep.iloc[:0], 8))
