@@ -56,8 +56,16 @@ from tethernet_gym.io import write_csv_atomic, write_json_atomic, write_text_ato
 ROOT = Path(__file__).resolve().parents[1]
 
 #: Metrics kept for every deployment assessed.
-METRICS = ("de", "w_max", "flight_distance", "max_tension", "max_tension_distance",
-           "rebound_pilot_vxy", "final_pilot_vz", "initial_pilot_vxy")
+METRICS = (
+    "de",
+    "w_max",
+    "flight_distance",
+    "max_tension",
+    "max_tension_distance",
+    "rebound_pilot_vxy",
+    "final_pilot_vz",
+    "initial_pilot_vxy",
+)
 
 #: Seed of the held-out launches of TetherNetRobust-v0 (the same launches for every design
 #: judged, so that designs are compared on common random numbers).
@@ -72,9 +80,19 @@ OPTIMIZERS = ("rbfbs", "random", "cmaes", "nsga2", "optuna-tpe", "ppo")
 #: ``band_start_ratio`` is 0 in chen2019 (the bands engage from the stowed state), so a
 #: relative change does nothing; it moves instead by level x band_end_ratio (a share of the
 #: stroke), upwards only. ``stitch_lag`` is capped at 1, its upper limit.
-SWEEP_PARAMETERS = ("side_length", "thread_EA", "diagonal_EA", "riser_length", "riser_EA",
-                    "thread_damping_ratio", "band_end_ratio", "band_start_ratio", "stitch_lag",
-                    "stiffness_unit", "band_damping_time")
+SWEEP_PARAMETERS = (
+    "side_length",
+    "thread_EA",
+    "diagonal_EA",
+    "riser_length",
+    "riser_EA",
+    "thread_damping_ratio",
+    "band_end_ratio",
+    "band_start_ratio",
+    "stitch_lag",
+    "stiffness_unit",
+    "band_damping_time",
+)
 
 
 @dataclass(frozen=True)
@@ -99,8 +117,17 @@ class Settings:
     sweep_parameters: tuple[str, ...] = SWEEP_PARAMETERS
 
     def __post_init__(self) -> None:
-        for name in ("seeds", "budget", "compare_at", "members", "heldout_launches",
-                     "robust_launches", "robust_budget", "layout_budget", "sweep_members"):
+        for name in (
+            "seeds",
+            "budget",
+            "compare_at",
+            "members",
+            "heldout_launches",
+            "robust_launches",
+            "robust_budget",
+            "layout_budget",
+            "sweep_members",
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"{name}={v!r}: expected an integer >= 1")
@@ -109,22 +136,35 @@ class Settings:
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name}={v!r}: expected an integer >= 0")
         if self.compare_at > self.budget:
-            raise ValueError(f"compare_at={self.compare_at!r}: must not exceed "
-                             f"budget={self.budget!r}")
+            raise ValueError(
+                f"compare_at={self.compare_at!r}: must not exceed budget={self.budget!r}"
+            )
         if "rbfbs" not in self.optimizers:
             raise ValueError(f"optimizers={self.optimizers!r}: the study needs rbfbs")
         unknown = sorted(set(self.sweep_parameters) - set(SWEEP_PARAMETERS))
         if unknown:
-            raise ValueError(f"sweep_parameters: unknown {unknown[0]!r}; known: "
-                             f"{', '.join(SWEEP_PARAMETERS)}")
+            raise ValueError(
+                f"sweep_parameters: unknown {unknown[0]!r}; known: {', '.join(SWEEP_PARAMETERS)}"
+            )
         if not (math.isfinite(self.noise) and self.noise > 0):
             raise ValueError(f"noise={self.noise!r}: expected a positive number (m)")
 
 
 FULL = Settings()
-QUICK = Settings(seeds=3, budget=30, compare_at=24, members=4, heldout_launches=8,
-                 robust_seeds=1, robust_launches=4, robust_budget=18, layout_seeds=1,
-                 layout_budget=18, sweep_levels=(-0.2, 0.2), sweep_members=4)
+QUICK = Settings(
+    seeds=3,
+    budget=30,
+    compare_at=24,
+    members=4,
+    heldout_launches=8,
+    robust_seeds=1,
+    robust_launches=4,
+    robust_budget=18,
+    layout_seeds=1,
+    layout_budget=18,
+    sweep_levels=(-0.2, 0.2),
+    sweep_members=4,
+)
 
 
 # -- jobs ------------------------------------------------------------------------------------
@@ -158,9 +198,14 @@ def _problem(objective: dict):
         # TetherNet-v0's reward for a float64 design is exactly this simulator call
         return tethernet_problem(objective["preset"], snapshot_interval=0.0, **overrides)
     if objective["type"] == "robust":
-        return env_problem("TetherNetRobust-v0", reset_seed=objective["reset_seed"],
-                           preset=objective["preset"], n_launches=objective["n_launches"],
-                           disable_env_checker=True, **overrides)
+        return env_problem(
+            "TetherNetRobust-v0",
+            reset_seed=objective["reset_seed"],
+            preset=objective["preset"],
+            n_launches=objective["n_launches"],
+            disable_env_checker=True,
+            **overrides,
+        )
     raise ValueError(f"objective.type={objective['type']!r}: expected 'nominal' or 'robust'")
 
 
@@ -195,25 +240,44 @@ def run_optimisation(job: dict, path: str) -> dict:
     last = [time.monotonic()]
 
     def save(done: bool, extra: dict | None = None) -> dict:
-        payload = {"key": job, "done": done, "rows": rows, "replayed": replayed[0],
-                   "wall_seconds": previous.get("wall_seconds", 0.0)
-                   + time.perf_counter() - tic, **(extra or {})}
+        payload = {
+            "key": job,
+            "done": done,
+            "rows": rows,
+            "replayed": replayed[0],
+            "wall_seconds": previous.get("wall_seconds", 0.0) + time.perf_counter() - tic,
+            **(extra or {}),
+        }
         write_json_atomic(path, payload)
         return payload
 
     def callback(batch: pd.DataFrame) -> None:
         for r in batch.to_dict("records"):
             hit = known.get(tuple(r["x"]))
-            rows.append(hit if hit is not None else {
-                "x": [float(v) for v in r["x"]], "f": float(r["f"]),
-                "eval_seconds": float(r["eval_seconds"]),
-                "optimizer_seconds": float(r["optimizer_seconds"]), "origin": str(r["origin"])})
+            rows.append(
+                hit
+                if hit is not None
+                else {
+                    "x": [float(v) for v in r["x"]],
+                    "f": float(r["f"]),
+                    "eval_seconds": float(r["eval_seconds"]),
+                    "optimizer_seconds": float(r["optimizer_seconds"]),
+                    "origin": str(r["origin"]),
+                }
+            )
         if time.monotonic() - last[0] > 5.0:
             save(False)
             last[0] = time.monotonic()
 
-    res = optimizers.minimize(fun, problem.bounds, job["budget"], optimizer=job["optimizer"],
-                              seed=job["seed"], callback=callback, **job.get("options", {}))
+    res = optimizers.minimize(
+        fun,
+        problem.bounds,
+        job["budget"],
+        optimizer=job["optimizer"],
+        seed=job["seed"],
+        callback=callback,
+        **job.get("options", {}),
+    )
     return save(True, {"best_x": [float(v) for v in res.x], "best_f": float(res.fun)})
 
 
@@ -240,24 +304,30 @@ def run_assessment(job: dict, path: str) -> dict:
     members = job["members"]
     designs = [np.asarray(x, dtype=float) for x in job["designs"]]
     configs = [cfg.replace(start_noise=job["noise"], seed=s + 1) for s in range(members)]
-    runs = tg.simulate_launches([x for x in designs for _ in range(members)],
-                                configs * len(designs))
+    runs = tg.simulate_launches(
+        [x for x in designs for _ in range(members)], configs * len(designs)
+    )
     for i, x in enumerate(designs):
         item: dict[str, Any] = {
             "design": x.tolist(),
-            "noise": _columns(r.metrics for r in runs[i * members:(i + 1) * members]),
+            "noise": _columns(r.metrics for r in runs[i * members : (i + 1) * members]),
         }
         if job.get("single"):
-            env = gym.make("TetherNet-v0", preset=job["preset"], disable_env_checker=True,
-                           **job["overrides"])
+            env = gym.make(
+                "TetherNet-v0", preset=job["preset"], disable_env_checker=True, **job["overrides"]
+            )
             env.reset(seed=0)
             _, reward, *_, info = env.step(x)
             item["single"] = _metrics(info)
             item["single"]["reward"] = float(reward)
         if job.get("launches"):
-            env = gym.make("TetherNetRobust-v0", preset=job["preset"],
-                           n_launches=job["launches"], disable_env_checker=True,
-                           **job["overrides"])
+            env = gym.make(
+                "TetherNetRobust-v0",
+                preset=job["preset"],
+                n_launches=job["launches"],
+                disable_env_checker=True,
+                **job["overrides"],
+            )
             env.reset(seed=job["reset_seed"])
             _, reward, *_, info = env.step(x)
             item["launches"] = _columns(info["launches"])
@@ -287,17 +357,21 @@ class Runner:
     def __enter__(self) -> Runner:
         if self.workers > 1:
             threads = max(1, (os.cpu_count() or 1) // self.workers)
-            self._pool = ProcessPoolExecutor(self.workers,
-                                             mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_init_worker, initargs=(threads,))
+            self._pool = ProcessPoolExecutor(
+                self.workers,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=_init_worker,
+                initargs=(threads,),
+            )
         return self
 
     def __exit__(self, *exc: Any) -> None:
         if self._pool is not None:
             self._pool.shutdown(cancel_futures=True)
 
-    def run(self, fn: Callable[[dict, str], dict], jobs: dict[str, dict],
-            folder: str) -> dict[str, dict]:
+    def run(
+        self, fn: Callable[[dict, str], dict], jobs: dict[str, dict], folder: str
+    ) -> dict[str, dict]:
         results, todo = {}, {}
         for name, job in jobs.items():
             job = _normal({**job, "code": self.code})
@@ -316,8 +390,9 @@ class Runner:
                 results[name] = fn(job, str(path))
                 self._done(folder, name, results[name], k + 1, len(todo), tic)
         else:
-            futures = {self._pool.submit(fn, job, str(path)): name
-                       for name, (job, path) in todo.items()}
+            futures = {
+                self._pool.submit(fn, job, str(path)): name for name, (job, path) in todo.items()
+            }
             for k, fut in enumerate(as_completed(futures)):
                 name = futures[fut]
                 results[name] = fut.result()
@@ -327,8 +402,10 @@ class Runner:
 
     def _done(self, folder: str, name: str, res: dict, k: int, n: int, tic: float) -> None:
         note = f", best f {res['best_f']:.2f}" if "best_f" in res else ""
-        self.log(f"  [{k}/{n}] {folder}/{name}: {res.get('wall_seconds', 0):.1f} s{note} "
-                 f"({time.perf_counter() - tic:.0f} s into {folder})")
+        self.log(
+            f"  [{k}/{n}] {folder}/{name}: {res.get('wall_seconds', 0):.1f} s{note} "
+            f"({time.perf_counter() - tic:.0f} s into {folder})"
+        )
 
 
 # -- the study ---------------------------------------------------------------------------------
@@ -338,18 +415,32 @@ def optimisation_jobs(s: Settings) -> dict[str, dict]:
     jobs = {}
     for seed in range(s.layout_seeds):
         jobs[f"layout_rbfbs_seed{seed}"] = {
-            "optimizer": "rbfbs", "seed": seed, "budget": s.layout_budget,
-            "objective": {**nominal, "overrides": {"band_layout": "all"}}}
+            "optimizer": "rbfbs",
+            "seed": seed,
+            "budget": s.layout_budget,
+            "objective": {**nominal, "overrides": {"band_layout": "all"}},
+        }
     for seed in range(s.robust_seeds):
         jobs[f"robust_rbfbs_seed{seed}"] = {
-            "optimizer": "rbfbs", "seed": seed, "budget": s.robust_budget,
-            "objective": {"type": "robust", "preset": s.preset, "overrides": {},
-                          "n_launches": s.robust_launches,
-                          "reset_seed": ROBUST_TRAIN_SEED + seed}}
+            "optimizer": "rbfbs",
+            "seed": seed,
+            "budget": s.robust_budget,
+            "objective": {
+                "type": "robust",
+                "preset": s.preset,
+                "overrides": {},
+                "n_launches": s.robust_launches,
+                "reset_seed": ROBUST_TRAIN_SEED + seed,
+            },
+        }
     for opt in s.optimizers:
         for seed in range(s.seeds):
-            jobs[f"study_{opt}_seed{seed}"] = {"optimizer": opt, "seed": seed,
-                                               "budget": s.budget, "objective": nominal}
+            jobs[f"study_{opt}_seed{seed}"] = {
+                "optimizer": opt,
+                "seed": seed,
+                "budget": s.budget,
+                "objective": nominal,
+            }
     return jobs
 
 
@@ -364,9 +455,16 @@ def _evaluated_design(run: dict) -> np.ndarray:
 
 def assessment_jobs(s: Settings, runs: dict[str, dict]) -> dict[str, dict]:
     def job(x, overrides=None, launches=True):
-        return {"preset": s.preset, "overrides": overrides or {}, "designs": [list(map(float, x))],
-                "members": s.members, "noise": s.noise, "single": True,
-                "launches": s.heldout_launches if launches else 0, "reset_seed": HELDOUT_SEED}
+        return {
+            "preset": s.preset,
+            "overrides": overrides or {},
+            "designs": [list(map(float, x))],
+            "members": s.members,
+            "noise": s.noise,
+            "single": True,
+            "launches": s.heldout_launches if launches else 0,
+            "reset_seed": HELDOUT_SEED,
+        }
 
     d = len(X_STAR)
     jobs = {"ref_x0": job(np.zeros(d)), "ref_xstar": job(X_STAR)}
@@ -404,9 +502,13 @@ def sweep_jobs(s: Settings, designs: dict[str, np.ndarray]) -> dict[str, dict]:
     jobs = {}
     for p, lv, value in sweep_values(s):
         overrides = {} if p == "nominal" else {p: value}
-        jobs[f"{p}_{lv:+.2f}"] = {"preset": s.preset, "overrides": overrides,
-                                  "designs": [list(map(float, x)) for x in designs.values()],
-                                  "members": s.sweep_members, "noise": s.noise}
+        jobs[f"{p}_{lv:+.2f}"] = {
+            "preset": s.preset,
+            "overrides": overrides,
+            "designs": [list(map(float, x)) for x in designs.values()],
+            "members": s.sweep_members,
+            "noise": s.noise,
+        }
     return jobs
 
 
@@ -416,8 +518,13 @@ def _stats(values: Iterable[float]) -> dict[str, float]:
     ok = v[np.isfinite(v)]
     if ok.size == 0:
         return {"mean": math.nan, "std": math.nan, "min": math.nan, "max": math.nan, "n": 0}
-    return {"mean": float(ok.mean()), "std": float(ok.std()), "min": float(ok.min()),
-            "max": float(ok.max()), "n": int(v.size)}
+    return {
+        "mean": float(ok.mean()),
+        "std": float(ok.std()),
+        "min": float(ok.min()),
+        "max": float(ok.max()),
+        "n": int(v.size),
+    }
 
 
 def convergence_table(runs: dict[str, dict]) -> pd.DataFrame:
@@ -427,10 +534,18 @@ def convergence_table(runs: dict[str, dict]) -> pd.DataFrame:
         part, opt, seed = name.split("_")
         f = np.array([r["f"] for r in run["rows"]], dtype=float)
         de = np.where(np.isfinite(f), -f, 0.0)
-        frames.append(pd.DataFrame({
-            "part": part, "optimizer": opt, "seed": int(seed.removeprefix("seed")),
-            "eval_index": np.arange(f.size), "de": de.round(4),
-            "best_de": np.maximum.accumulate(de).round(4)}))
+        frames.append(
+            pd.DataFrame(
+                {
+                    "part": part,
+                    "optimizer": opt,
+                    "seed": int(seed.removeprefix("seed")),
+                    "eval_index": np.arange(f.size),
+                    "de": de.round(4),
+                    "best_de": np.maximum.accumulate(de).round(4),
+                }
+            )
+        )
     return pd.concat(frames, ignore_index=True)
 
 
@@ -449,10 +564,19 @@ def compare_at(conv: pd.DataFrame, n_eval: int) -> dict[str, Any]:
     from scipy.stats import mannwhitneyu
 
     at = conv[(conv.part == "study") & (conv.eval_index == n_eval - 1)]
-    by = {opt: g.sort_values("seed")["best_de"].to_numpy()
-          for opt, g in at.groupby("optimizer", sort=False)}
-    table = {opt: {"median": float(np.median(v)), "q1": float(np.quantile(v, 0.25)),
-                   "q3": float(np.quantile(v, 0.75)), "n": int(v.size)} for opt, v in by.items()}
+    by = {
+        opt: g.sort_values("seed")["best_de"].to_numpy()
+        for opt, g in at.groupby("optimizer", sort=False)
+    }
+    table = {
+        opt: {
+            "median": float(np.median(v)),
+            "q1": float(np.quantile(v, 0.25)),
+            "q3": float(np.quantile(v, 0.75)),
+            "n": int(v.size),
+        }
+        for opt, v in by.items()
+    }
     raw = {}
     for opt, v in by.items():
         if opt != "rbfbs":
@@ -484,8 +608,13 @@ def proposal_diagnostics(runs: dict[str, dict], preset: str) -> dict[str, dict[s
         for i in range(12, len(X)):
             dist.setdefault(opt, []).append(float(np.linalg.norm(X[i] - X[np.argmin(f[:i])])))
             edge.setdefault(opt, []).append(bool(np.any((X[i] < 1e-3) | (X[i] > 1 - 1e-3))))
-    return {o: {"median_distance_to_best": float(np.median(dist[o])),
-                "share_on_boundary": float(np.mean(edge[o]))} for o in dist}
+    return {
+        o: {
+            "median_distance_to_best": float(np.median(dist[o])),
+            "share_on_boundary": float(np.mean(edge[o])),
+        }
+        for o in dist
+    }
 
 
 def compare_ensembles(study_optima: pd.DataFrame) -> dict[str, Any]:
@@ -493,14 +622,24 @@ def compare_ensembles(study_optima: pd.DataFrame) -> dict[str, Any]:
     (two-sided Mann-Whitney U over the seeds, Holm-corrected)."""
     from scipy.stats import mannwhitneyu
 
-    by = {opt: g.sort_values("seed")["noise_de_mean"].to_numpy()
-          for opt, g in study_optima.groupby("optimizer", sort=False)}
-    raw = {o: float(mannwhitneyu(by["rbfbs"], v, alternative="two-sided").pvalue)
-           for o, v in by.items() if o != "rbfbs"}
+    by = {
+        opt: g.sort_values("seed")["noise_de_mean"].to_numpy()
+        for opt, g in study_optima.groupby("optimizer", sort=False)
+    }
+    raw = {
+        o: float(mannwhitneyu(by["rbfbs"], v, alternative="two-sided").pvalue)
+        for o, v in by.items()
+        if o != "rbfbs"
+    }
     holm = _holm(raw) if raw else {}
-    return {o: {"median": float(np.median(v)),
-                "rbfbs_minus": float(np.median(by["rbfbs"]) - np.median(v)),
-                "p_holm": holm.get(o, math.nan)} for o, v in by.items()}
+    return {
+        o: {
+            "median": float(np.median(v)),
+            "rbfbs_minus": float(np.median(by["rbfbs"]) - np.median(v)),
+            "p_holm": holm.get(o, math.nan),
+        }
+        for o, v in by.items()
+    }
 
 
 def _item(assessed: dict) -> dict:
@@ -513,21 +652,32 @@ def optima_table(runs: dict[str, dict], assessed: dict[str, dict]) -> pd.DataFra
         part, opt, seed = name.split("_")
         it = _item(assessed[name])
         noise = _stats(it["noise"]["de"])
-        row = {"part": part, "optimizer": opt, "seed": int(seed.removeprefix("seed")),
-               "budget": run["key"]["budget"], "design": " ".join(f"{v:.4f}" for v in
-                                                                  it["design"]),
-               "objective_best": -run["best_f"], "single_de": it["single"]["de"],
-               "noise_de_mean": noise["mean"], "noise_de_std": noise["std"],
-               "noise_de_min": noise["min"],
-               "noise_max_tension_mean": _stats(it["noise"]["max_tension"])["mean"],
-               "noise_w_max_mean": _stats(it["noise"]["w_max"])["mean"],
-               "single_max_tension": it["single"]["max_tension"],
-               "single_w_max": it["single"]["w_max"],
-               "single_rebound": it["single"]["rebound_pilot_vxy"]}
+        row = {
+            "part": part,
+            "optimizer": opt,
+            "seed": int(seed.removeprefix("seed")),
+            "budget": run["key"]["budget"],
+            "design": " ".join(f"{v:.4f}" for v in it["design"]),
+            "objective_best": -run["best_f"],
+            "single_de": it["single"]["de"],
+            "noise_de_mean": noise["mean"],
+            "noise_de_std": noise["std"],
+            "noise_de_min": noise["min"],
+            "noise_max_tension_mean": _stats(it["noise"]["max_tension"])["mean"],
+            "noise_w_max_mean": _stats(it["noise"]["w_max"])["mean"],
+            "single_max_tension": it["single"]["max_tension"],
+            "single_w_max": it["single"]["w_max"],
+            "single_rebound": it["single"]["rebound_pilot_vxy"],
+        }
         if "launches" in it:
             la = _stats(it["launches"]["de"])
-            row.update({"launch_de_mean": la["mean"], "launch_de_std": la["std"],
-                        "launch_de_min": la["min"]})
+            row.update(
+                {
+                    "launch_de_mean": la["mean"],
+                    "launch_de_std": la["std"],
+                    "launch_de_min": la["min"],
+                }
+            )
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -538,8 +688,14 @@ def sweep_table(s: Settings, names: list[str], results: dict[str, dict]) -> pd.D
         res = results[f"{p}_{lv:+.2f}"]
         for name, it in zip(names, res["designs"], strict=True):
             row = {"parameter": p, "level": lv, "value": value, "design": name}
-            for k in ("de", "flight_distance", "max_tension", "rebound_pilot_vxy", "w_max",
-                      "final_pilot_vz"):
+            for k in (
+                "de",
+                "flight_distance",
+                "max_tension",
+                "rebound_pilot_vxy",
+                "w_max",
+                "final_pilot_vz",
+            ):
                 st = _stats(it["noise"][k])
                 row[f"{k}_mean"] = st["mean"]
                 row[f"{k}_std"] = st["std"]
@@ -548,8 +704,14 @@ def sweep_table(s: Settings, names: list[str], results: dict[str, dict]) -> pd.D
 
 
 # -- figures -------------------------------------------------------------------------------------
-LABELS = {"rbfbs": "RBFBS", "random": "random", "cmaes": "CMA-ES", "nsga2": "NSGA-II",
-          "optuna-tpe": "Optuna TPE", "ppo": "PPO"}
+LABELS = {
+    "rbfbs": "RBFBS",
+    "random": "random",
+    "cmaes": "CMA-ES",
+    "nsga2": "NSGA-II",
+    "optuna-tpe": "Optuna TPE",
+    "ppo": "PPO",
+}
 
 
 def fig18(conv: pd.DataFrame, de0: float, path: Path) -> None:
@@ -566,8 +728,13 @@ def fig18(conv: pd.DataFrame, de0: float, path: Path) -> None:
         med = np.median(obj, axis=1)
         lw = 2.4 if opt == "rbfbs" else 1.2
         (line,) = ax.plot(n, med, lw=lw, label=f"{LABELS.get(opt, opt)} ({obj.shape[1]} seeds)")
-        ax.fill_between(n, np.quantile(obj, 0.25, axis=1), np.quantile(obj, 0.75, axis=1),
-                        color=line.get_color(), alpha=0.15 if opt == "rbfbs" else 0.08)
+        ax.fill_between(
+            n,
+            np.quantile(obj, 0.25, axis=1),
+            np.quantile(obj, 0.75, axis=1),
+            color=line.get_color(),
+            alpha=0.15 if opt == "rbfbs" else 0.08,
+        )
     ax.axhline(-44.64, ls="--", lw=0.8, color="k", label="paper's optimum, -44.64 m")
     ax.axhline(-de0, ls=":", lw=0.8, color="k", label=f"uncontrolled net, -{de0:.1f} m")
     ax.set_xlabel("evaluations")
@@ -577,8 +744,7 @@ def fig18(conv: pd.DataFrame, de0: float, path: Path) -> None:
     save_figure(fig, path)
 
 
-def fig_single_vs_ensemble(optima: pd.DataFrame, de0: float, factor: float,
-                           path: Path) -> None:
+def fig_single_vs_ensemble(optima: pd.DataFrame, de0: float, factor: float, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     from tethernet_gym.plots import save_figure
@@ -590,15 +756,34 @@ def fig_single_vs_ensemble(optima: pd.DataFrame, de0: float, factor: float,
         g = study[study.optimizer == opt]
         jitter = np.linspace(-0.15, 0.15, len(g))
         for j, (_, r) in enumerate(g.iterrows()):
-            ax.plot([i - 0.2 + jitter[j] * 0.3, i + 0.2 + jitter[j] * 0.3],
-                    [r.single_de, r.noise_de_mean], color="0.6", lw=0.6)
-        ax.scatter(i - 0.2 + jitter * 0.3, g.single_de, color="C3", s=14,
-                   label="single deterministic run (the paper's way)" if i == 0 else None)
-        ax.scatter(i + 0.2 + jitter * 0.3, g.noise_de_mean, color="C0", s=14,
-                   label="mean of 0.1 mm start-noise ensemble" if i == 0 else None)
+            ax.plot(
+                [i - 0.2 + jitter[j] * 0.3, i + 0.2 + jitter[j] * 0.3],
+                [r.single_de, r.noise_de_mean],
+                color="0.6",
+                lw=0.6,
+            )
+        ax.scatter(
+            i - 0.2 + jitter * 0.3,
+            g.single_de,
+            color="C3",
+            s=14,
+            label="single deterministic run (the paper's way)" if i == 0 else None,
+        )
+        ax.scatter(
+            i + 0.2 + jitter * 0.3,
+            g.noise_de_mean,
+            color="C0",
+            s=14,
+            label="mean of 0.1 mm start-noise ensemble" if i == 0 else None,
+        )
     ax.axhline(44.64, ls="--", lw=0.8, color="k", label="paper's optimum 44.64 m")
-    ax.axhline(de0 * factor, ls=":", lw=0.8, color="C2",
-               label=f"{factor:.2f} x uncontrolled, what x* reaches ({factor * de0:.1f} m)")
+    ax.axhline(
+        de0 * factor,
+        ls=":",
+        lw=0.8,
+        color="C2",
+        label=f"{factor:.2f} x uncontrolled, what x* reaches ({factor * de0:.1f} m)",
+    )
     ax.set_xticks(range(len(opts)), [LABELS.get(o, o) for o in opts])
     ax.set_ylabel("de of the best design found (m)")
     ax.set_title("Each run's best design: as found, and re-evaluated on an ensemble")
@@ -616,12 +801,15 @@ def fig_robustness(groups: dict[str, list[float]], path: Path) -> None:
     ax.boxplot([groups[n] for n in names], whis=(0, 100))
     for i, n in enumerate(names):
         v = np.asarray(groups[n], dtype=float)
-        ax.scatter(np.full(v.size, i + 1) + np.linspace(-0.18, 0.18, v.size), v, s=5,
-                   color="C0", alpha=0.5)
+        ax.scatter(
+            np.full(v.size, i + 1) + np.linspace(-0.18, 0.18, v.size), v, s=5, color="C0", alpha=0.5
+        )
     ax.set_xticks(range(1, len(names) + 1), names, fontsize=8)
     ax.set_ylabel("de under held-out launches (m)")
-    ax.set_title("TetherNetRobust-v0 launch scatter (speed +-10 %, angle +-5 deg, "
-                 "stitch stiffness +-20 %)", fontsize=9)
+    ax.set_title(
+        "TetherNetRobust-v0 launch scatter (speed +-10 %, angle +-5 deg, stitch stiffness +-20 %)",
+        fontsize=9,
+    )
     save_figure(fig, path)
 
 
@@ -632,9 +820,12 @@ def fig_layout(optima: pd.DataFrame, path: Path) -> None:
 
     border = optima[(optima.part == "study") & (optima.optimizer == "rbfbs")]
     every = optima[optima.part == "layout"]
-    panels = (("single_de", "de, single run (m)"), ("noise_de_mean", "de, ensemble mean (m)"),
-              ("noise_max_tension_mean", "peak force, ensemble mean (N)"),
-              ("noise_w_max_mean", "largest w, ensemble mean"))
+    panels = (
+        ("single_de", "de, single run (m)"),
+        ("noise_de_mean", "de, ensemble mean (m)"),
+        ("noise_max_tension_mean", "peak force, ensemble mean (N)"),
+        ("noise_w_max_mean", "largest w, ensemble mean"),
+    )
     fig, axes = plt.subplots(1, 4, figsize=(12, 3.6), constrained_layout=True)
     for ax, (col, label) in zip(axes, panels, strict=True):
         for i, g in enumerate((border, every)):
@@ -657,28 +848,48 @@ def fig_sensitivity(sweep: pd.DataFrame, path: Path) -> None:
     params = [p for p in dict.fromkeys(sweep.parameter) if p != "nominal"]
     cols = 4
     rows = math.ceil(len(params) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), sharey=True,
-                             constrained_layout=True, squeeze=False)
+    fig, axes = plt.subplots(
+        rows,
+        cols,
+        figsize=(3.2 * cols, 2.6 * rows),
+        sharey=True,
+        constrained_layout=True,
+        squeeze=False,
+    )
     nominal = sweep[sweep.parameter == "nominal"]
     for ax, p in zip(axes.flat, params, strict=False):
         for k, name in enumerate(dict.fromkeys(sweep.design)):
-            g = pd.concat([nominal[nominal.design == name],
-                           sweep[(sweep.parameter == p) & (sweep.design == name)]])
+            g = pd.concat(
+                [
+                    nominal[nominal.design == name],
+                    sweep[(sweep.parameter == p) & (sweep.design == name)],
+                ]
+            )
             g = g.sort_values("level")
-            ax.errorbar(100 * g.level, g.de_mean, yerr=g.de_std, marker="o", ms=3, lw=1,
-                        capsize=2, color=f"C{k}", label=name)
-        ax.set_title(p + (" (+ share of stroke)" if p == "band_start_ratio" else ""),
-                     fontsize=9)
+            ax.errorbar(
+                100 * g.level,
+                g.de_mean,
+                yerr=g.de_std,
+                marker="o",
+                ms=3,
+                lw=1,
+                capsize=2,
+                color=f"C{k}",
+                label=name,
+            )
+        ax.set_title(p + (" (+ share of stroke)" if p == "band_start_ratio" else ""), fontsize=9)
         ax.axvline(0, color="0.8", lw=0.6)
-    for ax in axes.flat[len(params):]:
+    for ax in axes.flat[len(params) :]:
         ax.axis("off")
     for ax in axes[:, 0]:
         ax.set_ylabel("de, ensemble mean (m)")
     for ax in axes[-1]:
         ax.set_xlabel("change of the parameter (%)")
     axes.flat[0].legend(fontsize=7)
-    fig.suptitle("One-at-a-time sensitivity of de to the reconstructed Table 1 values "
-                 "(mean +- std over start-noise runs)")
+    fig.suptitle(
+        "One-at-a-time sensitivity of de to the reconstructed Table 1 values "
+        "(mean +- std over start-noise runs)"
+    )
     save_figure(fig, path)
 
 
@@ -704,23 +915,33 @@ def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def run_study(settings: Settings, out: Path, workers: int = 2, fresh: bool = False,
-              log: Callable[[str], None] = _log,
-              command: str = "python -m benchmarks.paper_study") -> dict[str, Any]:
+def run_study(
+    settings: Settings,
+    out: Path,
+    workers: int = 2,
+    fresh: bool = False,
+    log: Callable[[str], None] = _log,
+    command: str = "python -m benchmarks.paper_study",
+) -> dict[str, Any]:
     """Run (or resume) the study and write the report into ``out``; returns the summary."""
     import tethernet_gym as tg
 
     d = tg.get_preset(settings.preset).design_length
     if d != len(X_STAR):
-        raise ValueError(f"preset={settings.preset!r}: the study compares with the paper's "
-                         f"x* ({len(X_STAR)} entries); this preset's design has {d}")
+        raise ValueError(
+            f"preset={settings.preset!r}: the study compares with the paper's "
+            f"x* ({len(X_STAR)} entries); this preset's design has {d}"
+        )
     out = Path(out)
     cache = out / "cache"
     if fresh and cache.exists():
         shutil.rmtree(cache)
     tic = time.perf_counter()
-    timings: dict[str, Any] = {"workers": workers, "cpu_count": os.cpu_count(),
-                               "load_average_start": list(os.getloadavg())}
+    timings: dict[str, Any] = {
+        "workers": workers,
+        "cpu_count": os.cpu_count(),
+        "load_average_start": list(os.getloadavg()),
+    }
     with Runner(cache, workers, log) as runner:
         t = time.perf_counter()
         runs = runner.run(run_optimisation, optimisation_jobs(settings), "runs")
@@ -734,8 +955,11 @@ def run_study(settings: Settings, out: Path, workers: int = 2, fresh: bool = Fal
         best_row = rb.loc[rb.noise_de_mean.idxmax()]
         best_name = f"study_rbfbs_seed{best_row.seed}"
         x_best = np.asarray(_item(assessed[best_name])["design"])
-        designs = {"best design": x_best, "paper's x*": X_STAR,
-                   "uncontrolled": np.zeros(len(X_STAR))}
+        designs = {
+            "best design": x_best,
+            "paper's x*": X_STAR,
+            "uncontrolled": np.zeros(len(X_STAR)),
+        }
         t = time.perf_counter()
         sweep_res = runner.run(run_assessment, sweep_jobs(settings, designs), "sweep")
         timings["sweep_s"] = time.perf_counter() - t
@@ -745,18 +969,35 @@ def run_study(settings: Settings, out: Path, workers: int = 2, fresh: bool = Fal
 
     t = time.perf_counter()
     cfg = tg.get_preset(settings.preset)
-    figure_runs = {"uncontrolled, x = 0": tg.simulate(np.zeros(len(X_STAR)), cfg),
-                   "paper's x*": tg.simulate(X_STAR, cfg),
-                   f"best design (RBFBS seed {best_row.seed})": tg.simulate(x_best, cfg)}
-    study = Study(settings, runs, assessed, conv, optima, sweep,
-                  {k: list(map(float, v)) for k, v in designs.items()}, figure_runs,
-                  best_name, command, timings)
+    figure_runs = {
+        "uncontrolled, x = 0": tg.simulate(np.zeros(len(X_STAR)), cfg),
+        "paper's x*": tg.simulate(X_STAR, cfg),
+        f"best design (RBFBS seed {best_row.seed})": tg.simulate(x_best, cfg),
+    }
+    study = Study(
+        settings,
+        runs,
+        assessed,
+        conv,
+        optima,
+        sweep,
+        {k: list(map(float, v)) for k, v in designs.items()},
+        figure_runs,
+        best_name,
+        command,
+        timings,
+    )
     summary = write_outputs(study, out)
     timings["figures_s"] = time.perf_counter() - t
     timings["wall_s"] = time.perf_counter() - tic
     timings["load_average_end"] = list(os.getloadavg())
-    timings["job_seconds"] = float(sum(r.get("wall_seconds", 0.0) for part in
-                                       (runs, assessed, sweep_res) for r in part.values()))
+    timings["job_seconds"] = float(
+        sum(
+            r.get("wall_seconds", 0.0)
+            for part in (runs, assessed, sweep_res)
+            for r in part.values()
+        )
+    )
     timings["command"] = command
     timings["finished"] = time.strftime("%Y-%m-%d %H:%M:%S")
     # every invocation is logged, so the cost of the last run that computed everything stays
@@ -809,9 +1050,12 @@ def _series_facts(run) -> dict[str, float]:
     m = run.metrics
     t_open = m.get("open_time")
     k_min = int(np.argmin(vxy))
-    return {"initial_pilot_vxy": float(vxy[0]), "min_pilot_vxy": float(vxy[k_min]),
-            "min_pilot_vxy_distance": float(ts["distance"].iloc[k_min]),
-            "open_time": float(t_open) if t_open is not None else math.nan}
+    return {
+        "initial_pilot_vxy": float(vxy[0]),
+        "min_pilot_vxy": float(vxy[k_min]),
+        "min_pilot_vxy_distance": float(ts["distance"].iloc[k_min]),
+        "open_time": float(t_open) if t_open is not None else math.nan,
+    }
 
 
 def write_outputs(study: Study, out: Path) -> dict[str, Any]:
@@ -832,24 +1076,29 @@ def write_outputs(study: Study, out: Path) -> dict[str, Any]:
     # issue 7's bar: the factor the paper's x* reaches over x = 0 in our model (single runs,
     # as results/chen2019/targets.md reports it)
     factor = _single(study, "ref_xstar")["de"] / de0_single
-    fig_single_vs_ensemble(study.optima, de0_single, factor,
-                           figs / "optima_single_vs_ensemble.png")
+    fig_single_vs_ensemble(study.optima, de0_single, factor, figs / "optima_single_vs_ensemble.png")
     save_all(study.figure_runs, figs)
 
     rb = study.optima[(study.optima.part == "study") & (study.optima.optimizer == "rbfbs")]
     robust = study.optima[study.optima.part == "robust"]
     layout = study.optima[study.optima.part == "layout"]
     best = study.best_run
-    groups = {"x = 0": _item(study.assessed["ref_x0"])["launches"]["de"],
-              "paper's x*": _item(study.assessed["ref_xstar"])["launches"]["de"],
-              "best design": _item(study.assessed[best])["launches"]["de"]}
-    groups["RBFBS optima\n(all seeds)"] = [v for n in rb.itertuples() for v in
-                                           _item(study.assessed[
-                                               f"study_rbfbs_seed{n.seed}"])["launches"]["de"]]
+    groups = {
+        "x = 0": _item(study.assessed["ref_x0"])["launches"]["de"],
+        "paper's x*": _item(study.assessed["ref_xstar"])["launches"]["de"],
+        "best design": _item(study.assessed[best])["launches"]["de"],
+    }
+    groups["RBFBS optima\n(all seeds)"] = [
+        v
+        for n in rb.itertuples()
+        for v in _item(study.assessed[f"study_rbfbs_seed{n.seed}"])["launches"]["de"]
+    ]
     if len(robust):
-        groups["robust RBFBS\noptima"] = [v for n in robust.itertuples() for v in
-                                          _item(study.assessed[
-                                              f"robust_rbfbs_seed{n.seed}"])["launches"]["de"]]
+        groups["robust RBFBS\noptima"] = [
+            v
+            for n in robust.itertuples()
+            for v in _item(study.assessed[f"robust_rbfbs_seed{n.seed}"])["launches"]["de"]
+        ]
     fig_robustness(groups, figs / "robustness.png")
     if len(layout):
         fig_layout(study.optima, figs / "layout_all_threads.png")
@@ -867,39 +1116,59 @@ def write_outputs(study: Study, out: Path) -> dict[str, Any]:
             "median_factor_single": float(g.single_de.median() / de0_single),
             "median_factor_noise": float(g.noise_de_mean.median() / de0_noise),
             "best_noise_mean": float(g.noise_de_mean.max()),
-            "n": int(len(g))}
+            "n": int(len(g)),
+        }
     at = compare_at(study.conv, s.compare_at)
     at_budget = compare_at(study.conv, s.budget)
     ens = compare_ensembles(study_opt)
     proposals = proposal_diagnostics(study.runs, s.preset)
 
-    facts = {name: {**{k: float(run.metrics[k]) for k in (*METRICS, "open_distance",
-                                                          "close_distance")},
-                    **_series_facts(run)} for name, run in study.figure_runs.items()}
+    facts = {
+        name: {
+            **{k: float(run.metrics[k]) for k in (*METRICS, "open_distance", "close_distance")},
+            **_series_facts(run),
+        }
+        for name, run in study.figure_runs.items()
+    }
     names = list(study.figure_runs)
     tensile = run_tensile().summary
 
     def ref(name):
-        return {"single": _single(study, name), "noise": {k: _noise(study, name, k)
-                                                          for k in METRICS},
-                "launches": _launch(study, name)}
+        return {
+            "single": _single(study, name),
+            "noise": {k: _noise(study, name, k) for k in METRICS},
+            "launches": _launch(study, name),
+        }
 
     refs = {"x0": ref("ref_x0"), "xstar": ref("ref_xstar"), "best": ref(best)}
     robust_rows = []
     for kind, g in (("nominal", rb), ("robust", robust)):
         for r in g.itertuples():
-            robust_rows.append({"objective": kind, "seed": r.seed, "design": r.design,
-                                "single_de": r.single_de, "noise_de_mean": r.noise_de_mean,
-                                "launch_de_mean": r.launch_de_mean,
-                                "launch_de_std": r.launch_de_std,
-                                "launch_de_min": r.launch_de_min})
+            robust_rows.append(
+                {
+                    "objective": kind,
+                    "seed": r.seed,
+                    "design": r.design,
+                    "single_de": r.single_de,
+                    "noise_de_mean": r.noise_de_mean,
+                    "launch_de_mean": r.launch_de_mean,
+                    "launch_de_std": r.launch_de_std,
+                    "launch_de_min": r.launch_de_min,
+                }
+            )
     for key, label in (("x0", "x = 0"), ("xstar", "paper's x*")):
-        robust_rows.append({"objective": label, "seed": -1, "design": "",
-                            "single_de": refs[key]["single"]["de"],
-                            "noise_de_mean": refs[key]["noise"]["de"]["mean"],
-                            "launch_de_mean": refs[key]["launches"]["mean"],
-                            "launch_de_std": refs[key]["launches"]["std"],
-                            "launch_de_min": refs[key]["launches"]["min"]})
+        robust_rows.append(
+            {
+                "objective": label,
+                "seed": -1,
+                "design": "",
+                "single_de": refs[key]["single"]["de"],
+                "noise_de_mean": refs[key]["noise"]["de"]["mean"],
+                "launch_de_mean": refs[key]["launches"]["mean"],
+                "launch_de_std": refs[key]["launches"]["std"],
+                "launch_de_min": refs[key]["launches"]["min"],
+            }
+        )
     write_csv_atomic(pd.DataFrame(robust_rows).round(4), out / "robustness.csv")
 
     def med(g, col):
@@ -908,12 +1177,15 @@ def write_outputs(study: Study, out: Path) -> dict[str, Any]:
     sens = {}
     nominal = study.sweep[study.sweep.parameter == "nominal"].set_index("design")
     for (p, name), g in study.sweep[study.sweep.parameter != "nominal"].groupby(
-            ["parameter", "design"], sort=False):
+        ["parameter", "design"], sort=False
+    ):
         row = {}
         for k in ("de", "flight_distance", "max_tension", "rebound_pilot_vxy", "w_max"):
             base = nominal.loc[name, f"{k}_mean"]
-            row[k] = {f"{lv:+.2f}": float(v / base - 1) if base else math.nan
-                      for lv, v in zip(g.level, g[f"{k}_mean"], strict=True)}
+            row[k] = {
+                f"{lv:+.2f}": float(v / base - 1) if base else math.nan
+                for lv, v in zip(g.level, g[f"{k}_mean"], strict=True)
+            }
         sens.setdefault(p, {})[name] = row
 
     return {
@@ -926,41 +1198,60 @@ def write_outputs(study: Study, out: Path) -> dict[str, Any]:
         "compare_at_budget": at_budget,
         "compare_ensembles": ens,
         "proposals": proposals,
-        "best": {"run": best, "design": study.sweep_designs["best design"],
-                 **{k: v for k, v in refs["best"].items()}},
+        "best": {
+            "run": best,
+            "design": study.sweep_designs["best design"],
+            **{k: v for k, v in refs["best"].items()},
+        },
         "references": refs,
         "figure_runs": {"names": names, "facts": facts},
-        "robust": {"nominal": {"median_single_de": med(rb, "single_de"),
-                               "median_noise_de_mean": med(rb, "noise_de_mean"),
-                               "median_launch_de_mean": med(rb, "launch_de_mean"),
-                               "median_launch_de_std": med(rb, "launch_de_std"),
-                               "median_launch_de_min": med(rb, "launch_de_min")},
-                   "robust": {"median_single_de": med(robust, "single_de"),
-                              "median_noise_de_mean": med(robust, "noise_de_mean"),
-                              "median_launch_de_mean": med(robust, "launch_de_mean"),
-                              "median_launch_de_std": med(robust, "launch_de_std"),
-                              "median_launch_de_min": med(robust, "launch_de_min"),
-                              "median_objective": med(robust, "objective_best"),
-                              "n": int(len(robust))},
-                   "rows": robust_rows},
-        "layout": {"border": {"median_single_de": med(rb, "single_de"),
-                              "median_noise_de_mean": med(rb, "noise_de_mean"),
-                              "median_max_tension": med(rb, "noise_max_tension_mean"),
-                              "median_w_max": med(rb, "noise_w_max_mean"),
-                              "median_launch_de_mean": med(rb, "launch_de_mean"),
-                              "budget": s.budget, "n": int(len(rb))},
-                   "all": {"median_single_de": med(layout, "single_de"),
-                           "median_noise_de_mean": med(layout, "noise_de_mean"),
-                           "median_max_tension": med(layout, "noise_max_tension_mean"),
-                           "median_w_max": med(layout, "noise_w_max_mean"),
-                           "median_launch_de_mean": med(layout, "launch_de_mean"),
-                           "budget": s.layout_budget, "n": int(len(layout)),
-                           "designs": layout.design.tolist()}},
+        "robust": {
+            "nominal": {
+                "median_single_de": med(rb, "single_de"),
+                "median_noise_de_mean": med(rb, "noise_de_mean"),
+                "median_launch_de_mean": med(rb, "launch_de_mean"),
+                "median_launch_de_std": med(rb, "launch_de_std"),
+                "median_launch_de_min": med(rb, "launch_de_min"),
+            },
+            "robust": {
+                "median_single_de": med(robust, "single_de"),
+                "median_noise_de_mean": med(robust, "noise_de_mean"),
+                "median_launch_de_mean": med(robust, "launch_de_mean"),
+                "median_launch_de_std": med(robust, "launch_de_std"),
+                "median_launch_de_min": med(robust, "launch_de_min"),
+                "median_objective": med(robust, "objective_best"),
+                "n": int(len(robust)),
+            },
+            "rows": robust_rows,
+        },
+        "layout": {
+            "border": {
+                "median_single_de": med(rb, "single_de"),
+                "median_noise_de_mean": med(rb, "noise_de_mean"),
+                "median_max_tension": med(rb, "noise_max_tension_mean"),
+                "median_w_max": med(rb, "noise_w_max_mean"),
+                "median_launch_de_mean": med(rb, "launch_de_mean"),
+                "budget": s.budget,
+                "n": int(len(rb)),
+            },
+            "all": {
+                "median_single_de": med(layout, "single_de"),
+                "median_noise_de_mean": med(layout, "noise_de_mean"),
+                "median_max_tension": med(layout, "noise_max_tension_mean"),
+                "median_w_max": med(layout, "noise_w_max_mean"),
+                "median_launch_de_mean": med(layout, "launch_de_mean"),
+                "budget": s.layout_budget,
+                "n": int(len(layout)),
+                "designs": layout.design.tolist(),
+            },
+        },
         "sensitivity": sens,
         "sensitivity_noise_floor": _noise_floor(study.sweep, s.sweep_members),
         "committed_benchmark": committed_benchmark(at["evaluations"]),
-        "tensile": {k: tensile[k] for k in ("mean_force_N", "quasi_static_mean_force_N",
-                                            "max_force_N", "energy_J")},
+        "tensile": {
+            k: tensile[k]
+            for k in ("mean_force_N", "quasi_static_mean_force_N", "max_force_N", "energy_J")
+        },
         "total_mass_kg": float(tg.get_preset(s.preset).total_mass),
     }
 
@@ -989,48 +1280,129 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
     rows: list[tuple[str, float | None, float, float | None, float, float, str]] = [
         # label, paper x=0, ours x=0, paper x*, ours x*, ours best (single), best ens. mean
         ("de (m)", 13.62, s0["de"], 44.64, sx["de"], sb["de"], nb["de"]["mean"]),
-        ("de / de(x = 0)", None, 1.0, 3.27, sx["de"] / s0["de"], sb["de"] / s0["de"],
-         nb["de"]["mean"] / refs["x0"]["noise"]["de"]["mean"]),
-        ("flight distance when w falls to 0.05 (m)", 20.0, s0["flight_distance"], 120.0,
-         sx["flight_distance"], sb["flight_distance"], nb["flight_distance"]["mean"]),
-        ("flight distance / that of x = 0", None, 1.0, 6.0,
-         sx["flight_distance"] / s0["flight_distance"],
-         sb["flight_distance"] / s0["flight_distance"], math.nan),
-        ("peak internal force (N)", 565.9, s0["max_tension"], 443.2, sx["max_tension"],
-         sb["max_tension"], nb["max_tension"]["mean"]),
-        ("peak force / that of x = 0", None, 1.0, 0.783, sx["max_tension"] / s0["max_tension"],
-         sb["max_tension"] / s0["max_tension"], math.nan),
-        ("distance of the peak force (m)", 11.1, s0["max_tension_distance"], None,
-         sx["max_tension_distance"], sb["max_tension_distance"],
-         nb["max_tension_distance"]["mean"]),
-        ("pilot speed in the xy plane at launch (m/s)", 14.14, f0["initial_pilot_vxy"], 14.14,
-         fx["initial_pilot_vxy"], fb["initial_pilot_vxy"], math.nan),
-        ("lowest pilot speed in the xy plane (m/s)", 0.0, f0["min_pilot_vxy"], 0.0,
-         fx["min_pilot_vxy"], fb["min_pilot_vxy"], math.nan),
-        ("pilot rebound speed in the xy plane (m/s)", 11.20, s0["rebound_pilot_vxy"], 1.03,
-         sx["rebound_pilot_vxy"], sb["rebound_pilot_vxy"], nb["rebound_pilot_vxy"]["mean"]),
-        ("final pilot speed along oz (m/s)", 12.5, s0["final_pilot_vz"], 12.5,
-         sx["final_pilot_vz"], sb["final_pilot_vz"], nb["final_pilot_vz"]["mean"]),
-        ("largest w (paper: smaller with control)", None, s0["w_max"], None, sx["w_max"],
-         sb["w_max"], nb["w_max"]["mean"]),
+        (
+            "de / de(x = 0)",
+            None,
+            1.0,
+            3.27,
+            sx["de"] / s0["de"],
+            sb["de"] / s0["de"],
+            nb["de"]["mean"] / refs["x0"]["noise"]["de"]["mean"],
+        ),
+        (
+            "flight distance when w falls to 0.05 (m)",
+            20.0,
+            s0["flight_distance"],
+            120.0,
+            sx["flight_distance"],
+            sb["flight_distance"],
+            nb["flight_distance"]["mean"],
+        ),
+        (
+            "flight distance / that of x = 0",
+            None,
+            1.0,
+            6.0,
+            sx["flight_distance"] / s0["flight_distance"],
+            sb["flight_distance"] / s0["flight_distance"],
+            math.nan,
+        ),
+        (
+            "peak internal force (N)",
+            565.9,
+            s0["max_tension"],
+            443.2,
+            sx["max_tension"],
+            sb["max_tension"],
+            nb["max_tension"]["mean"],
+        ),
+        (
+            "peak force / that of x = 0",
+            None,
+            1.0,
+            0.783,
+            sx["max_tension"] / s0["max_tension"],
+            sb["max_tension"] / s0["max_tension"],
+            math.nan,
+        ),
+        (
+            "distance of the peak force (m)",
+            11.1,
+            s0["max_tension_distance"],
+            None,
+            sx["max_tension_distance"],
+            sb["max_tension_distance"],
+            nb["max_tension_distance"]["mean"],
+        ),
+        (
+            "pilot speed in the xy plane at launch (m/s)",
+            14.14,
+            f0["initial_pilot_vxy"],
+            14.14,
+            fx["initial_pilot_vxy"],
+            fb["initial_pilot_vxy"],
+            math.nan,
+        ),
+        (
+            "lowest pilot speed in the xy plane (m/s)",
+            0.0,
+            f0["min_pilot_vxy"],
+            0.0,
+            fx["min_pilot_vxy"],
+            fb["min_pilot_vxy"],
+            math.nan,
+        ),
+        (
+            "pilot rebound speed in the xy plane (m/s)",
+            11.20,
+            s0["rebound_pilot_vxy"],
+            1.03,
+            sx["rebound_pilot_vxy"],
+            sb["rebound_pilot_vxy"],
+            nb["rebound_pilot_vxy"]["mean"],
+        ),
+        (
+            "final pilot speed along oz (m/s)",
+            12.5,
+            s0["final_pilot_vz"],
+            12.5,
+            sx["final_pilot_vz"],
+            sb["final_pilot_vz"],
+            nb["final_pilot_vz"]["mean"],
+        ),
+        (
+            "largest w (paper: smaller with control)",
+            None,
+            s0["w_max"],
+            None,
+            sx["w_max"],
+            sb["w_max"],
+            nb["w_max"]["mean"],
+        ),
     ]
-    lines = ["| quantity | paper, x = 0 | ours, x = 0 | diff. | paper, x* | ours, x* | diff. | "
-             "our best, single run | our best, ensemble mean |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| quantity | paper, x = 0 | ours, x = 0 | diff. | paper, x* | ours, x* | diff. | "
+        "our best, single run | our best, ensemble mean |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     notes = []
     for label, p0, o0, px, ox, ob, ne in rows:
         d0 = _pct(o0, p0) if p0 else ("" if p0 is None else f"{o0:+.2g} m/s")
         dx = _pct(ox, px) if px else ("" if px is None else f"{ox:+.2g} m/s")
-        lines.append(f"| {label} | {_f(p0) if p0 is not None else ''} | {_f(o0)} | {d0} | "
-                     f"{_f(px) if px is not None else ''} | {_f(ox)} | {dx} | {_f(ob)} | "
-                     f"{_f(ne)} |")
+        lines.append(
+            f"| {label} | {_f(p0) if p0 is not None else ''} | {_f(o0)} | {d0} | "
+            f"{_f(px) if px is not None else ''} | {_f(ox)} | {dx} | {_f(ob)} | "
+            f"{_f(ne)} |"
+        )
         for which, paper, ours in (("x = 0", p0, o0), ("x*", px, ox)):
             if paper and math.isfinite(ours) and abs(ours / paper - 1) > 0.15:
                 notes.append(_note(label, which, paper, ours, lever, summary))
     w0, wx = s0["w_max"], sx["w_max"]
-    notes.append(f"- **largest w**: the paper reports only that it is smaller with control; "
-                 f"ours falls from {w0:.2f} (x = 0) to {wx:.2f} (x*) and {sb['w_max']:.2f} "
-                 f"(our best design): {'the same direction' if wx < w0 else 'NOT the same'}.")
+    notes.append(
+        f"- **largest w**: the paper reports only that it is smaller with control; "
+        f"ours falls from {w0:.2f} (x = 0) to {wx:.2f} (x*) and {sb['w_max']:.2f} "
+        f"(our best design): {'the same direction' if wx < w0 else 'NOT the same'}."
+    )
     return lines, notes
 
 
@@ -1043,7 +1415,8 @@ WHY = {
         "force for de and the rebound. It rests on diagonal_EA and riser_EA (calibrated) and "
         "the 0.21 kg net mass (inferred); chen2019-stiff reaches the paper's peak with lines "
         "too heavy for the net. The ratio to the uncontrolled peak, the paper's own measure, "
-        "agrees."),
+        "agrees."
+    ),
     "flight distance / that of x = 0": "Follows from the two flight distances.",
 }
 
@@ -1065,7 +1438,8 @@ def _why(label: str, which: str, summary: dict) -> str:
             f"to 0.05; our net, rebounding at about the paper's speed, takes "
             f"{f0['flight_distance'] - f0['close_distance']:.1f} m. Our distance follows the "
             "centre of mass of the whole 1.85 kg system (distance_reference='system', "
-            "inferred), which moves at a constant 12.5 m/s, so flight distance is a time.")
+            "inferred), which moves at a constant 12.5 m/s, so flight distance is a time."
+        )
     if label.startswith("flight distance"):
         closing = fx["flight_distance"] - fx["close_distance"]
         paper_closing = 120.0 - (fx["open_distance"] + 44.64)
@@ -1079,52 +1453,62 @@ def _why(label: str, which: str, summary: dict) -> str:
             f"flight of {fx['close_distance'] + closing * ratio:.0f} m. The flight shortfall "
             "and the rebound excess are one discrepancy: the energy left in the net once the "
             "stitches are spent, which rests on the band geometry (band_end_ratio, stitch_lag, "
-            "band_start_ratio) and band_damping_time, all calibrated.")
+            "band_start_ratio) and band_damping_time, all calibrated."
+        )
     if label.startswith("pilot rebound"):
         return (
             "A residual of under 2 m/s from 14.14 m/s: the paper's qualitative claim (rebound "
             "tamed) holds, the absolute number is small. It is the energy left in the net once "
             "the stitches are spent, the same discrepancy as the flight distance (see there); "
-            "it rests on the calibrated band geometry and damping.")
+            "it rests on the calibrated band geometry and damping."
+        )
     return ""
 
 
 def _levers(summary: dict) -> dict[tuple[str, str], list[tuple[str, float, list[float]]]]:
     """For each metric and design, the sweep parameters by how much they move its ensemble
     mean: (parameter, its largest relative change, the changes at every level)."""
-    keymap = {"de (m)": "de", "flight distance when w falls to 0.05 (m)": "flight_distance",
-              "peak internal force (N)": "max_tension",
-              "pilot rebound speed in the xy plane (m/s)": "rebound_pilot_vxy"}
+    keymap = {
+        "de (m)": "de",
+        "flight distance when w falls to 0.05 (m)": "flight_distance",
+        "peak internal force (N)": "max_tension",
+        "pilot rebound speed in the xy plane (m/s)": "rebound_pilot_vxy",
+    }
     out = {}
     for label, key in keymap.items():
         for design, which in (("uncontrolled", "x = 0"), ("paper's x*", "x*")):
             moves = []
             for p, by_design in summary["sensitivity"].items():
-                changes = [v for v in by_design.get(design, {}).get(key, {}).values()
-                           if math.isfinite(v)]
+                changes = [
+                    v for v in by_design.get(design, {}).get(key, {}).values() if math.isfinite(v)
+                ]
                 if changes:
                     moves.append((p, max(changes, key=abs), changes))
             out[(label, which)] = sorted(moves, key=lambda m: -abs(m[1]))
     return out
 
 
-def _note(label: str, which: str, paper: float, ours: float, lever: dict,
-          summary: dict) -> str:
+def _note(label: str, which: str, paper: float, ours: float, lever: dict, summary: dict) -> str:
     why = _why(label, which, summary)
     moves = lever.get((label, which), [])
     sweep = ""
     if moves:
         listed = ", ".join(f"`{p}` ({v:+.0%})" for p, v, _ in moves[:3])
         need = paper / ours - 1
-        sweep = (f" In the sweep (section 5) it moves most with {listed}, the largest change "
-                 "of its ensemble mean over the levels")
-        if not any(v * need > 0 and abs(v) >= abs(need)
-                   for _, _, levels in moves for v in levels):
-            sweep += (f"; matching the paper needs {need:+.0%}, more than any one "
-                      "reconstructed value moves it within the sweep")
+        sweep = (
+            f" In the sweep (section 5) it moves most with {listed}, the largest change "
+            "of its ensemble mean over the levels"
+        )
+        if not any(v * need > 0 and abs(v) >= abs(need) for _, _, levels in moves for v in levels):
+            sweep += (
+                f"; matching the paper needs {need:+.0%}, more than any one "
+                "reconstructed value moves it within the sweep"
+            )
         sweep += "."
-    return (f"- **{label}, {which}**: ours {ours:.3g} against {paper:g} "
-            f"({ours / paper - 1:+.0%}). {why}{sweep}")
+    return (
+        f"- **{label}, {which}**: ours {ours:.3g} against {paper:g} "
+        f"({ours / paper - 1:+.0%}). {why}{sweep}"
+    )
 
 
 def _noise_floor(sweep: pd.DataFrame, members: int) -> float:
@@ -1138,8 +1522,9 @@ def _noise_floor(sweep: pd.DataFrame, members: int) -> float:
     return float(2 * math.sqrt(2 / members) * row.de_std / row.de_mean)
 
 
-def committed_benchmark(evaluations: int,
-                        root: Path = ROOT / "results" / "benchmark") -> dict | None:
+def committed_benchmark(
+    evaluations: int, root: Path = ROOT / "results" / "benchmark"
+) -> dict | None:
     """TetherNet-v0's medians and RBFBS's pairwise tests at ``evaluations`` from the committed
     benchmark (``python -m benchmarks.run_committed``), which issue 7 asks RBFBS to be judged
     against; ``None`` when it has not been run or has no such budget. Its values are -de."""
@@ -1153,34 +1538,48 @@ def committed_benchmark(evaluations: int,
     if "rbfbs" not in set(rows.optimizer):
         return None
     tests = tests[(tests.problem == "tethernet-v0") & (tests.budget == evaluations)]
-    out = {"path": root.relative_to(ROOT).as_posix() if root.is_relative_to(ROOT) else str(root),
-           "evaluations": int(evaluations), "optimizers": {}}
+    out = {
+        "path": root.relative_to(ROOT).as_posix() if root.is_relative_to(ROOT) else str(root),
+        "evaluations": int(evaluations),
+        "optimizers": {},
+    }
     for r in rows.itertuples():
-        pair = tests[((tests.optimizer_a == r.optimizer) & (tests.optimizer_b == "rbfbs"))
-                     | ((tests.optimizer_a == "rbfbs") & (tests.optimizer_b == r.optimizer))]
+        pair = tests[
+            ((tests.optimizer_a == r.optimizer) & (tests.optimizer_b == "rbfbs"))
+            | ((tests.optimizer_a == "rbfbs") & (tests.optimizer_b == r.optimizer))
+        ]
         out["optimizers"][r.optimizer] = {
-            "median_de": float(-r.median), "runs": int(r.runs),
-            "p_holm": float(pair.p_holm.iloc[0]) if len(pair) else math.nan}
+            "median_de": float(-r.median),
+            "runs": int(r.runs),
+            "p_holm": float(pair.p_holm.iloc[0]) if len(pair) else math.nan,
+        }
     return out
 
 
 def _committed_benchmark_sentence(bench: dict | None) -> str:
     if bench is None:
-        return (" The committed benchmark (`results/benchmark/`) has no TetherNet-v0 results at "
-                "this budget to compare with.")
+        return (
+            " The committed benchmark (`results/benchmark/`) has no TetherNet-v0 results at "
+            "this budget to compare with."
+        )
     opts = bench["optimizers"]
     rbm = opts["rbfbs"]["median_de"]
     n = bench["evaluations"]
-    above = sorted(((o, v) for o, v in opts.items() if o != "rbfbs" and v["median_de"] > rbm),
-                   key=lambda kv: -kv[1]["median_de"])
-    below = [LABELS.get(o, o) for o, v in opts.items()
-             if o != "rbfbs" and v["median_de"] <= rbm]
-    text = (f" In the committed benchmark (`{bench['path']}/`, {opts['rbfbs']['runs']} seeds) "
-            f"RBFBS's median best de at {n} evaluations is {rbm:.1f} m")
+    above = sorted(
+        ((o, v) for o, v in opts.items() if o != "rbfbs" and v["median_de"] > rbm),
+        key=lambda kv: -kv[1]["median_de"],
+    )
+    below = [LABELS.get(o, o) for o, v in opts.items() if o != "rbfbs" and v["median_de"] <= rbm]
+    text = (
+        f" In the committed benchmark (`{bench['path']}/`, {opts['rbfbs']['runs']} seeds) "
+        f"RBFBS's median best de at {n} evaluations is {rbm:.1f} m"
+    )
     if above:
-        text += (", beaten by " + "; ".join(
+        text += ", beaten by " + "; ".join(
             f"{LABELS.get(o, o)} by {v['median_de'] - rbm:.1f} m ({v['median_de']:.1f} m, "
-            f"Holm p = {v['p_holm']:.2g})" for o, v in above))
+            f"Holm p = {v['p_holm']:.2g})"
+            for o, v in above
+        )
     else:
         text += ", at least as high as every baseline's"
     if below:
@@ -1203,31 +1602,48 @@ def _verdicts(summary: dict) -> dict[str, str]:
         f"**{rb['median_factor_noise']:.2f}x** on ensemble means (issue 7 asks for at least "
         f"the factor the paper's x* reaches in our model, {bar:.2f}x in single runs: "
         f"{'met' if rb['median_factor_single'] >= bar else 'NOT met'} judged the paper's way, "
-        f"{'met' if rb['median_factor_noise'] >= bar else 'not met'} on ensemble means).")
+        f"{'met' if rb['median_factor_noise'] >= bar else 'not met'} on ensemble means)."
+    )
     beaten = {o: v for o, v in at.items() if o != "rbfbs" and v["median"] > rbm}
     n = summary["compare_at"]["evaluations"]
     if beaten:
-        parts = [f"{LABELS.get(o, o)} by {v['median'] - rbm:.1f} m ({v['median']:.1f} "
-                 f"against {rbm:.1f} m, Holm-corrected Mann-Whitney p = {v['p_holm']:.2g})"
-                 for o, v in sorted(beaten.items(), key=lambda kv: -kv[1]["median"])]
-        text = (f"At {n} evaluations RBFBS's median best de ({rbm:.1f} m) is beaten by "
-                + "; ".join(parts) + ".")
+        parts = [
+            f"{LABELS.get(o, o)} by {v['median'] - rbm:.1f} m ({v['median']:.1f} "
+            f"against {rbm:.1f} m, Holm-corrected Mann-Whitney p = {v['p_holm']:.2g})"
+            for o, v in sorted(beaten.items(), key=lambda kv: -kv[1]["median"])
+        ]
+        text = (
+            f"At {n} evaluations RBFBS's median best de ({rbm:.1f} m) is beaten by "
+            + "; ".join(parts)
+            + "."
+        )
     else:
-        text = (f"At {n} evaluations RBFBS's median best de ({rbm:.1f} m) is at least as high "
-                "as every baseline's.")
+        text = (
+            f"At {n} evaluations RBFBS's median best de ({rbm:.1f} m) is at least as high "
+            "as every baseline's."
+        )
     ens_beaten = [o for o, v in ens.items() if o != "rbfbs" and v["rbfbs_minus"] < 0]
-    text += (f" Judged on the ensemble mean of each run's final design (after {s['budget']} "
-             "evaluations), RBFBS's median is "
-             + (f"{ens['rbfbs']['median']:.1f} m, below "
-                + ", ".join(f"{LABELS.get(o, o)} ({ens[o]['median']:.1f} m, p = "
-                            f"{ens[o]['p_holm']:.2g})" for o in ens_beaten)
-                if ens_beaten else f"{ens['rbfbs']['median']:.1f} m, the highest")
-             + ".")
-    sig = ", ".join(LABELS.get(o, o) for o, v in at.items()
-                    if o != "rbfbs" and v["p_holm"] < 0.05)
-    text += (f" Significant at 5 % after Holm's correction at {n} evaluations: {sig}." if sig
-             else f" None of the differences at {n} evaluations is significant at 5 % after "
-             "Holm's correction.")
+    text += (
+        f" Judged on the ensemble mean of each run's final design (after {s['budget']} "
+        "evaluations), RBFBS's median is "
+        + (
+            f"{ens['rbfbs']['median']:.1f} m, below "
+            + ", ".join(
+                f"{LABELS.get(o, o)} ({ens[o]['median']:.1f} m, p = {ens[o]['p_holm']:.2g})"
+                for o in ens_beaten
+            )
+            if ens_beaten
+            else f"{ens['rbfbs']['median']:.1f} m, the highest"
+        )
+        + "."
+    )
+    sig = ", ".join(LABELS.get(o, o) for o, v in at.items() if o != "rbfbs" and v["p_holm"] < 0.05)
+    text += (
+        f" Significant at 5 % after Holm's correction at {n} evaluations: {sig}."
+        if sig
+        else f" None of the differences at {n} evaluations is significant at 5 % after "
+        "Holm's correction."
+    )
     text += _committed_benchmark_sentence(summary.get("committed_benchmark"))
     out["baselines"] = text
 
@@ -1235,24 +1651,29 @@ def _verdicts(summary: dict) -> dict[str, str]:
     refs = summary["references"]
     nom, rbt = rob["nominal"], rob["robust"]
     l0 = refs["x0"]["launches"]["mean"]
-    kept = ((nom["median_launch_de_mean"] - l0)
-            / (nom["median_single_de"] - refs["x0"]["single"]["de"]))
-    text = (f"Under the launch scatter the nominal RBFBS optima keep {kept:.0%} of their "
-            f"single-run gain over the uncontrolled net (median launch mean "
-            f"{nom['median_launch_de_mean']:.1f} m against {nom['median_single_de']:.1f} m "
-            f"single-run; uncontrolled {l0:.1f} m), with a spread of "
-            f"{nom['median_launch_de_std']:.1f} m and a worst launch of "
-            f"{nom['median_launch_de_min']:.1f} m (medians over seeds).")
+    kept = (nom["median_launch_de_mean"] - l0) / (
+        nom["median_single_de"] - refs["x0"]["single"]["de"]
+    )
+    text = (
+        f"Under the launch scatter the nominal RBFBS optima keep {kept:.0%} of their "
+        f"single-run gain over the uncontrolled net (median launch mean "
+        f"{nom['median_launch_de_mean']:.1f} m against {nom['median_single_de']:.1f} m "
+        f"single-run; uncontrolled {l0:.1f} m), with a spread of "
+        f"{nom['median_launch_de_std']:.1f} m and a worst launch of "
+        f"{nom['median_launch_de_min']:.1f} m (medians over seeds)."
+    )
     if rbt["n"]:
         better = rbt["median_launch_de_mean"] > nom["median_launch_de_mean"]
-        text += (f" The robust-objective optima reach a held-out launch mean of "
-                 f"{rbt['median_launch_de_mean']:.1f} m ("
-                 f"{'above' if better else 'not above'} the nominal optima's "
-                 f"{nom['median_launch_de_mean']:.1f} m), spread "
-                 f"{rbt['median_launch_de_std']:.1f} m, worst {rbt['median_launch_de_min']:.1f} "
-                 f"m; judged the paper's way (one nominal run) they give "
-                 f"{rbt['median_single_de']:.1f} m against the nominal optima's "
-                 f"{nom['median_single_de']:.1f} m.")
+        text += (
+            f" The robust-objective optima reach a held-out launch mean of "
+            f"{rbt['median_launch_de_mean']:.1f} m ("
+            f"{'above' if better else 'not above'} the nominal optima's "
+            f"{nom['median_launch_de_mean']:.1f} m), spread "
+            f"{rbt['median_launch_de_std']:.1f} m, worst {rbt['median_launch_de_min']:.1f} "
+            f"m; judged the paper's way (one nominal run) they give "
+            f"{rbt['median_single_de']:.1f} m against the nominal optima's "
+            f"{nom['median_single_de']:.1f} m."
+        )
     out["robust"] = text
 
     lay = summary["layout"]
@@ -1271,7 +1692,8 @@ def _verdicts(summary: dict) -> dict[str, str]:
             f"({'lower' if a['median_max_tension'] < b['median_max_tension'] else 'not lower'}); "
             f"largest w {a['median_w_max']:.2f} against {b['median_w_max']:.2f} "
             f"({'kept higher' if a['median_w_max'] > b['median_w_max'] else 'not kept higher'}"
-            f"; uncontrolled {refs['x0']['noise']['w_max']['mean']:.2f}).")
+            f"; uncontrolled {refs['x0']['noise']['w_max']['mean']:.2f})."
+        )
     sens = summary["sensitivity"]
     moves = []
     for p, by in sens.items():
@@ -1285,12 +1707,14 @@ def _verdicts(summary: dict) -> dict[str, str]:
     out["sensitivity"] = (
         "The best design's ensemble-mean de moves by 15 % or more with "
         + (", ".join(big) if big else "none of the values")
-        + " (largest change over the levels)")
+        + " (largest change over the levels)"
+    )
     if math.isfinite(floor):
         out["sensitivity"] += (
             f"; within the start-noise scatter (under {floor:.0%}, twice the standard error "
             f"of a difference of two {s['sweep_members']}-run means) it stays with "
-            + (", ".join(small) if small else "none of them"))
+            + (", ".join(small) if small else "none of them")
+        )
     out["sensitivity"] += "."
     return out
 
@@ -1358,7 +1782,8 @@ def render_report(summary: dict) -> str:
         lines.append(
             f"| {LABELS.get(opt, opt)} | {v['median']:.1f} [{v['q1']:.1f}, {v['q3']:.1f}] | "
             f"{c1} | {summary['compare_at_budget']['optimizers'][opt]['median']:.1f} | "
-            f"{o['median_best_de_noise_mean']:.1f} | {c2} | {o['median_gain_kept']:.0%} |")
+            f"{o['median_best_de_noise_mean']:.1f} | {c2} | {o['median_gain_kept']:.0%} |"
+        )
     lines += [
         "",
         f"Uncontrolled net: de = {un['single_de']:.2f} m single run, "
@@ -1434,22 +1859,31 @@ def render_report(summary: dict) -> str:
         "| design | single run | ensemble mean | launch scatter: mean | std | worst |",
         "|---|---|---|---|---|---|",
     ]
-    for key, label in (("x0", "uncontrolled, x = 0"), ("xstar", "paper's x*"),
-                       ("best", "our best design")):
+    for key, label in (
+        ("x0", "uncontrolled, x = 0"),
+        ("xstar", "paper's x*"),
+        ("best", "our best design"),
+    ):
         r = refs[key]
-        lines.append(f"| {label} | {r['single']['de']:.1f} | {r['noise']['de']['mean']:.1f} | "
-                     f"{r['launches']['mean']:.1f} | {r['launches']['std']:.1f} | "
-                     f"{r['launches']['min']:.1f} |")
+        lines.append(
+            f"| {label} | {r['single']['de']:.1f} | {r['noise']['de']['mean']:.1f} | "
+            f"{r['launches']['mean']:.1f} | {r['launches']['std']:.1f} | "
+            f"{r['launches']['min']:.1f} |"
+        )
     nom, robv = rob["nominal"], rob["robust"]
-    lines.append(f"| RBFBS nominal optima, median of {s['seeds']} | "
-                 f"{nom['median_single_de']:.1f} | {nom['median_noise_de_mean']:.1f} | "
-                 f"{nom['median_launch_de_mean']:.1f} | {nom['median_launch_de_std']:.1f} | "
-                 f"{nom['median_launch_de_min']:.1f} |")
+    lines.append(
+        f"| RBFBS nominal optima, median of {s['seeds']} | "
+        f"{nom['median_single_de']:.1f} | {nom['median_noise_de_mean']:.1f} | "
+        f"{nom['median_launch_de_mean']:.1f} | {nom['median_launch_de_std']:.1f} | "
+        f"{nom['median_launch_de_min']:.1f} |"
+    )
     if robv["n"]:
-        lines.append(f"| RBFBS robust optima, median of {robv['n']} | "
-                     f"{robv['median_single_de']:.1f} | {robv['median_noise_de_mean']:.1f} | "
-                     f"{robv['median_launch_de_mean']:.1f} | "
-                     f"{robv['median_launch_de_std']:.1f} | {robv['median_launch_de_min']:.1f} |")
+        lines.append(
+            f"| RBFBS robust optima, median of {robv['n']} | "
+            f"{robv['median_single_de']:.1f} | {robv['median_noise_de_mean']:.1f} | "
+            f"{robv['median_launch_de_mean']:.1f} | "
+            f"{robv['median_launch_de_std']:.1f} | {robv['median_launch_de_min']:.1f} |"
+        )
         lines += [
             "",
             "The robust runs: RBFBS with its paper settings on TetherNetRobust-v0's reward, "
@@ -1471,7 +1905,7 @@ def render_report(summary: dict) -> str:
         lines += [
             "## 4. Bands on every thread (the paper's conclusion)",
             "",
-            "`band_layout=\"all\"`: a band beside every grid thread (180 bands), the design "
+            '`band_layout="all"`: a band beside every grid thread (180 bands), the design '
             "vector reduced by the square's 8 symmetries to 25 classes. RBFBS with the paper's "
             "settings; medians over seeds, peak force and largest w as ensemble means.",
             "",
@@ -1483,10 +1917,12 @@ def render_report(summary: dict) -> str:
         ]
         for key, label in (("border", "border (paper), 5-D"), ("all", "every thread, 25-D")):
             v = lay[key]
-            lines.append(f"| {label} | {v['n']} x {v['budget']} | {v['median_single_de']:.1f} "
-                         f"| {v['median_noise_de_mean']:.1f} | "
-                         f"{v['median_launch_de_mean']:.1f} | {v['median_max_tension']:.0f} | "
-                         f"{v['median_w_max']:.2f} |")
+            lines.append(
+                f"| {label} | {v['n']} x {v['budget']} | {v['median_single_de']:.1f} "
+                f"| {v['median_noise_de_mean']:.1f} | "
+                f"{v['median_launch_de_mean']:.1f} | {v['median_max_tension']:.0f} | "
+                f"{v['median_w_max']:.2f} |"
+            )
         lines += [
             f"| uncontrolled | | {refs['x0']['single']['de']:.1f} | "
             f"{refs['x0']['noise']['de']['mean']:.1f} | {refs['x0']['launches']['mean']:.1f} | "
@@ -1598,8 +2034,7 @@ def _proposal_lines(summary: dict) -> list[str]:
         "on the box's boundary and they lie a median "
         f"{rb['median_distance_to_best']:.2f} (unit box) from the best point evaluated so "
         "far"
-        + (f", further than random search's {rnd['median_distance_to_best']:.2f}" if rnd
-           else "")
+        + (f", further than random search's {rnd['median_distance_to_best']:.2f}" if rnd else "")
         + ": it neither exploits its best region nor samples the box evenly. On the smooth "
         "test functions (results/optimizers/) the same code beats the published GPEME on "
         "three of four.",
@@ -1609,20 +2044,28 @@ def _proposal_lines(summary: dict) -> list[str]:
         "|---|---|---|",
     ]
     for opt, v in prop.items():
-        lines.append(f"| {LABELS.get(opt, opt)} | {v['median_distance_to_best']:.2f} | "
-                     f"{v['share_on_boundary']:.0%} |")
+        lines.append(
+            f"| {LABELS.get(opt, opt)} | {v['median_distance_to_best']:.2f} | "
+            f"{v['share_on_boundary']:.0%} |"
+        )
     return [*lines, ""]
 
 
 def _last_full(tm: dict) -> list[str]:
     last = tm.get("last_full_computation")
-    if not last or last.get("jobs_computed") == tm.get("jobs_computed") and tm.get(
-            "jobs_from_cache") == 0:
+    if (
+        not last
+        or last.get("jobs_computed") == tm.get("jobs_computed")
+        and tm.get("jobs_from_cache") == 0
+    ):
         return []
-    return [f"The last invocation that computed every job (`{last.get('command')}`, finished "
-            f"{last.get('finished')}) took {last.get('wall_s', math.nan) / 60:.1f} min "
-            f"(load average {_load(last.get('load_average_start'))} at its start); "
-            "`runs_log.json` lists every invocation.", ""]
+    return [
+        f"The last invocation that computed every job (`{last.get('command')}`, finished "
+        f"{last.get('finished')}) took {last.get('wall_s', math.nan) / 60:.1f} min "
+        f"(load average {_load(last.get('load_average_start'))} at its start); "
+        "`runs_log.json` lists every invocation.",
+        "",
+    ]
 
 
 def _load(v: Any) -> str:
@@ -1631,14 +2074,23 @@ def _load(v: Any) -> str:
 
 def _sensitivity_table(summary: dict) -> list[str]:
     sens = summary["sensitivity"]
-    lines = ["Relative change of the ensemble-mean de at the extreme levels:", "",
-             "| parameter | best design | paper's x* | uncontrolled |", "|---|---|---|---|"]
+    lines = [
+        "Relative change of the ensemble-mean de at the extreme levels:",
+        "",
+        "| parameter | best design | paper's x* | uncontrolled |",
+        "|---|---|---|---|",
+    ]
     for p, by in sens.items():
         cells = []
         for name in ("best design", "paper's x*", "uncontrolled"):
             ch = by.get(name, {}).get("de", {})
-            cells.append(" / ".join(f"{lv}: {v:+.0%}" for lv, v in ch.items()
-                                    if abs(float(lv)) >= 0.2 - 1e-9 or p == "band_start_ratio"))
+            cells.append(
+                " / ".join(
+                    f"{lv}: {v:+.0%}"
+                    for lv, v in ch.items()
+                    if abs(float(lv)) >= 0.2 - 1e-9 or p == "band_start_ratio"
+                )
+            )
         lines.append(f"| `{p}` | " + " | ".join(cells) + " |")
     return lines
 
@@ -1652,12 +2104,19 @@ class _Parser(argparse.ArgumentParser):
 
 def main(argv: list[str] | None = None) -> int:
     ap = _Parser(prog="python -m benchmarks.paper_study", description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true",
-                    help="the same pipeline with small settings (under 5 min); writes "
-                         "results/paper/quick unless --out is given")
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="the same pipeline with small settings (under 5 min); writes "
+        "results/paper/quick unless --out is given",
+    )
     ap.add_argument("--out", type=Path, default=None, help="output folder (results/paper)")
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                    help="processes running jobs (default: the cores)")
+    ap.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="processes running jobs (default: the cores)",
+    )
     ap.add_argument("--seeds", type=int, default=None, help="seeds of the study (override)")
     ap.add_argument("--budget", type=int, default=None, help="evaluations per run (override)")
     ap.add_argument("--fresh", action="store_true", help="delete the caches first")
@@ -1670,15 +2129,16 @@ def main(argv: list[str] | None = None) -> int:
         if args.seeds is not None:
             settings = replace(settings, seeds=args.seeds)
         if args.budget is not None:
-            settings = replace(settings, budget=args.budget,
-                               compare_at=min(settings.compare_at, args.budget))
+            settings = replace(
+                settings, budget=args.budget, compare_at=min(settings.compare_at, args.budget)
+            )
     except ValueError as exc:
         ap.error(f"--{str(exc).split('=')[0]}: {exc}")
     out = args.out or (ROOT / "results" / "paper" / ("quick" if args.quick else ""))
-    command = " ".join(["python -m benchmarks.paper_study", *(argv if argv is not None
-                                                               else sys.argv[1:])])
-    summary = run_study(settings, out, workers=args.workers, fresh=args.fresh,
-                        command=command)
+    command = " ".join(
+        ["python -m benchmarks.paper_study", *(argv if argv is not None else sys.argv[1:])]
+    )
+    summary = run_study(settings, out, workers=args.workers, fresh=args.fresh, command=command)
     if args.json:
         print(json.dumps(_clean(summary)))
     else:

@@ -9,21 +9,42 @@ import pytest
 
 from benchmarks import paper_study as ps
 
-TINY = ps.Settings(optimizers=("rbfbs", "random"), seeds=2, budget=13, compare_at=12,
-                   members=2, heldout_launches=2, robust_seeds=1, robust_launches=2,
-                   robust_budget=13, layout_seeds=1, layout_budget=13, sweep_levels=(0.2,),
-                   sweep_members=2, sweep_parameters=("riser_length", "band_start_ratio"))
+TINY = ps.Settings(
+    optimizers=("rbfbs", "random"),
+    seeds=2,
+    budget=13,
+    compare_at=12,
+    members=2,
+    heldout_launches=2,
+    robust_seeds=1,
+    robust_launches=2,
+    robust_budget=13,
+    layout_seeds=1,
+    layout_budget=13,
+    sweep_levels=(0.2,),
+    sweep_members=2,
+    sweep_parameters=("riser_length", "band_start_ratio"),
+)
 
 #: Every quantity of DESIGN.md section 2 has a row in the side-by-side table.
-SECTION_2_ROWS = ("de (m)", "de / de(x = 0)", "flight distance when w falls to 0.05 (m)",
-                  "peak internal force (N)", "peak force / that of x = 0",
-                  "distance of the peak force (m)",
-                  "pilot speed in the xy plane at launch (m/s)",
-                  "lowest pilot speed in the xy plane (m/s)",
-                  "pilot rebound speed in the xy plane (m/s)",
-                  "final pilot speed along oz (m/s)", "largest w", "total mass (kg)",
-                  "stitch mass (kg)", "RBFBS settings", "EDB tensile test mean force (N)",
-                  "tensile test Pearson correlation")
+SECTION_2_ROWS = (
+    "de (m)",
+    "de / de(x = 0)",
+    "flight distance when w falls to 0.05 (m)",
+    "peak internal force (N)",
+    "peak force / that of x = 0",
+    "distance of the peak force (m)",
+    "pilot speed in the xy plane at launch (m/s)",
+    "lowest pilot speed in the xy plane (m/s)",
+    "pilot rebound speed in the xy plane (m/s)",
+    "final pilot speed along oz (m/s)",
+    "largest w",
+    "total mass (kg)",
+    "stitch mass (kg)",
+    "RBFBS settings",
+    "EDB tensile test mean force (N)",
+    "tensile test Pearson correlation",
+)
 
 
 def _strict(text):
@@ -42,13 +63,27 @@ def tiny(tmp_path_factory):
 
 def test_writes_the_report_tables_and_figures(tiny):
     out, summary = tiny
-    for name in ("README.md", "summary.json", "convergence.csv", "optima.csv",
-                 "robustness.csv", "sensitivity.csv", "runs_log.json"):
+    for name in (
+        "README.md",
+        "summary.json",
+        "convergence.csv",
+        "optima.csv",
+        "robustness.csv",
+        "sensitivity.csv",
+        "runs_log.json",
+    ):
         assert (out / name).stat().st_size > 0, name
-    for name in ("fig18_convergence.png", "fig19_expanded_area.png",
-                 "fig21_pilot_trajectories.png", "fig22_23_pilot_speeds.png",
-                 "fig24_25_peak_tension.png", "robustness.png", "layout_all_threads.png",
-                 "sensitivity.png", "optima_single_vs_ensemble.png"):
+    for name in (
+        "fig18_convergence.png",
+        "fig19_expanded_area.png",
+        "fig21_pilot_trajectories.png",
+        "fig22_23_pilot_speeds.png",
+        "fig24_25_peak_tension.png",
+        "robustness.png",
+        "layout_all_threads.png",
+        "sensitivity.png",
+        "optima_single_vs_ensemble.png",
+    ):
         assert (out / "figures" / name).stat().st_size > 0, name
     assert list((out / "figures").glob("fig20_net_shapes_*.png"))
     _strict((out / "summary.json").read_text())  # no NaN in the committed JSON
@@ -104,19 +139,24 @@ def test_stale_cache_is_not_reused(tmp_path):
 
 
 def test_sweep_points_respect_the_physics():
-    pts = ps.sweep_values(ps.Settings(sweep_levels=(-0.2, 0.2),
-                                      sweep_parameters=("band_start_ratio", "stitch_lag")))
+    pts = ps.sweep_values(
+        ps.Settings(sweep_levels=(-0.2, 0.2), sweep_parameters=("band_start_ratio", "stitch_lag"))
+    )
     bsr = [v for p, lv, v in pts if p == "band_start_ratio"]
     assert len(bsr) == 1 and math.isclose(bsr[0], 0.2 * 0.81)  # upwards only, share of stroke
     assert max(v for p, lv, v in pts if p == "stitch_lag") == 1.0  # capped at a = 1
 
 
-@pytest.mark.parametrize("kwargs, field", [({"budget": 0}, "budget"),
-                                           ({"compare_at": 200}, "compare_at"),
-                                           ({"optimizers": ("random",)}, "optimizers"),
-                                           ({"sweep_parameters": ("mass",)},
-                                            "sweep_parameters"),
-                                           ({"noise": -1.0}, "noise")])
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"budget": 0}, "budget"),
+        ({"compare_at": 200}, "compare_at"),
+        ({"optimizers": ("random",)}, "optimizers"),
+        ({"sweep_parameters": ("mass",)}, "sweep_parameters"),
+        ({"noise": -1.0}, "noise"),
+    ],
+)
 def test_bad_settings_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         ps.Settings(**kwargs)
@@ -140,17 +180,30 @@ def test_quick_form_within_five_minutes(tmp_path):
 def _bench_tables(root, medians, p_holm):
     tables = root / "tables"
     tables.mkdir(parents=True)
-    pd.DataFrame({"problem": "tethernet-v0", "optimizer": list(medians), "budget": 100,
-                  "runs": 10, "median": [-v for v in medians.values()]}).to_csv(
-        tables / "budget_table.csv", index=False)
-    pd.DataFrame({"problem": "tethernet-v0", "budget": 100, "optimizer_a": list(p_holm),
-                  "optimizer_b": "rbfbs", "p_holm": list(p_holm.values())}).to_csv(
-        tables / "pairwise_tests.csv", index=False)
+    pd.DataFrame(
+        {
+            "problem": "tethernet-v0",
+            "optimizer": list(medians),
+            "budget": 100,
+            "runs": 10,
+            "median": [-v for v in medians.values()],
+        }
+    ).to_csv(tables / "budget_table.csv", index=False)
+    pd.DataFrame(
+        {
+            "problem": "tethernet-v0",
+            "budget": 100,
+            "optimizer_a": list(p_holm),
+            "optimizer_b": "rbfbs",
+            "p_holm": list(p_holm.values()),
+        }
+    ).to_csv(tables / "pairwise_tests.csv", index=False)
 
 
 def test_committed_benchmark_is_read_as_de_and_stated_plainly(tmp_path):
-    _bench_tables(tmp_path, {"rbfbs": 68.0, "nsga2": 72.5, "random": 61.0},
-                  {"nsga2": 0.28, "random": 1.0})
+    _bench_tables(
+        tmp_path, {"rbfbs": 68.0, "nsga2": 72.5, "random": 61.0}, {"nsga2": 0.28, "random": 1.0}
+    )
     bench = ps.committed_benchmark(100, root=tmp_path)
     assert bench["optimizers"]["nsga2"] == {"median_de": 72.5, "runs": 10, "p_holm": 0.28}
     text = ps._committed_benchmark_sentence(bench)
@@ -162,8 +215,9 @@ def test_committed_benchmark_is_read_as_de_and_stated_plainly(tmp_path):
 
 
 def test_noise_floor_is_twice_the_standard_error_of_a_difference():
-    sweep = pd.DataFrame({"parameter": ["nominal"], "design": ["best design"],
-                          "de_mean": [50.0], "de_std": [10.0]})
+    sweep = pd.DataFrame(
+        {"parameter": ["nominal"], "design": ["best design"], "de_mean": [50.0], "de_std": [10.0]}
+    )
     # two 8-run means: se of the difference = 10 * sqrt(2 / 8) = 5 m, twice that over 50 m
     assert math.isclose(ps._noise_floor(sweep, 8), 0.2)
     assert math.isnan(ps._noise_floor(sweep.iloc[:0], 8))
