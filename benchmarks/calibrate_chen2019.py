@@ -37,9 +37,11 @@ from pathlib import Path
 import numpy as np
 
 import tethernet_gym as tg
+from benchmarks.paper_values import OPTIMUM as PAPER_XSTAR
+from benchmarks.paper_values import RATIOS as PAPER_RATIOS
+from benchmarks.paper_values import UNCONTROLLED as PAPER_X0
+from benchmarks.paper_values import X_STAR
 from tethernet_gym.simulation import simulate_launches
-
-X_STAR = np.array([0.50, 2.29, 7.67, 7.80, 4.91])
 
 
 @dataclass(frozen=True)
@@ -84,27 +86,30 @@ HINGE = 0.5
 #: The 566 N peak needs threads about 7 times stiffer than the rest of the numbers want and a
 #: three times smaller time step (docs/parameters.md); the fit keeps it in view, weakly.
 PEAK_WEIGHT = 0.1
-UNCONTROLLED_TARGETS = (
-    ("de", 13.62, 0.15),
-    ("flight_distance", 20.0, 0.30),
-    ("max_tension", 565.9, 0.25),  # weighted down: see PEAK_WEIGHT
-    ("max_tension_distance", 11.1, 0.5),
-    ("rebound_pilot_vxy", 11.2, 0.25),
-    ("final_pilot_vz", 12.5, 0.10),
+UNCONTROLLED_TARGETS = tuple(
+    (key, PAPER_X0[key], tol)
+    for key, tol in (
+        ("de", 0.15),
+        ("flight_distance", 0.30),
+        ("max_tension", 0.25),  # weighted down: see PEAK_WEIGHT
+        ("max_tension_distance", 0.5),
+        ("rebound_pilot_vxy", 0.25),
+        ("final_pilot_vz", 0.10),
+    )
 )
-RATIO_TARGETS = (  # controlled / uncontrolled
-    ("de", 3.27, 0.15),
-    ("max_tension", 0.783, 0.15),
-    ("flight_distance", 6.0, 0.5),
+RATIO_TARGETS = tuple(  # controlled / uncontrolled
+    (key, PAPER_RATIOS[key], tol)
+    for key, tol in (("de", 0.15), ("max_tension", 0.15), ("flight_distance", 0.5))
 )
-CONTROLLED_TARGETS = (("rebound_pilot_vxy", 1.03, 1.0),)
+CONTROLLED_TARGETS = (("rebound_pilot_vxy", PAPER_XSTAR["rebound_pilot_vxy"], 1.0),)
 
 
 def config_from_unit(u: np.ndarray, base: tg.NetConfig, unknowns=UNKNOWNS) -> tg.NetConfig:
     values = {k.name: k.from_unit(float(v)) for k, v in zip(unknowns, u, strict=True)}
     if "band_span" not in values:
         values["band_span"] = (base.band_end_ratio - base.band_start_ratio) / (
-            1.2 - base.band_start_ratio)
+            1.2 - base.band_start_ratio
+        )
     start = values.get("band_start_ratio", base.band_start_ratio)
     values["band_end_ratio"] = start + values.pop("band_span") * (1.2 - start)
     return base.replace(**values)
@@ -167,16 +172,24 @@ def screen(base, unknowns, n, seed, noise, max_omega_dt, out: Path) -> list[floa
     cache = out / "screen.json"
     done = json.loads(cache.read_text()) if cache.exists() else []
     pts = qmc.LatinHypercube(d=len(unknowns), seed=seed).random(n)
-    for u in pts[len(done):]:
+    for u in pts[len(done) :]:
         f, info = loss(config_from_unit(u, base, unknowns), 1, noise, max_omega_dt)
-        done.append({"u": u.tolist(), "loss": f,
-                     "ratio": info.get("controlled", {}).get("de", 0.0)
-                     / max(info.get("uncontrolled", {}).get("de", 1.0), 1e-9)})
+        done.append(
+            {
+                "u": u.tolist(),
+                "loss": f,
+                "ratio": info.get("controlled", {}).get("de", 0.0)
+                / max(info.get("uncontrolled", {}).get("de", 1.0), 1e-9),
+            }
+        )
         if len(done) % 20 == 0:
             _atomic_write(cache, json.dumps(done).encode())
             best = min(done, key=lambda r: r["loss"])
-            print(f"screen {len(done)}/{n}: best loss {best['loss']:.2f} "
-                  f"(x*/x0 {best['ratio']:.2f})", file=sys.stderr, flush=True)
+            print(
+                f"screen {len(done)}/{n}: best loss {best['loss']:.2f} (x*/x0 {best['ratio']:.2f})",
+                file=sys.stderr,
+                flush=True,
+            )
     _atomic_write(cache, json.dumps(done).encode())
     return min(done, key=lambda r: r["loss"])["u"]
 
@@ -200,23 +213,31 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--diagonals", default="corner", help="topology of the diagonal lines")
     ap.add_argument("--x0", type=str, default=None, help="JSON file of starting parameters")
-    ap.add_argument("--screen", type=int, default=0,
-                    help="first evaluate this many Latin-hypercube points (one noisy start "
-                         "each) and start CMA-ES from the best")
-    ap.add_argument("--vary", default=None,
-                    help="comma-separated unknowns to fit (default all); the rest stay at "
-                         "--x0 or the preset")
+    ap.add_argument(
+        "--screen",
+        type=int,
+        default=0,
+        help="first evaluate this many Latin-hypercube points (one noisy start "
+        "each) and start CMA-ES from the best",
+    )
+    ap.add_argument(
+        "--vary",
+        default=None,
+        help="comma-separated unknowns to fit (default all); the rest stay at --x0 or the preset",
+    )
     ap.add_argument("--out", type=Path, default=Path("results/calibration"))
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    base = tg.get_preset("chen2019").replace(t_max=args.t_max, snapshot_interval=0.0,
-                                             diagonals=args.diagonals)
+    base = tg.get_preset("chen2019").replace(
+        t_max=args.t_max, snapshot_interval=0.0, diagonals=args.diagonals
+    )
     if args.x0:
         fixed = dict(json.loads(Path(args.x0).read_text())["parameters"])
         fixed.pop("band_span", None)
         base = base.replace(**fixed)
-    unknowns = UNKNOWNS if not args.vary else tuple(
-        k for k in UNKNOWNS if k.name in args.vary.split(","))
+    unknowns = (
+        UNKNOWNS if not args.vary else tuple(k for k in UNKNOWNS if k.name in args.vary.split(","))
+    )
     ckpt = args.out / "checkpoint.pkl"
 
     if ckpt.exists():
@@ -232,8 +253,9 @@ def main(argv: list[str] | None = None) -> int:
         )
         u0 = [min(max(k.to_unit(start[k.name]), 0.02), 0.98) for k in unknowns]
         if args.screen:
-            u0 = screen(base, unknowns, args.screen, args.seed, args.noise, args.max_omega_dt,
-                        args.out)
+            u0 = screen(
+                base, unknowns, args.screen, args.seed, args.noise, args.max_omega_dt, args.out
+            )
         es = cma.CMAEvolutionStrategy(
             u0, 0.2, {"bounds": [0, 1], "seed": args.seed, "maxfevals": args.budget, "verbose": -9}
         )

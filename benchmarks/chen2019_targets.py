@@ -18,29 +18,42 @@ from pathlib import Path
 import numpy as np
 
 import tethernet_gym as tg
+from benchmarks.paper_values import OPTIMUM as PAPER_XSTAR
+from benchmarks.paper_values import UNCONTROLLED as PAPER_X0
+from benchmarks.paper_values import X_STAR
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 from tethernet_gym.simulation import simulate_launches
 from tethernet_gym.tensile import run_tensile
 
-X_STAR = np.array([0.50, 2.29, 7.67, 7.80, 4.91])
-
 # (metric, label, paper value, tolerance of issue 2 or None)
 UNCONTROLLED = (
-    ("de", "de (m)", 13.62, 0.15),
-    ("flight_distance", "flight distance when w reaches 0.05 (m)", 20.0, 0.30),
-    ("max_tension", "peak internal force (N)", 565.9, 0.25),
-    ("max_tension_distance", "distance of the peak force (m)", 11.1, None),
-    ("rebound_pilot_vxy", "pilot rebound speed in the xy plane (m/s)", 11.20, 0.25),
-    ("final_pilot_vz", "final pilot speed along oz (m/s)", 12.5, 0.10),
+    ("de", "de (m)", PAPER_X0["de"], 0.15),
+    (
+        "flight_distance",
+        "flight distance when w reaches 0.05 (m)",
+        PAPER_X0["flight_distance"],
+        0.30,
+    ),
+    ("max_tension", "peak internal force (N)", PAPER_X0["max_tension"], 0.25),
+    (
+        "max_tension_distance",
+        "distance of the peak force (m)",
+        PAPER_X0["max_tension_distance"],
+        None,
+    ),
+    (
+        "rebound_pilot_vxy",
+        "pilot rebound speed in the xy plane (m/s)",
+        PAPER_X0["rebound_pilot_vxy"],
+        0.25,
+    ),
+    ("final_pilot_vz", "final pilot speed along oz (m/s)", PAPER_X0["final_pilot_vz"], 0.10),
     ("w_max", "largest w", None, None),
 )
-CONTROLLED = (
-    ("de", "de (m)", 44.64, None),
-    ("flight_distance", "flight distance when w reaches 0.05 (m)", 120.0, None),
-    ("max_tension", "peak internal force (N)", 443.2, None),
-    ("rebound_pilot_vxy", "pilot rebound speed in the xy plane (m/s)", 1.03, None),
-    ("final_pilot_vz", "final pilot speed along oz (m/s)", 12.5, None),
-    ("w_max", "largest w", None, None),
+CONTROLLED = tuple(
+    (key, label, None if key == "w_max" else PAPER_XSTAR[key], None)
+    for key, label, *_ in UNCONTROLLED
+    if key != "max_tension_distance"
 )
 
 
@@ -58,8 +71,10 @@ def _row(label, key, paper, tol, single, ens):
     rel_s, rel_m = s / paper - 1, mean / paper - 1
     ok = "" if tol is None else ("yes" if abs(rel_s) <= tol else "**no**")
     tol_txt = "" if tol is None else f"+-{tol:.0%}"
-    return (f"| {label} | {s:.3g} | {mean:.3g} +- {std:.2g} | {paper:g} | {rel_s:+.1%} "
-            f"(mean {rel_m:+.1%}) | {tol_txt} {ok} |"), (rel_s, ok)
+    return (
+        f"| {label} | {s:.3g} | {mean:.3g} +- {std:.2g} | {paper:g} | {rel_s:+.1%} "
+        f"(mean {rel_m:+.1%}) | {tol_txt} {ok} |"
+    ), (rel_s, ok)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -80,15 +95,22 @@ def main(argv: list[str] | None = None) -> int:
     tension_ratio = single1["max_tension"] / single0["max_tension"]
     tensile = run_tensile().summary
 
-    header = ["| quantity | single run | ensemble mean +- std | paper | difference | "
-              "issue 2 tolerance |", "|---|---|---|---|---|---|"]
-    lines = [f"# The `{args.preset}` preset against the paper",
-             "",
-             f"Written by `python -m benchmarks.chen2019_targets --preset {args.preset} "
-             f"--members {args.members}`. Single run: the deterministic start, as "
-             "`tethernet simulate` gives it. Ensemble: "
-             f"{args.members} starts with {args.noise * 1e3:g} mm noise on the stowed knots.",
-             "", "## Uncontrolled net, x = 0", "", *header]
+    header = [
+        "| quantity | single run | ensemble mean +- std | paper | difference | issue 2 tolerance |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines = [
+        f"# The `{args.preset}` preset against the paper",
+        "",
+        f"Written by `python -m benchmarks.chen2019_targets --preset {args.preset} "
+        f"--members {args.members}`. Single run: the deterministic start, as "
+        "`tethernet simulate` gives it. Ensemble: "
+        f"{args.members} starts with {args.noise * 1e3:g} mm noise on the stowed knots.",
+        "",
+        "## Uncontrolled net, x = 0",
+        "",
+        *header,
+    ]
     checks = {}
     for key, label, paper, tol in UNCONTROLLED:
         text, chk = _row(label, key, paper, tol, single0, ens0)
@@ -117,12 +139,19 @@ def main(argv: list[str] | None = None) -> int:
         "docs/model.md).",
         "",
     ]
-    payload = {"preset": args.preset, "members": args.members,
-               "uncontrolled_single": single0, "controlled_single": single1,
-               "ratio_single": ratio_single, "ratio_ensemble_means": float(ratio_mean),
-               "tension_ratio_single": tension_ratio, "tensile": tensile,
-               "checks": {k: {"relative_difference": v[0], "within_tolerance": v[1]}
-                          for k, v in checks.items()}}
+    payload = {
+        "preset": args.preset,
+        "members": args.members,
+        "uncontrolled_single": single0,
+        "controlled_single": single1,
+        "ratio_single": ratio_single,
+        "ratio_ensemble_means": float(ratio_mean),
+        "tension_ratio_single": tension_ratio,
+        "tensile": tensile,
+        "checks": {
+            k: {"relative_difference": v[0], "within_tolerance": v[1]} for k, v in checks.items()
+        },
+    }
     write_text_atomic(args.out / "targets.md", "\n".join(lines))
     write_json_atomic(args.out / "targets.json", payload)
     print("\n".join(lines))

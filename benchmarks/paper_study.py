@@ -50,7 +50,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from benchmarks.chen2019_targets import X_STAR
+from benchmarks.paper_values import OPTIMUM as PAPER_XSTAR
+from benchmarks.paper_values import RATIOS as PAPER_RATIOS
+from benchmarks.paper_values import UNCONTROLLED as PAPER_X0
+from benchmarks.paper_values import X_STAR
 from tethernet_gym.io import write_csv_atomic, write_json_atomic, write_text_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -735,7 +738,13 @@ def fig18(conv: pd.DataFrame, de0: float, path: Path) -> None:
             color=line.get_color(),
             alpha=0.15 if opt == "rbfbs" else 0.08,
         )
-    ax.axhline(-44.64, ls="--", lw=0.8, color="k", label="paper's optimum, -44.64 m")
+    ax.axhline(
+        -PAPER_XSTAR["de"],
+        ls="--",
+        lw=0.8,
+        color="k",
+        label=f"paper's optimum, -{PAPER_XSTAR['de']} m",
+    )
     ax.axhline(-de0, ls=":", lw=0.8, color="k", label=f"uncontrolled net, -{de0:.1f} m")
     ax.set_xlabel("evaluations")
     ax.set_ylabel("best objective -de so far (m)")
@@ -776,7 +785,13 @@ def fig_single_vs_ensemble(optima: pd.DataFrame, de0: float, factor: float, path
             s=14,
             label="mean of 0.1 mm start-noise ensemble" if i == 0 else None,
         )
-    ax.axhline(44.64, ls="--", lw=0.8, color="k", label="paper's optimum 44.64 m")
+    ax.axhline(
+        PAPER_XSTAR["de"],
+        ls="--",
+        lw=0.8,
+        color="k",
+        label=f"paper's optimum {PAPER_XSTAR['de']} m",
+    )
     ax.axhline(
         de0 * factor,
         ls=":",
@@ -1279,21 +1294,29 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
     lever = _levers(summary)
     rows: list[tuple[str, float | None, float, float | None, float, float, str]] = [
         # label, paper x=0, ours x=0, paper x*, ours x*, ours best (single), best ens. mean
-        ("de (m)", 13.62, s0["de"], 44.64, sx["de"], sb["de"], nb["de"]["mean"]),
+        (
+            "de (m)",
+            PAPER_X0["de"],
+            s0["de"],
+            PAPER_XSTAR["de"],
+            sx["de"],
+            sb["de"],
+            nb["de"]["mean"],
+        ),
         (
             "de / de(x = 0)",
             None,
             1.0,
-            3.27,
+            PAPER_RATIOS["de"],
             sx["de"] / s0["de"],
             sb["de"] / s0["de"],
             nb["de"]["mean"] / refs["x0"]["noise"]["de"]["mean"],
         ),
         (
             "flight distance when w falls to 0.05 (m)",
-            20.0,
+            PAPER_X0["flight_distance"],
             s0["flight_distance"],
-            120.0,
+            PAPER_XSTAR["flight_distance"],
             sx["flight_distance"],
             sb["flight_distance"],
             nb["flight_distance"]["mean"],
@@ -1302,16 +1325,16 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
             "flight distance / that of x = 0",
             None,
             1.0,
-            6.0,
+            PAPER_RATIOS["flight_distance"],
             sx["flight_distance"] / s0["flight_distance"],
             sb["flight_distance"] / s0["flight_distance"],
             math.nan,
         ),
         (
             "peak internal force (N)",
-            565.9,
+            PAPER_X0["max_tension"],
             s0["max_tension"],
-            443.2,
+            PAPER_XSTAR["max_tension"],
             sx["max_tension"],
             sb["max_tension"],
             nb["max_tension"]["mean"],
@@ -1320,14 +1343,14 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
             "peak force / that of x = 0",
             None,
             1.0,
-            0.783,
+            PAPER_RATIOS["max_tension"],
             sx["max_tension"] / s0["max_tension"],
             sb["max_tension"] / s0["max_tension"],
             math.nan,
         ),
         (
             "distance of the peak force (m)",
-            11.1,
+            PAPER_X0["max_tension_distance"],
             s0["max_tension_distance"],
             None,
             sx["max_tension_distance"],
@@ -1336,9 +1359,9 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
         ),
         (
             "pilot speed in the xy plane at launch (m/s)",
-            14.14,
+            PAPER_X0["initial_pilot_vxy"],
             f0["initial_pilot_vxy"],
-            14.14,
+            PAPER_X0["initial_pilot_vxy"],
             fx["initial_pilot_vxy"],
             fb["initial_pilot_vxy"],
             math.nan,
@@ -1354,18 +1377,18 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
         ),
         (
             "pilot rebound speed in the xy plane (m/s)",
-            11.20,
+            PAPER_X0["rebound_pilot_vxy"],
             s0["rebound_pilot_vxy"],
-            1.03,
+            PAPER_XSTAR["rebound_pilot_vxy"],
             sx["rebound_pilot_vxy"],
             sb["rebound_pilot_vxy"],
             nb["rebound_pilot_vxy"]["mean"],
         ),
         (
             "final pilot speed along oz (m/s)",
-            12.5,
+            PAPER_X0["final_pilot_vz"],
             s0["final_pilot_vz"],
-            12.5,
+            PAPER_XSTAR["final_pilot_vz"],
             sx["final_pilot_vz"],
             sb["final_pilot_vz"],
             nb["final_pilot_vz"]["mean"],
@@ -1428,21 +1451,21 @@ def _why(label: str, which: str, summary: dict) -> str:
     facts = summary["figure_runs"]["facts"]
     f0, fx = (facts[n] for n in summary["figure_runs"]["names"][:2])
     if label.startswith("flight distance") and which == "x = 0":
-        left = 20.0 - (f0["open_distance"] + 13.62)
+        left = PAPER_X0["flight_distance"] - (f0["open_distance"] + PAPER_X0["de"])
         return (
             "The paper gives no number here: 'about 20 m' is DESIGN.md's reading of 'about "
             "120 m ... almost 6 times of that without control', so anything from 20 to about "
             "22 m fits it. With our opening distance "
-            f"({f0['open_distance']:.1f} m) the paper's 13.62 m window would end at "
-            f"{f0['open_distance'] + 13.62:.1f} m and leave {left:.1f} m for w to fall from 0.6 "
-            f"to 0.05; our net, rebounding at about the paper's speed, takes "
+            f"({f0['open_distance']:.1f} m) the paper's {PAPER_X0['de']} m window would end at "
+            f"{f0['open_distance'] + PAPER_X0['de']:.1f} m and leave {left:.1f} m for w to fall "
+            f"from 0.6 to 0.05; our net, rebounding at about the paper's speed, takes "
             f"{f0['flight_distance'] - f0['close_distance']:.1f} m. Our distance follows the "
             "centre of mass of the whole 1.85 kg system (distance_reference='system', "
             "inferred), which moves at a constant 12.5 m/s, so flight distance is a time."
         )
     if label.startswith("flight distance"):
         closing = fx["flight_distance"] - fx["close_distance"]
-        paper_closing = 120.0 - (fx["open_distance"] + 44.64)
+        paper_closing = PAPER_XSTAR["flight_distance"] - (fx["open_distance"] + PAPER_XSTAR["de"])
         ratio = fx["rebound_pilot_vxy"] / 1.03
         return (
             f"Our x*'s window matches the paper's, but after it our net falls from w = 0.6 to "

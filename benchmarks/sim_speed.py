@@ -25,9 +25,8 @@ from pathlib import Path
 import numpy as np
 
 import tethernet_gym as tg
+from benchmarks.paper_values import X_STAR
 from tethernet_gym.io import write_json_atomic, write_text_atomic
-
-X_STAR = np.array([0.50, 2.29, 7.67, 7.80, 4.91])
 
 FIRST_CALL = """
 import time

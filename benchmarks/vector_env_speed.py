@@ -29,10 +29,10 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 import tethernet_gym as tg
+from benchmarks.paper_values import X_STAR
 from tethernet_gym.io import write_bytes_atomic, write_json_atomic, write_text_atomic
 
 #: The paper's optimum, eq. (13) order (band next to the corner first).
-X_STAR = np.array([0.50, 2.29, 7.67, 7.80, 4.91])
 
 
 def _load() -> list[float]:
