@@ -1,6 +1,6 @@
 """The paper's study end to end, and past it where the paper points (issue 7).
 
-    python -m benchmarks.paper_study                 # full study, about 30-50 min on 2 cores
+    python -m benchmarks.paper_study                 # full study, about 15-30 min on 2 cores
     python -m benchmarks.paper_study --quick         # the same pipeline, small, under 5 min
     python -m benchmarks.paper_study --fresh         # forget the caches first
 
