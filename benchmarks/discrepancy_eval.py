@@ -585,7 +585,14 @@ def main(argv=None) -> int:
     print(f"{len(todo)} cases to run into {out} ({args.workers} workers)", file=sys.stderr)
     tic = time.perf_counter()
     meta_path = out / "meta.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {"wall_time_s": 0.0}
+    # the record adds up the invocations of one evaluation (a killed run resumed); with no case
+    # done yet it is a new evaluation, and an older record must not count towards it
+    started = (out / "cases").is_dir() and any((out / "cases").glob("*.json"))
+    meta = (
+        json.loads(meta_path.read_text())
+        if meta_path.exists() and started
+        else {"wall_time_s": 0.0}
+    )
     if todo:  # the machine is shared: say how busy it was
         meta.setdefault("load_average", []).append({"start": os.getloadavg()[0]})
     with tempfile.TemporaryDirectory(prefix="disc-eval-") as work:
