@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from benchmarks import paper_report as pr
 from benchmarks import paper_study as ps
 
 TINY = ps.Settings(
@@ -206,12 +207,12 @@ def test_committed_benchmark_is_read_as_de_and_stated_plainly(tmp_path):
     )
     bench = ps.committed_benchmark(100, root=tmp_path)
     assert bench["optimizers"]["nsga2"] == {"median_de": 72.5, "runs": 10, "p_holm": 0.28}
-    text = ps._committed_benchmark_sentence(bench)
+    text = pr._committed_benchmark_sentence(bench)
     assert "beaten by NSGA-II by 4.5 m (72.5 m, Holm p = 0.28)" in text
     assert "at least as high as random" in text
     assert ps.committed_benchmark(50, root=tmp_path) is None  # no such budget
     assert ps.committed_benchmark(100, root=tmp_path / "missing") is None
-    assert "no TetherNet-v0 results" in ps._committed_benchmark_sentence(None)
+    assert "no TetherNet-v0 results" in pr._committed_benchmark_sentence(None)
 
 
 def test_noise_floor_is_twice_the_standard_error_of_a_difference():
