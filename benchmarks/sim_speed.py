@@ -126,7 +126,9 @@ def markdown(res: dict, preset: str, command: str) -> str:
         "# Simulator speed",
         "",
         f"Written by `{command}` on {time.strftime('%Y-%m-%d')} ({machine}, "
-        f"{os.cpu_count()} cores, shared and noisy: medians after a warm-up).",
+        f"{os.cpu_count()} cores, shared and noisy: medians after a warm-up; 1-minute load "
+        f"average {res['load_average']['before']:.1f} before, "
+        f"{res['load_average']['after']:.1f} after).",
         f"Preset `{preset}`, dt = {tg.get_preset(preset).dt} s.",
         "",
         "| quantity | value | target (issue 2) |",
@@ -144,7 +146,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("results/sim_speed.md"))
     args = ap.parse_args(argv)
+    load_before = os.getloadavg()[0]
     res = measure(args.preset, args.repeats, args.batch, args.seed)
+    res["load_average"] = {"before": load_before, "after": os.getloadavg()[0]}
     command = "python -m benchmarks.sim_speed " + " ".join(
         argv if argv is not None else sys.argv[1:]
     )

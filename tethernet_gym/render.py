@@ -19,12 +19,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
+from tethernet_gym import kernels as K
 from tethernet_gym.config import NetConfig
 from tethernet_gym.simulation import Deployment, Snapshots, launch_state
 from tethernet_gym.topology import build_topology
@@ -80,7 +80,9 @@ def launch_deployment(cfg: NetConfig, design: Any | None = None) -> Deployment:
         broken_stitches=np.zeros((1, topo.n_bands), dtype=np.int64),
     )
     x = np.zeros(cfg.design_length) if design is None else np.asarray(design, dtype=float)
-    return Deployment(design=x, config=cfg, metrics={}, timeseries=pd.DataFrame(), snapshots=snaps)
+    return Deployment(
+        design=x, config=cfg, metrics={}, samples=np.empty((0, K.N_COLUMNS)), snapshots=snaps
+    )
 
 
 # -- drawing ----------------------------------------------------------------------------------

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
@@ -62,8 +62,10 @@ def net_topology(cfg: NetConfig) -> NetTopology:
     return _topology_for(topology_key(cfg))
 
 
+@lru_cache(maxsize=256)
 def topology_key(cfg: NetConfig) -> NetConfig:
-    """``cfg`` with every field outside ``TOPOLOGY_FIELDS`` at its default: a cache key."""
+    """``cfg`` with every field outside ``TOPOLOGY_FIELDS`` at its default: a cache key
+    (itself cached: building and validating a NetConfig costs more than hashing one)."""
     return NetConfig(**{f: getattr(cfg, f) for f in TOPOLOGY_FIELDS})
 
 
@@ -332,18 +334,24 @@ class Deployment:
     ``metrics`` holds the keys of INTERFACES.md (``de``, ``w_max``, ``flight_distance``,
     ``max_tension``, ``max_tension_distance``, ``t_end``, ``steps``, ``end_reason``,
     ``diverged``) and more; ``timeseries`` the columns ``t``, ``distance``, ``w``,
-    ``max_tension``, ``pilot_vxy``, ``pilot_vz`` and the energy ledger.
+    ``max_tension``, ``pilot_vxy``, ``pilot_vz`` and the energy ledger, built from the
+    kernel's ``samples`` when first read (a DataFrame costs more than a short deployment's
+    whole Python overhead, and optimisers never read it).
     """
 
     design: np.ndarray
     config: NetConfig
     metrics: dict
-    timeseries: pd.DataFrame
+    samples: np.ndarray = field(repr=False)
     snapshots: Snapshots | None = None
     final_positions: np.ndarray | None = None
     final_velocities: np.ndarray | None = None
     wall_time_s: float = math.nan
     extra: dict = field(default_factory=dict)
+
+    @cached_property
+    def timeseries(self) -> pd.DataFrame:
+        return timeseries_frame(self.samples)
 
     @property
     def topology(self) -> NetTopology:
@@ -387,7 +395,6 @@ def _run(
     dt_snap = inp.snapshot_every * cfg.dt  # the kernel stores every snapshot_every steps
     for r in range(runs):
         ns = int(summary[r, K.S_N_SAMPLES])
-        series = timeseries_frame(samples[r, :ns])
         metrics = deployment_metrics(summary[r], samples[r, :ns])
         nsnap = int(summary[r, K.S_N_SNAPSHOTS])
         snaps = None
@@ -404,7 +411,7 @@ def _run(
                 design=np.asarray(designs[r], dtype=float).copy(),
                 config=launches[r] if launches is not None else cfg,
                 metrics=metrics,
-                timeseries=series,
+                samples=samples[r, :ns].copy(),
                 snapshots=snaps,
                 final_positions=inp.pos[r].copy(),
                 final_velocities=inp.vel[r].copy(),
