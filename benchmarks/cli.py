@@ -153,9 +153,10 @@ def _cmd_problems(args: argparse.Namespace) -> int:
     import optimizers
     import tethernet_gym
     from benchmarks.functions import FUNCTIONS
+    from benchmarks.problems import TETHERNET_ROBUST, TETHERNET_V0
 
-    payload = {"problems": ["tethernet-v0"] + [f"tethernet-{p}" for p in tethernet_gym.PRESETS
-                                               if p != "chen2019"],
+    payload = {"problems": [TETHERNET_V0, TETHERNET_ROBUST]
+               + [f"tethernet-{p}" for p in tethernet_gym.PRESETS if p != "chen2019"],
                "test_functions": [f"{f}-dD" for f in FUNCTIONS],
                "optimizers": list(optimizers.available())}
     if args.json:

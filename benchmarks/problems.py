@@ -4,6 +4,11 @@
   optimum unknown.
 - ``tethernet-PRESET``: the same on another ``tethernet_gym`` preset
   (``tethernet-chen2019-coarse``); optimum unknown.
+- ``tethernetrobust-v0``: the same design problem judged on ``TetherNetRobust-v0``, minimise
+  the mean -de over ROBUST_LAUNCHES perturbed launches (speed, angle, stitch strength, start
+  noise). The launches are drawn once from ROBUST_RESET_SEED and shared by every design
+  (common random numbers): a deterministic, smoother and eight times dearer objective whose
+  optima hold up under launch scatter; optimum unknown.
 - ``NAME-dD``: a test function of ``benchmarks.functions`` (``ellipsoid-10d``, ``ackley-5d``,
   ...); optimum 0.
 
@@ -25,6 +30,10 @@ from typing import Any
 from benchmarks.functions import FUNCTIONS, get_function
 
 TETHERNET_V0 = "tethernet-v0"
+TETHERNET_ROBUST = "tethernetrobust-v0"
+#: Launches per evaluation of ``tethernetrobust-v0`` and the reset seed they are drawn from.
+ROBUST_LAUNCHES = 8
+ROBUST_RESET_SEED = 0
 _TETHERNET_PREFIX = "tethernet-"
 _DEFAULT_PRESET = "chen2019"
 
@@ -64,7 +73,8 @@ def _tethernet_preset(name: str) -> str | None:
 
 def _unknown(name: Any) -> ValueError:
     return ValueError(
-        f"problem: unknown problem {name!r}; expected {TETHERNET_V0}, tethernet-PRESET or "
+        f"problem: unknown problem {name!r}; expected {TETHERNET_V0}, {TETHERNET_ROBUST}, "
+        "tethernet-PRESET or "
         f"NAME-dD with NAME one of {', '.join(FUNCTIONS)} (e.g. ellipsoid-10d)"
     )
 
@@ -74,7 +84,7 @@ def canonical_name(name: Any) -> str:
     if not isinstance(name, str) or not name.strip():
         raise _unknown(name)
     name = name.strip().lower()
-    if _tethernet_preset(name) is not None:
+    if name == TETHERNET_ROBUST or _tethernet_preset(name) is not None:
         return name
     try:
         return get_function(name).name
@@ -85,6 +95,13 @@ def canonical_name(name: Any) -> str:
 def get_problem(name: str):
     """The ``optimizers.Problem`` called ``name`` (picklable; TetherNet simulates lazily)."""
     name = canonical_name(name)
+    if name == TETHERNET_ROBUST:
+        import tethernet_gym  # noqa: F401 - registers the environments
+        from optimizers.problems import env_problem
+
+        return env_problem("TetherNetRobust-v0", name=name, reset_seed=ROBUST_RESET_SEED,
+                           exact_actions=True, preset=_DEFAULT_PRESET,
+                           n_launches=ROBUST_LAUNCHES, disable_env_checker=True)
     preset = _tethernet_preset(name)
     if preset is not None:
         from optimizers.problems import tethernet_problem
@@ -99,6 +116,17 @@ def get_problem(name: str):
 def describe(name: str) -> ProblemInfo:
     """``ProblemInfo`` of ``name``: dimension, known optimum and configuration."""
     name = canonical_name(name)
+    if name == TETHERNET_ROBUST:
+        import tethernet_gym
+
+        lower, upper = tethernet_gym.design_bounds(_DEFAULT_PRESET)
+        return ProblemInfo(
+            name=name, dim=int(len(lower)), f_opt=None,
+            configuration={"kind": "tethernet-robust", "preset": _DEFAULT_PRESET,
+                           "objective": "-mean de over the launches",
+                           "n_launches": ROBUST_LAUNCHES, "reset_seed": ROBUST_RESET_SEED,
+                           "bounds": [list(map(float, lower)), list(map(float, upper))],
+                           "config": tethernet_gym.get_preset(_DEFAULT_PRESET).to_dict()})
     preset = _tethernet_preset(name)
     if preset is not None:
         import tethernet_gym

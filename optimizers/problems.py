@@ -140,14 +140,17 @@ class OneStepEnvObjective:
     process pool does not rebuild it for every point. The value of a design is
     ``info["objective"]`` when the env provides it (``TetherNet-v0``: -de), else ``-reward``.
     The design is passed in the action space's dtype: a float32 env evaluates the float32
-    rounding of the design recorded (``tethernet_problem`` evaluates float64 designs exactly).
+    rounding of the design recorded (``tethernet_problem`` evaluates float64 designs exactly),
+    unless ``exact_actions`` passes the float64 design itself, for envs that simulate the value
+    they are given (the TetherNet envs).
     """
 
     def __init__(self, env: str | Callable[[], Any], make_kwargs: dict[str, Any] | None = None,
-                 reset_seed: int | None = None) -> None:
+                 reset_seed: int | None = None, exact_actions: bool = False) -> None:
         self.env = env
         self.make_kwargs = dict(make_kwargs or {})
         self.reset_seed = reset_seed
+        self.exact_actions = bool(exact_actions)
 
     def _key(self) -> Any:
         # By value, not identity: every task a process pool runs unpickles a fresh copy.
@@ -172,7 +175,7 @@ class OneStepEnvObjective:
         out = np.empty(len(X))
         for i, x in enumerate(np.asarray(X, dtype=float)):
             env.reset(seed=self.reset_seed)
-            action = np.asarray(x, dtype=env.action_space.dtype)
+            action = x if self.exact_actions else np.asarray(x, dtype=env.action_space.dtype)
             _, reward, terminated, truncated, info = env.step(action)
             if not (terminated or truncated):
                 raise RuntimeError("env: expected a one-step environment (terminated=True "
@@ -182,11 +185,13 @@ class OneStepEnvObjective:
 
 
 def env_problem(env: str | Callable[[], Any], name: str | None = None,
-                reset_seed: int | None = None, **make_kwargs: Any) -> Problem:
+                reset_seed: int | None = None, exact_actions: bool = False,
+                **make_kwargs: Any) -> Problem:
     """A ``Problem`` from a one-step Gymnasium env (an id such as ``"TetherNet-v0"``, or a
     factory); bounds = the env's ``Box`` action space, value = ``info["objective"]`` or -reward.
+    ``exact_actions``: see ``OneStepEnvObjective``.
     """
-    objective = OneStepEnvObjective(env, make_kwargs, reset_seed)
+    objective = OneStepEnvObjective(env, make_kwargs, reset_seed, exact_actions)
     space = objective.make().action_space
     if not hasattr(space, "low") or not hasattr(space, "high"):
         raise ValueError(f"env: expected a Box action space, got {space!r}")

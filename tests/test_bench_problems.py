@@ -35,3 +35,26 @@ def test_unknown_problems_are_value_errors(bad):
 def test_repeated_problem_is_refused():
     with pytest.raises(ValueError, match="more than once"):
         parse_problems("sphere-2d,SPHERE-2d")
+
+
+def test_robust_problem_is_the_robust_env_on_common_launches():
+    import gymnasium as gym
+
+    import tethernet_gym  # noqa: F401 - registers the environments
+    from benchmarks.problems import ROBUST_LAUNCHES, ROBUST_RESET_SEED
+
+    info = describe("TetherNetRobust-v0")
+    assert info.dim == 5 and info.f_opt is None
+    assert info.configuration["n_launches"] == ROBUST_LAUNCHES
+    assert info.key != describe("tethernet-v0").key
+    problem = get_problem("tethernetrobust-v0")
+    designs = np.array([[0.5, 2.29, 7.67, 7.8, 4.91], np.zeros(5)])
+    values = problem(designs)
+    # the same launches for every design: a second call and a lone evaluation agree exactly
+    assert np.array_equal(values, problem(designs[::-1])[::-1])
+    env = gym.make("TetherNetRobust-v0", n_launches=ROBUST_LAUNCHES)
+    for x, value in zip(designs, values, strict=True):
+        env.reset(seed=ROBUST_RESET_SEED)
+        _, reward, *_, step_info = env.step(x)  # float64 action: simulated as given
+        assert value == -reward == -np.mean(step_info["de_launches"])
+    assert values[0] < values[1]  # x* beats the uncontrolled net on the launch mean too
