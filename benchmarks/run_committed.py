@@ -1,6 +1,7 @@
-"""The committed benchmark, ``results/benchmark/``, from one command.
+"""The committed benchmarks, ``results/benchmark/`` and ``results/benchmark-robust/``.
 
     python -m benchmarks.run_committed                 # run (resumable), report, summarise
+    python -m benchmarks.run_committed --suite robust  # tethernetrobust-v0 into benchmark-robust
     python -m benchmarks.run_committed --report-only   # rebuild report and README.md only
     python -m benchmarks.run_committed --quick --out /tmp/rehearsal   # a 2-minute rehearsal
 
@@ -21,7 +22,9 @@ machine run it in the background at low priority:
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -38,27 +41,54 @@ BUDGETS = (50, 100, 200)
 SEEDS = 10
 
 
-def run_arguments(out: Path, workers: int, quick: bool = False) -> list[str]:
-    problems, budgets, seeds = PROBLEMS, BUDGETS, SEEDS
+@dataclass(frozen=True)
+class Suite:
+    """One committed benchmark: where it goes, what it runs, and its README's title."""
+
+    out: Path
+    problems: tuple[str, ...]
+    optimizers: tuple[str, ...]
+    budgets: tuple[int, ...]
+    seeds: int
+    title: str
+
+
+SUITES = {
+    "main": Suite(OUT, PROBLEMS, OPTIMIZERS, BUDGETS, SEEDS,
+                  "TetherNet-v0 and the 10-D test functions"),
+    # the ensemble objective costs 8 deployments an evaluation: fewer seeds and budgets, and
+    # PPO (last or near it on tethernet-v0) left out
+    "robust": Suite(ROOT / "results" / "benchmark-robust", ("tethernetrobust-v0",),
+                    ("rbfbs", "nsga2", "cmaes", "random", "optuna-tpe"), (50, 100), 5,
+                    "tethernetrobust-v0, the mean de over 8 launches shared by every design"),
+}
+
+
+def run_arguments(out: Path, workers: int, quick: bool = False,
+                  suite: Suite = SUITES["main"]) -> list[str]:
+    problems, budgets, seeds = suite.problems, suite.budgets, suite.seeds
     if quick:  # every optimiser and a problem of each kind, tiny: checks the pipeline
         problems, budgets, seeds = ("tethernet-v0", "ellipsoid-3d"), (15, 30), 2
-    return ["run", "--problems", ",".join(problems), "--optimizers", ",".join(OPTIMIZERS),
+    return ["run", "--problems", ",".join(problems), "--optimizers", ",".join(suite.optimizers),
             "--budgets", ",".join(map(str, budgets)), "--seeds", str(seeds),
             "--workers", str(workers), "--out", str(out)]
 
 
-def write_summary(out: Path) -> str:
-    """``out/README.md``: the TetherNet-v0 result in a few lines, with its figure."""
+def write_summary(out: Path, suite: Suite = SUITES["main"], command: str = "") -> str:
+    """``out/README.md``: the TetherNet result in a few lines, with its figure."""
     from benchmarks import report
 
     tables = out / "tables"
     budget = pd.read_csv(tables / "budget_table.csv")
     winners = pd.read_csv(tables / "winners.csv")
     runs = pd.read_csv(out / "runs.csv")
-    config = __import__("json").loads((out / "config.json").read_text())
-    tn = "tethernet-v0"
-    lines = ["# Committed benchmark: TetherNet-v0 and the 10-D test functions", "",
-             "Produced by `python -m benchmarks.run_committed` (see docs/benchmarks.md), "
+    config = json.loads((out / "config.json").read_text())
+    run_config = config.get("config", {})
+    problems = run_config.get("problems", list(suite.problems))
+    tn = next((p for p in problems if p.startswith("tethernet")), "tethernet-v0")
+    lines = [f"# Committed benchmark: {suite.title}", "",
+             f"Produced by `{command or 'python -m benchmarks.run_committed'}` "
+             "(see docs/benchmarks.md), "
              f"tethernet-gym {config.get('package_version', '')}, fingerprint "
              f"`{config['fingerprint'][:16]}`. Every evaluation is in `evaluations.parquet`; "
              "`index.html` has every table and figure.", ""]
@@ -70,7 +100,8 @@ def write_summary(out: Path) -> str:
                   "median.)", "", f"![convergence on {tn}](figures/convergence_{tn}.png)", "",
                   "## Who wins, and how sure the tests are", ""]
         mine = winners[winners["problem"] == tn].sort_values("budget")
-        lines += [one_sentence(mine), ""]
+        lines += [one_sentence(mine, len(run_config.get("optimizers", suite.optimizers)),
+                               int(run_config.get("seeds", suite.seeds))), ""]
         lines += [f"- {s}" for s in mine["sentence"]]
         lines += ["", f"{len(part)} runs, {int(part['n_evals'].sum())} simulations; median "
                   f"wall time of a run {part['wall_seconds'].median():.0f} s, of which the "
@@ -85,7 +116,8 @@ def write_summary(out: Path) -> str:
     return text
 
 
-def one_sentence(winners: pd.DataFrame) -> str:
+def one_sentence(winners: pd.DataFrame, n_optimizers: int = len(OPTIMIZERS),
+                 seeds: int = SEEDS) -> str:
     """Who has the lowest median at each budget and whom it beats, in one sentence."""
     parts = []
     for row in winners.itertuples(index=False):
@@ -98,16 +130,18 @@ def one_sentence(winners: pd.DataFrame) -> str:
         else:
             sure = f"not significantly better than any other ({tied})"
         parts.append(f"{row.best} at {row.budget} evaluations ({sure})")
-    pairs = len(OPTIMIZERS) * (len(OPTIMIZERS) - 1) // 2
+    pairs = n_optimizers * (n_optimizers - 1) // 2
     return ("Lowest median: " + "; ".join(parts) + ". Significant means p < 0.05 after Holm's "
-            f"correction over the {pairs} pairs of a two-sided Mann-Whitney U test on {SEEDS} "
+            f"correction over the {pairs} pairs of a two-sided Mann-Whitney U test on {seeds} "
             "seeds each.")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.run_committed",
                                      description=__doc__.split("\n")[0])
-    parser.add_argument("--out", type=Path, default=OUT, help=f"default {OUT}")
+    parser.add_argument("--suite", choices=sorted(SUITES), default="main",
+                        help="main: results/benchmark; robust: results/benchmark-robust")
+    parser.add_argument("--out", type=Path, default=None, help="default: the suite's folder")
     parser.add_argument("--workers", type=int, default=2, help="process pool size (default 2)")
     parser.add_argument("--report-only", action="store_true",
                         help="do not run anything; rebuild the report and README.md")
@@ -115,16 +149,20 @@ def main(argv: list[str] | None = None) -> int:
                         help="a rehearsal: tethernet-v0 and ellipsoid-3d, budgets 15,30, 2 "
                              "seeds (give --out: not the committed results)")
     args = parser.parse_args(argv)
-    if args.quick and args.out == OUT:
+    suite = SUITES[args.suite]
+    out = args.out or suite.out
+    if args.quick and out.resolve() in {s.out.resolve() for s in SUITES.values()}:
         parser.error("--quick needs --out elsewhere than the committed results")
     if not args.report_only:
-        code = cli.main(run_arguments(args.out, args.workers, args.quick))
+        code = cli.main(run_arguments(out, args.workers, args.quick, suite))
         if code != 0:
             return code
-    code = cli.main(["report", str(args.out)])
+    code = cli.main(["report", str(out)])
     if code != 0:
         return code
-    print(write_summary(args.out))
+    command = "python -m benchmarks.run_committed" + (
+        f" --suite {args.suite}" if args.suite != "main" else "")
+    print(write_summary(out, suite, command))
     return 0
 
 
