@@ -213,6 +213,7 @@ def _problem(objective: dict):
         return env_problem(
             "TetherNetRobust-v0",
             reset_seed=objective["reset_seed"],
+            exact_actions=True,  # the float64 design, as judged afterwards, not its float32
             preset=objective["preset"],
             n_launches=objective["n_launches"],
             disable_env_checker=True,
