@@ -56,10 +56,11 @@ class Suite:
 SUITES = {
     "main": Suite(OUT, PROBLEMS, OPTIMIZERS, BUDGETS, SEEDS,
                   "TetherNet-v0 and the 10-D test functions"),
-    # the ensemble objective costs 8 deployments an evaluation: fewer seeds and budgets, and
-    # PPO (last or near it on tethernet-v0) left out
+    # the ensemble objective costs 8 deployments an evaluation: smaller budgets, and PPO (last
+    # or near it on tethernet-v0) left out; 10 seeds, the fewest with which Holm's correction
+    # over 10 pairs can still find a difference
     "robust": Suite(ROOT / "results" / "benchmark-robust", ("tethernetrobust-v0",),
-                    ("rbfbs", "nsga2", "cmaes", "random", "optuna-tpe"), (50, 100), 5,
+                    ("rbfbs", "nsga2", "cmaes", "random", "optuna-tpe"), (50, 100), 10,
                     "tethernetrobust-v0, the mean de over 8 launches shared by every design"),
 }
 
@@ -103,7 +104,7 @@ def write_summary(out: Path, suite: Suite = SUITES["main"], command: str = "") -
         lines += [one_sentence(mine, len(run_config.get("optimizers", suite.optimizers)),
                                int(run_config.get("seeds", suite.seeds))), ""]
         lines += [f"- {s}" for s in mine["sentence"]]
-        lines += ["", f"{len(part)} runs, {int(part['n_evals'].sum())} simulations; median "
+        lines += ["", f"{len(part)} runs, {int(part['n_evals'].sum())} evaluations; median "
                   f"wall time of a run {part['wall_seconds'].median():.0f} s, of which the "
                   f"optimiser's own time {part['optimizer_seconds'].median():.1f} s.", ""]
     others = winners[winners["problem"] != tn]
