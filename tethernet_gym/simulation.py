@@ -335,8 +335,8 @@ class Deployment:
     ``max_tension``, ``max_tension_distance``, ``t_end``, ``steps``, ``end_reason``,
     ``diverged``) and more; ``timeseries`` the columns ``t``, ``distance``, ``w``,
     ``max_tension``, ``pilot_vxy``, ``pilot_vz`` and the energy ledger, built from the
-    kernel's ``samples`` when first read (a DataFrame costs more than a short deployment's
-    whole Python overhead, and optimisers never read it).
+    kernel's ``samples`` when first read (building the DataFrame was half of a deployment's
+    Python overhead, and optimisers never read it).
     """
 
     design: np.ndarray
