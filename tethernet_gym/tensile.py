@@ -139,6 +139,35 @@ def stitch_arrays(cfg: TensileConfig) -> tuple[np.ndarray, np.ndarray, np.ndarra
     )
 
 
+def length_rate(time_s: np.ndarray, elongation: np.ndarray) -> np.ndarray:
+    """dL/dt from a length history (second-order differences, uneven spacing allowed)."""
+    if len(time_s) < 2:
+        return np.zeros_like(elongation)
+    return np.gradient(elongation, time_s)
+
+
+def pull_history(
+    cfg: TensileConfig,
+    *,
+    elongation: np.ndarray | None = None,
+    time_s: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(time_s, band length, dL/dt) of a pull: by default at ``pull_speed_m_per_s`` from
+    ``initial_length_m`` to ``end_length``, sampled at ``sample_rate_hz``; or the imposed
+    ``elongation`` history with its ``time_s``."""
+    if elongation is None:
+        duration = (cfg.end_length - cfg.initial_length_m) / cfg.pull_speed_m_per_s
+        n = int(math.floor(duration * cfg.sample_rate_hz)) + 1
+        time_s = np.arange(n) / cfg.sample_rate_hz
+        elongation = cfg.initial_length_m + cfg.pull_speed_m_per_s * time_s
+        return time_s, elongation, np.full(n, cfg.pull_speed_m_per_s)
+    if time_s is None:
+        raise ValueError("time_s: required with an imposed elongation history")
+    elongation = np.ascontiguousarray(elongation, dtype=float)
+    time_s = np.ascontiguousarray(time_s, dtype=float)
+    return time_s, elongation, length_rate(time_s, elongation)
+
+
 def run_tensile(
     cfg: TensileConfig | None = None,
     *,
@@ -151,18 +180,7 @@ def run_tensile(
     can be replayed along an experiment's own samples.
     """
     cfg = cfg or TensileConfig()
-    if elongation is None:
-        duration = (cfg.end_length - cfg.initial_length_m) / cfg.pull_speed_m_per_s
-        n = int(math.floor(duration * cfg.sample_rate_hz)) + 1
-        time_s = np.arange(n) / cfg.sample_rate_hz
-        elongation = cfg.initial_length_m + cfg.pull_speed_m_per_s * time_s
-        rate = np.full(n, cfg.pull_speed_m_per_s)
-    else:
-        elongation = np.ascontiguousarray(elongation, dtype=float)
-        if time_s is None:
-            raise ValueError("time_s: required with an imposed elongation history")
-        time_s = np.ascontiguousarray(time_s, dtype=float)
-        rate = np.gradient(elongation, time_s) if len(time_s) > 1 else np.zeros(1)
+    time_s, elongation, rate = pull_history(cfg, elongation=elongation, time_s=time_s)
     s_rest, s_break, s_k, s_c = stitch_arrays(cfg)
     force = np.empty_like(elongation)
     broken = np.empty(elongation.shape[0], dtype=np.int64)

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from tethernet_gym.tensile import pull_history
+
 
 @dataclass(frozen=True)
 class BandLaw:
@@ -97,13 +99,6 @@ def tearing_mask(cfg, L: np.ndarray, v: np.ndarray, brk: np.ndarray) -> np.ndarr
     return (L > rest[0]) & (running_max < brk.max()) & (v > 0.0)
 
 
-def length_rate(time_s: np.ndarray, elongation: np.ndarray) -> np.ndarray:
-    """dL/dt from the measured history (second-order differences, uneven spacing allowed)."""
-    if len(time_s) < 2:
-        return np.zeros_like(elongation)
-    return np.gradient(elongation, time_s)
-
-
 def tensile_curve(cfg, law: BandLaw = BandLaw(), *, elongation=None, time_s=None) -> pd.DataFrame:
     """The curve ``run_tensile`` gives (same columns), for the band law ``law``.
 
@@ -111,18 +106,7 @@ def tensile_curve(cfg, law: BandLaw = BandLaw(), *, elongation=None, time_s=None
     ``initial_length_m`` to ``end_length``, sampled at ``sample_rate_hz``, as in
     :func:`tethernet_gym.tensile.run_tensile`.
     """
-    if elongation is None:
-        duration = (cfg.end_length - cfg.initial_length_m) / cfg.pull_speed_m_per_s
-        n = int(np.floor(duration * cfg.sample_rate_hz)) + 1
-        time_s = np.arange(n) / cfg.sample_rate_hz
-        elongation = cfg.initial_length_m + cfg.pull_speed_m_per_s * time_s
-        rate = np.full(n, cfg.pull_speed_m_per_s)
-    else:
-        if time_s is None:
-            raise ValueError("time_s: required with an imposed elongation history")
-        elongation = np.asarray(elongation, dtype=float)
-        time_s = np.asarray(time_s, dtype=float)
-        rate = length_rate(time_s, elongation)
+    time_s, elongation, rate = pull_history(cfg, elongation=elongation, time_s=time_s)
     force, broken, energy = band_force(cfg, elongation, rate, law)
     return pd.DataFrame(
         {

@@ -26,10 +26,10 @@ from tethernet_gym.discrepancy.spec import ModelSpec, Term
 from tethernet_gym.discrepancy.tensile_model import (
     BandLaw,
     band_force,
-    length_rate,
     stitch_geometry,
     tearing_mask,
 )
+from tethernet_gym.tensile import length_rate
 
 
 @dataclass(frozen=True)
