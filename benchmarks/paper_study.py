@@ -203,7 +203,8 @@ def _init_worker(threads: int) -> None:
 
 
 def _problem(objective: dict):
-    from optimizers.problems import env_problem, tethernet_problem
+    from optimizers.problems import env_problem
+    from tethernet_gym.problem import tethernet_problem
 
     overrides = dict(objective.get("overrides", {}))
     if objective["type"] == "nominal":

@@ -104,7 +104,7 @@ def get_problem(name: str):
                            n_launches=ROBUST_LAUNCHES, disable_env_checker=True)
     preset = _tethernet_preset(name)
     if preset is not None:
-        from optimizers.problems import tethernet_problem
+        from tethernet_gym.problem import tethernet_problem
 
         problem = tethernet_problem(preset)
         if problem.name != name:  # tethernet-chen2019 and tethernet-v0 are one problem

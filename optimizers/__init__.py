@@ -18,7 +18,6 @@ from optimizers.problems import (
     ProblemEnv,
     env_problem,
     from_pymoo,
-    tethernet_problem,
 )
 from optimizers.registry import available, get, register
 from optimizers.result import HISTORY_COLUMNS, OptimizeResult
@@ -37,5 +36,4 @@ __all__ = [
     "get",
     "minimize",
     "register",
-    "tethernet_problem",
 ]

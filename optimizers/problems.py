@@ -1,11 +1,10 @@
 """What is minimised: a ``Problem`` (bounds plus a vectorised objective) and adapters to it.
 
-pymoo keeps the problem (what is evaluated) apart from the algorithm (how); so do we.
+pymoo keeps the problem (what is evaluated) apart from the algorithm (how); so do we. Nothing
+here knows the net: the TetherNet adapter, ``tethernet_problem``, is in ``tethernet_gym.problem``.
 ``minimize`` accepts a ``Problem`` in place of ``(fun, bounds)``. Adapters:
 
 - ``from_pymoo(problem)``: a single-objective, unconstrained pymoo ``Problem``.
-- ``tethernet_problem(preset, **overrides)``: the paper's eq. (14), minimise -de, through
-  ``tethernet_gym.simulate_batch`` (one call per batch, which runs the batch across the cores).
 - ``env_problem(env)``: any one-step Gymnasium environment (``TetherNet-v0``: one ``step``
   per episode, ``terminated=True``), value = ``info["objective"]`` if present, else -reward.
 - ``ProblemEnv(problem)``: the other way round, a problem as a one-step Gymnasium environment
@@ -81,51 +80,23 @@ class _PymooObjective:
 def from_pymoo(problem: Any, name: str | None = None) -> Problem:
     """A ``Problem`` from a single-objective, unconstrained pymoo ``Problem`` (vectorised)."""
     if getattr(problem, "n_obj", 1) != 1:
-        raise ValueError(f"problem: expected a single-objective pymoo problem, "
-                         f"got n_obj={problem.n_obj}")
+        raise ValueError(
+            f"problem: expected a single-objective pymoo problem, got n_obj={problem.n_obj}"
+        )
     n_constr = getattr(problem, "n_ieq_constr", 0) + getattr(problem, "n_eq_constr", 0)
     if n_constr:
-        raise ValueError(f"problem: constrained pymoo problems are not supported "
-                         f"({n_constr} constraints)")
+        raise ValueError(
+            f"problem: constrained pymoo problems are not supported ({n_constr} constraints)"
+        )
     if problem.xl is None or problem.xu is None:
         raise ValueError("problem: the pymoo problem has no bounds (xl, xu)")
     lower = np.broadcast_to(np.asarray(problem.xl, dtype=float), (problem.n_var,))
     upper = np.broadcast_to(np.asarray(problem.xu, dtype=float), (problem.n_var,))
-    return Problem(_PymooObjective(problem), (lower, upper),
-                   name=name or f"{type(problem).__name__.lower()}-{problem.n_var}d")
-
-
-# -- TetherNet -----------------------------------------------------------------------------------
-class TetherNetObjective:
-    """-de of each design, by ``tethernet_gym.simulate_batch`` (paper eq. (14)).
-
-    A diverged deployment keeps whatever ``de`` the simulator reports; a non-finite ``de``
-    becomes a failed evaluation.
-    """
-
-    def __init__(self, preset: str = "chen2019", overrides: dict[str, Any] | None = None) -> None:
-        self.preset = preset
-        self.overrides = dict(overrides or {})
-
-    def __call__(self, X: np.ndarray) -> np.ndarray:
-        import tethernet_gym
-
-        runs = tethernet_gym.simulate_batch(np.asarray(X, dtype=float), self.preset,
-                                            **self.overrides)
-        return np.array([-float(run.metrics["de"]) for run in runs])
-
-
-def tethernet_problem(preset: str = "chen2019", **overrides: Any) -> Problem:
-    """The paper's design problem: minimise -de over ``tethernet_gym.design_bounds(preset)``.
-
-    Named ``tethernet-v0`` for the default preset without overrides (the benchmark's problem
-    name), ``tethernet-PRESET`` otherwise.
-    """
-    import tethernet_gym
-
-    bounds = tethernet_gym.design_bounds(preset, **overrides)
-    name = "tethernet-v0" if preset == "chen2019" and not overrides else f"tethernet-{preset}"
-    return Problem(TetherNetObjective(preset, overrides), bounds, name=name)
+    return Problem(
+        _PymooObjective(problem),
+        (lower, upper),
+        name=name or f"{type(problem).__name__.lower()}-{problem.n_var}d",
+    )
 
 
 # -- Gymnasium -------------------------------------------------------------------------------------
@@ -140,13 +111,18 @@ class OneStepEnvObjective:
     process pool does not rebuild it for every point. The value of a design is
     ``info["objective"]`` when the env provides it (``TetherNet-v0``: -de), else ``-reward``.
     The design is passed in the action space's dtype: a float32 env evaluates the float32
-    rounding of the design recorded (``tethernet_problem`` evaluates float64 designs exactly),
+    rounding of the design recorded (``tethernet_gym.problem`` evaluates float64 designs exactly),
     unless ``exact_actions`` passes the float64 design itself, for envs that simulate the value
     they are given (the TetherNet envs).
     """
 
-    def __init__(self, env: str | Callable[[], Any], make_kwargs: dict[str, Any] | None = None,
-                 reset_seed: int | None = None, exact_actions: bool = False) -> None:
+    def __init__(
+        self,
+        env: str | Callable[[], Any],
+        make_kwargs: dict[str, Any] | None = None,
+        reset_seed: int | None = None,
+        exact_actions: bool = False,
+    ) -> None:
         self.env = env
         self.make_kwargs = dict(make_kwargs or {})
         self.reset_seed = reset_seed
@@ -178,15 +154,20 @@ class OneStepEnvObjective:
             action = x if self.exact_actions else np.asarray(x, dtype=env.action_space.dtype)
             _, reward, terminated, truncated, info = env.step(action)
             if not (terminated or truncated):
-                raise RuntimeError("env: expected a one-step environment (terminated=True "
-                                   "after the first step)")
+                raise RuntimeError(
+                    "env: expected a one-step environment (terminated=True after the first step)"
+                )
             out[i] = float(info["objective"]) if "objective" in info else -float(reward)
         return out
 
 
-def env_problem(env: str | Callable[[], Any], name: str | None = None,
-                reset_seed: int | None = None, exact_actions: bool = False,
-                **make_kwargs: Any) -> Problem:
+def env_problem(
+    env: str | Callable[[], Any],
+    name: str | None = None,
+    reset_seed: int | None = None,
+    exact_actions: bool = False,
+    **make_kwargs: Any,
+) -> Problem:
     """A ``Problem`` from a one-step Gymnasium env (an id such as ``"TetherNet-v0"``, or a
     factory); bounds = the env's ``Box`` action space, value = ``info["objective"]`` or -reward.
     ``exact_actions``: see ``OneStepEnvObjective``.
@@ -195,8 +176,10 @@ def env_problem(env: str | Callable[[], Any], name: str | None = None,
     space = objective.make().action_space
     if not hasattr(space, "low") or not hasattr(space, "high"):
         raise ValueError(f"env: expected a Box action space, got {space!r}")
-    bounds = (np.asarray(space.low, dtype=float).reshape(-1),
-              np.asarray(space.high, dtype=float).reshape(-1))
+    bounds = (
+        np.asarray(space.low, dtype=float).reshape(-1),
+        np.asarray(space.high, dtype=float).reshape(-1),
+    )
     label = name or (env if isinstance(env, str) else getattr(env, "__name__", "env"))
     return Problem(objective, bounds, name=str(label))
 
@@ -222,8 +205,9 @@ class ProblemEnv(_gym_env_base()):  # type: ignore[misc]
 
         self.problem = problem
         # float64, so that the env's bounds are the problem's exactly
-        self.action_space = gymnasium.spaces.Box(low=problem.lower.copy(),
-                                                 high=problem.upper.copy(), dtype=np.float64)
+        self.action_space = gymnasium.spaces.Box(
+            low=problem.lower.copy(), high=problem.upper.copy(), dtype=np.float64
+        )
         self.observation_space = gymnasium.spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -231,8 +215,9 @@ class ProblemEnv(_gym_env_base()):  # type: ignore[misc]
         return np.zeros(1, dtype=np.float32), {}
 
     def step(self, action: Any):
-        x = np.clip(np.asarray(action, dtype=float).reshape(-1), self.problem.lower,
-                    self.problem.upper)
+        x = np.clip(
+            np.asarray(action, dtype=float).reshape(-1), self.problem.lower, self.problem.upper
+        )
         value = float(self.problem(x[None, :])[0])
         reward = -value if np.isfinite(value) else float("nan")
         return np.zeros(1, dtype=np.float32), reward, True, False, {"objective": value}

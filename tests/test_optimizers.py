@@ -277,19 +277,6 @@ def test_env_problem_without_objective_uses_minus_reward():
     assert p(np.array([[1.0, 1.0]]))[0] == pytest.approx(3.0)
 
 
-def test_tethernet_problem_is_minus_de():
-    import tethernet_gym
-
-    p = optimizers.tethernet_problem("chen2019-coarse")
-    lower, upper = tethernet_gym.design_bounds("chen2019-coarse")
-    np.testing.assert_array_equal(p.lower, lower)
-    np.testing.assert_array_equal(p.upper, upper)
-    X = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]])
-    expected = [-tethernet_gym.simulate(x, "chen2019-coarse").metrics["de"] for x in X]
-    np.testing.assert_allclose(p(X), expected)
-    assert optimizers.tethernet_problem().name == "tethernet-v0"
-
-
 def test_problem_validation():
     with pytest.raises(ValueError, match="fun"):
         Problem(3, ([0], [1]))

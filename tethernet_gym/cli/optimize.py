@@ -49,6 +49,7 @@ def register(subparsers: Any) -> None:
 
 def run(args: Any) -> int:
     import optimizers
+    from tethernet_gym.problem import tethernet_problem
 
     if args.optimizer not in optimizers.available():
         raise UsageError(f"--optimizer: unknown optimizer {args.optimizer!r}; available: "
@@ -64,7 +65,7 @@ def run(args: Any) -> int:
     overrides = parse_assignments(args.overrides, option="--set")
     options = parse_assignments(args.options, option="--option")
 
-    problem = optimizers.tethernet_problem(args.preset, **overrides)
+    problem = tethernet_problem(args.preset, **overrides)
     # fail on bad options and budgets before the first simulation
     optimizers.get(args.optimizer, bounds=problem.bounds, seed=args.seed,
                    batch_size=args.batch_size, budget=args.budget, **options)
