@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 import tethernet_gym as tg
-from benchmarks.paper_values import X_STAR
+from studies.paper_values import X_STAR
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 
 FIRST_CALL = """

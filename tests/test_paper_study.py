@@ -1,4 +1,4 @@
-"""benchmarks/paper_study: the whole pipeline on tiny settings, its cache and its resume."""
+"""studies/paper_study: the whole pipeline on tiny settings, its cache and its resume."""
 
 import json
 import math
@@ -7,8 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from benchmarks import paper_report as pr
-from benchmarks import paper_study as ps
+from studies import paper_report as pr
+from studies import paper_study as ps
 
 TINY = ps.Settings(
     optimizers=("rbfbs", "random"),

@@ -2,7 +2,7 @@
 smaller nets for tests and quick experiments.
 
 Every value of ``chen2019`` is listed with its origin (paper, inferred or calibrated) in
-``docs/parameters.md``; ``benchmarks/calibrate_chen2019.py`` is the script that calibrated the
+``docs/parameters.md``; ``studies/calibrate_chen2019.py`` is the script that calibrated the
 unknowns against the paper's uncontrolled deployment.
 """
 
@@ -15,7 +15,7 @@ import numpy as np
 
 from tethernet_gym.config import ConfigError, NetConfig
 
-# Values from benchmarks/calibrate_chen2019.py (results/calibration/chen2019.json), rounded
+# Values from studies/calibrate_chen2019.py (results/calibration/chen2019.json), rounded
 # to three figures; docs/parameters.md gives every value's origin.
 _CHEN2019 = NetConfig(
     name="chen2019",

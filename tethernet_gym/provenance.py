@@ -1,7 +1,7 @@
 """Where each value of the chen2019 preset comes from: the paper, inferred, calibrated, chosen.
 
 The paper's Table 1 (the net's parameters) was lost; ``docs/parameters.md`` is rendered from
-this table and the preset by ``python -m benchmarks.parameter_table``, so the two never drift
+this table and the preset by ``python -m studies.parameter_table``, so the two never drift
 apart.
 """
 

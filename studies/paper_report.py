@@ -7,10 +7,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from benchmarks.paper_figures import LABELS
-from benchmarks.paper_values import OPTIMUM as PAPER_XSTAR
-from benchmarks.paper_values import RATIOS as PAPER_RATIOS
-from benchmarks.paper_values import UNCONTROLLED as PAPER_X0
+from studies.paper_figures import LABELS
+from studies.paper_values import OPTIMUM as PAPER_XSTAR
+from studies.paper_values import RATIOS as PAPER_RATIOS
+from studies.paper_values import UNCONTROLLED as PAPER_X0
 
 
 def _pct(ours: float, paper: float) -> str:

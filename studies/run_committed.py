@@ -1,9 +1,9 @@
 """The committed benchmarks, ``results/benchmark/`` and ``results/benchmark-robust/``.
 
-    python -m benchmarks.run_committed                 # run (resumable), report, summarise
-    python -m benchmarks.run_committed --suite robust  # tethernetrobust-v0 into benchmark-robust
-    python -m benchmarks.run_committed --report-only   # rebuild report and README.md only
-    python -m benchmarks.run_committed --quick --out /tmp/rehearsal   # a 2-minute rehearsal
+    python -m studies.run_committed                 # run (resumable), report, summarise
+    python -m studies.run_committed --suite robust  # tethernetrobust-v0 into benchmark-robust
+    python -m studies.run_committed --report-only   # rebuild report and README.md only
+    python -m studies.run_committed --quick --out /tmp/rehearsal   # a 2-minute rehearsal
 
 It is exactly::
 
@@ -16,12 +16,11 @@ followed by ``results/benchmark/README.md``: the TetherNet-v0 budget table, its 
 figure and one sentence per budget naming the winner and how sure the tests are. Killed, it
 resumes where it stopped when started again (every evaluation is in the store). On a shared
 machine run it in the background at low priority:
-``nohup nice -n 10 python -m benchmarks.run_committed > results/benchmark.log 2>&1 &``.
+``nohup nice -n 10 python -m studies.run_committed > results/benchmark.log 2>&1 &``.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from dataclasses import dataclass
@@ -31,9 +30,10 @@ import pandas as pd
 
 from benchmarks import cli
 from benchmarks.store import write_text_atomic
+from tethernet_gym.cli._common import ArgumentParser
 
-ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "results" / "benchmark"
+#: Relative to the current directory (run from the checkout), never inside the package.
+OUT = Path("results") / "benchmark"
 PROBLEMS = ("tethernet-v0", "ellipsoid-10d", "rosenbrock-10d", "ackley-10d", "griewank-10d",
             "rastrigin-10d")
 OPTIMIZERS = ("rbfbs", "nsga2", "cmaes", "ppo", "random", "optuna-tpe")
@@ -59,7 +59,7 @@ SUITES = {
     # the ensemble objective costs 8 deployments an evaluation: smaller budgets, and PPO (last
     # or near it on tethernet-v0) left out; 10 seeds, the fewest with which Holm's correction
     # over 10 pairs can still find a difference
-    "robust": Suite(ROOT / "results" / "benchmark-robust", ("tethernetrobust-v0",),
+    "robust": Suite(Path("results") / "benchmark-robust", ("tethernetrobust-v0",),
                     ("rbfbs", "nsga2", "cmaes", "random", "optuna-tpe"), (50, 100), 10,
                     "tethernetrobust-v0, the mean de over 8 launches shared by every design"),
 }
@@ -88,7 +88,7 @@ def write_summary(out: Path, suite: Suite = SUITES["main"], command: str = "") -
     problems = run_config.get("problems", list(suite.problems))
     tn = next((p for p in problems if p.startswith("tethernet")), "tethernet-v0")
     lines = [f"# Committed benchmark: {suite.title}", "",
-             f"Produced by `{command or 'python -m benchmarks.run_committed'}` "
+             f"Produced by `{command or 'python -m studies.run_committed'}` "
              "(see docs/benchmarks.md), "
              f"tethernet-gym {config.get('package_version', '')}, fingerprint "
              f"`{config['fingerprint'][:16]}`. Every evaluation is in `evaluations.parquet`; "
@@ -138,7 +138,7 @@ def one_sentence(winners: pd.DataFrame, n_optimizers: int = len(OPTIMIZERS),
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.run_committed",
+    parser = ArgumentParser(prog="python -m studies.run_committed",
                                      description=__doc__.split("\n")[0])
     parser.add_argument("--suite", choices=sorted(SUITES), default="main",
                         help="main: results/benchmark; robust: results/benchmark-robust")
@@ -161,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     code = cli.main(["report", str(out)])
     if code != 0:
         return code
-    command = "python -m benchmarks.run_committed" + (
+    command = "python -m studies.run_committed" + (
         f" --suite {args.suite}" if args.suite != "main" else "")
     print(write_summary(out, suite, command))
     return 0

@@ -1,6 +1,6 @@
 """The chen2019 preset against the paper's reported numbers (DESIGN.md section 2).
 
-    python -m benchmarks.chen2019_targets [--members 16] [--out results/chen2019]
+    python -m studies.chen2019_targets [--members 16] [--out results/chen2019]
 
 For the uncontrolled net (x = 0) and the paper's optimum x*, reports the single deterministic
 run that ``tethernet simulate --preset chen2019`` prints and the mean and spread of an
@@ -11,16 +11,16 @@ test of section III.B. Writes ``targets.md`` and ``targets.json``.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
 
 import tethernet_gym as tg
-from benchmarks.paper_values import OPTIMUM as PAPER_XSTAR
-from benchmarks.paper_values import UNCONTROLLED as PAPER_X0
-from benchmarks.paper_values import X_STAR
+from studies.paper_values import OPTIMUM as PAPER_XSTAR
+from studies.paper_values import UNCONTROLLED as PAPER_X0
+from studies.paper_values import X_STAR
+from tethernet_gym.cli._common import ArgumentParser
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 from tethernet_gym.simulation import simulate_launches
 from tethernet_gym.tensile import run_tensile
@@ -78,7 +78,7 @@ def _row(label, key, paper, tol, single, ens):
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--preset", default="chen2019")
     ap.add_argument("--members", type=int, default=16)
     ap.add_argument("--noise", type=float, default=1e-4)
@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     lines = [
         f"# The `{args.preset}` preset against the paper",
         "",
-        f"Written by `python -m benchmarks.chen2019_targets --preset {args.preset} "
+        f"Written by `python -m studies.chen2019_targets --preset {args.preset} "
         f"--members {args.members}`. Single run: the deterministic start, as "
         "`tethernet simulate` gives it. Ensemble: "
         f"{args.members} starts with {args.noise * 1e3:g} mm noise on the stowed knots.",

@@ -14,7 +14,7 @@ tolerance each number deserves. The fit keeps the threads soft enough that the s
 satisfies omega_max dt <= ``--max-omega-dt`` at the preset time step, so that the preset's
 energy error stays small.
 
-    python -m benchmarks.calibrate_chen2019 --budget 1200 --out results/calibration
+    python -m studies.calibrate_chen2019 --budget 1200 --out results/calibration
 
 writes ``chen2019.json`` (best parameters, the metrics they give, the search history
 summary) and ``chen2019.md`` (a table) atomically; rerunning with the same arguments resumes
@@ -23,13 +23,10 @@ from ``checkpoint.pkl``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import os
 import pickle
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,10 +34,12 @@ from pathlib import Path
 import numpy as np
 
 import tethernet_gym as tg
-from benchmarks.paper_values import OPTIMUM as PAPER_XSTAR
-from benchmarks.paper_values import RATIOS as PAPER_RATIOS
-from benchmarks.paper_values import UNCONTROLLED as PAPER_X0
-from benchmarks.paper_values import X_STAR
+from studies.paper_values import OPTIMUM as PAPER_XSTAR
+from studies.paper_values import RATIOS as PAPER_RATIOS
+from studies.paper_values import UNCONTROLLED as PAPER_X0
+from studies.paper_values import X_STAR
+from tethernet_gym.cli._common import ArgumentParser
+from tethernet_gym.io import write_bytes_atomic
 from tethernet_gym.simulation import simulate_launches
 
 
@@ -183,28 +182,21 @@ def screen(base, unknowns, n, seed, noise, max_omega_dt, out: Path) -> list[floa
             }
         )
         if len(done) % 20 == 0:
-            _atomic_write(cache, json.dumps(done).encode())
+            write_bytes_atomic(cache, json.dumps(done).encode())
             best = min(done, key=lambda r: r["loss"])
             print(
                 f"screen {len(done)}/{n}: best loss {best['loss']:.2f} (x*/x0 {best['ratio']:.2f})",
                 file=sys.stderr,
                 flush=True,
             )
-    _atomic_write(cache, json.dumps(done).encode())
+    write_bytes_atomic(cache, json.dumps(done).encode())
     return min(done, key=lambda r: r["loss"])["u"]
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".")
-    with os.fdopen(fd, "wb") as fh:
-        fh.write(data)
-    os.replace(tmp, path)
 
 
 def main(argv: list[str] | None = None) -> int:
     import cma  # noqa: PLC0415
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--budget", type=int, default=1200, help="loss evaluations")
     ap.add_argument("--members", type=int, default=4, help="noisy starts per ensemble")
     ap.add_argument("--noise", type=float, default=1e-4, help="start noise (m)")
@@ -280,13 +272,13 @@ def main(argv: list[str] | None = None) -> int:
                     flush=True,
                 )
         es.tell(pop, fits)
-        _atomic_write(ckpt, pickle.dumps({"es": es, "best": best}))
+        write_bytes_atomic(ckpt, pickle.dumps({"es": es, "best": best}))
     payload = {
-        "command": "python -m benchmarks.calibrate_chen2019 " + " ".join(argv or sys.argv[1:]),
+        "command": "python -m studies.calibrate_chen2019 " + " ".join(argv or sys.argv[1:]),
         "evaluations": es.countevals,
         **best,
     }
-    _atomic_write(args.out / "chen2019.json", json.dumps(payload, indent=2).encode())
+    write_bytes_atomic(args.out / "chen2019.json", json.dumps(payload, indent=2).encode())
     print(json.dumps(payload, indent=2))
     return 0
 

@@ -1,8 +1,8 @@
 """The paper's study end to end, and past it where the paper points (issue 7).
 
-    python -m benchmarks.paper_study                 # full study, about 15-30 min on 2 cores
-    python -m benchmarks.paper_study --quick         # the same pipeline, small, under 5 min
-    python -m benchmarks.paper_study --fresh         # forget the caches first
+    python -m studies.paper_study                 # full study, about 15-30 min on 2 cores
+    python -m studies.paper_study --quick         # the same pipeline, small, under 5 min
+    python -m studies.paper_study --fresh         # forget the caches first
 
 Parts, in the order of issue 7:
 
@@ -54,15 +54,15 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from benchmarks.paper_figures import (
+from studies.paper_figures import (
     fig18,
     fig_layout,
     fig_robustness,
     fig_sensitivity,
     fig_single_vs_ensemble,
 )
-from benchmarks.paper_report import render_readme_section, render_report
-from benchmarks.paper_values import X_STAR
+from studies.paper_report import render_readme_section, render_report
+from studies.paper_values import X_STAR
 from tethernet_gym.io import write_csv_atomic, write_json_atomic, write_text_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -732,7 +732,7 @@ def committed_benchmark(
     evaluations: int, root: Path = ROOT / "results" / "benchmark"
 ) -> dict | None:
     """TetherNet-v0's medians and RBFBS's pairwise tests at ``evaluations`` from the committed
-    benchmark (``python -m benchmarks.run_committed``), which issue 7 asks RBFBS to be judged
+    benchmark (``python -m studies.run_committed``), which issue 7 asks RBFBS to be judged
     against; ``None`` when it has not been run or has no such budget. Its values are -de."""
     tables = root / "tables"
     try:
@@ -790,7 +790,7 @@ def run_study(
     workers: int = 2,
     fresh: bool = False,
     log: Callable[[str], None] = _log,
-    command: str = "python -m benchmarks.paper_study",
+    command: str = "python -m studies.paper_study",
 ) -> dict[str, Any]:
     """Run (or resume) the study and write the report into ``out``; returns the summary."""
     import tethernet_gym as tg
@@ -1133,7 +1133,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = _Parser(prog="python -m benchmarks.paper_study", description=__doc__.split("\n")[0])
+    ap = _Parser(prog="python -m studies.paper_study", description=__doc__.split("\n")[0])
     ap.add_argument(
         "--quick",
         action="store_true",
@@ -1166,7 +1166,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--{str(exc).split('=')[0]}: {exc}")
     out = args.out or (ROOT / "results" / "paper" / ("quick" if args.quick else ""))
     command = " ".join(
-        ["python -m benchmarks.paper_study", *(argv if argv is not None else sys.argv[1:])]
+        ["python -m studies.paper_study", *(argv if argv is not None else sys.argv[1:])]
     )
     summary = run_study(settings, out, workers=args.workers, fresh=args.fresh, command=command)
     if args.json:

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from benchmarks.paper_values import OPTIMUM as PAPER_XSTAR
+from studies.paper_values import OPTIMUM as PAPER_XSTAR
 
 LABELS = {
     "rbfbs": "RBFBS",

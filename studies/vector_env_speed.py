@@ -1,6 +1,6 @@
 """Throughput of the batched vector env against Gymnasium's SyncVectorEnv, same run.
 
-    python -m benchmarks.vector_env_speed [--num-envs 8] [--repeats 7] [--preset chen2019]
+    python -m studies.vector_env_speed [--num-envs 8] [--repeats 7] [--preset chen2019]
                                           [--out results/env]
 
 Both vector envs come from ``gym.make_vec("TetherNet-v0", num_envs=N, ...)``, one with
@@ -18,7 +18,6 @@ optimum x*, the net at its widest.
 
 from __future__ import annotations
 
-import argparse
 import os
 import platform
 import time
@@ -29,7 +28,8 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 
 import tethernet_gym as tg
-from benchmarks.paper_values import X_STAR
+from studies.paper_values import X_STAR
+from tethernet_gym.cli._common import ArgumentParser
 from tethernet_gym.io import write_bytes_atomic, write_json_atomic, write_text_atomic
 
 #: The paper's optimum, eq. (13) order (band next to the corner first).
@@ -132,7 +132,7 @@ def markdown(res: dict, machine: dict) -> str:
     lines = [
         "# Vector env throughput: `vector_entry_point` against `sync`",
         "",
-        f"`python -m benchmarks.vector_env_speed --num-envs {res['num_envs']} "
+        f"`python -m studies.vector_env_speed --num-envs {res['num_envs']} "
         f"--repeats {res['repeats']} --preset {res['preset']}`",
         "",
         f"TetherNet-v0 ({res['preset']}), N = {res['num_envs']} envs, one step = N "
@@ -162,7 +162,7 @@ def markdown(res: dict, machine: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--num-envs", type=int, default=8)
     p.add_argument("--repeats", type=int, default=7)
     p.add_argument("--preset", default="chen2019", choices=tg.PRESETS)
