@@ -198,7 +198,7 @@ class ProblemEnv(_gym_env_base()):  # type: ignore[misc]
     (``terminated=True``); reward = -objective, ``info["objective"]`` = the objective.
     """
 
-    metadata = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": []}
 
     def __init__(self, problem: Problem) -> None:
         import gymnasium

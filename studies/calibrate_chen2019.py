@@ -1,10 +1,10 @@
 """Calibrate the unknowns of the chen2019 preset (the paper's lost Table 1) with CMA-ES.
 
-The paper reports (DESIGN.md section 2) for the uncontrolled net: de = 13.62 m, a flight of
-about 20 m when w reaches 0.05, a peak internal force of 565.9 N at about 11.1 m, a rebound of
-the pilots to 11.2 m/s in the xy plane and a final speed along oz of about 12.5 m/s; and for
-its optimum x* = [0.50, 2.29, 7.67, 7.80, 4.91]: de 3.27 times larger, the peak force 78.3 %
-of the uncontrolled one, the rebound 1.03 m/s, and a flight of about 120 m.
+The paper reports (docs/reconstruction.md, section 2) for the uncontrolled net: de = 13.62 m,
+a flight of about 20 m when w reaches 0.05, a peak internal force of 565.9 N at about 11.1 m,
+a rebound of the pilots to 11.2 m/s in the xy plane and a final speed along oz of about
+12.5 m/s; and for its optimum x* = [0.50, 2.29, 7.67, 7.80, 4.91]: de 3.27 times larger, the
+peak force 78.3 % of the uncontrolled one, the rebound 1.03 m/s, and a flight of about 120 m.
 
 What is fixed (paper or inferred, see docs/parameters.md) stays fixed; the unknowns (net side,
 riser length, thread stiffness and damping, band start and end lengths, the unit of x, the

@@ -1,4 +1,4 @@
-"""The chen2019 preset against the paper's reported numbers (DESIGN.md section 2).
+"""The chen2019 preset against the paper's reported numbers (docs/reconstruction.md, section 2).
 
     python -m studies.chen2019_targets [--members 16] [--out results/chen2019]
 

@@ -1,4 +1,6 @@
-"""The numbers Chen et al. (2019) publish for the chen2019 net (DESIGN.md section 2), in one place.
+"""The numbers Chen et al. (2019) publish for the chen2019 net, in one place.
+
+They are listed, with where the paper gives them, in docs/reconstruction.md, section 2.
 
 The calibration fits them, ``chen2019_targets`` checks the preset against them and
 ``paper_study`` sets them beside the reproduced study; keys are ``Deployment.metrics`` names.

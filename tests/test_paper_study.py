@@ -10,6 +10,9 @@ import pytest
 from studies import paper_report as pr
 from studies import paper_study as ps
 
+#: Whether the installed benchmark suite has the 25-D layout problem (the layout part needs it).
+LAYOUT = ps.known_problem(ps.LAYOUT_PROBLEM)
+
 TINY = ps.Settings(
     optimizers=("rbfbs", "random"),
     seeds=2,
@@ -18,7 +21,6 @@ TINY = ps.Settings(
     members=2,
     heldout_launches=2,
     robust_seeds=1,
-    robust_launches=2,
     robust_budget=13,
     layout_seeds=1,
     layout_budget=13,
@@ -27,7 +29,7 @@ TINY = ps.Settings(
     sweep_parameters=("riser_length", "band_start_ratio"),
 )
 
-#: Every quantity of DESIGN.md section 2 has a row in the side-by-side table.
+#: Every quantity of docs/reconstruction.md section 2 has a row in the side-by-side table.
 SECTION_2_ROWS = (
     "de (m)",
     "de / de(x = 0)",
@@ -81,7 +83,7 @@ def test_writes_the_report_tables_and_figures(tiny):
         "fig22_23_pilot_speeds.png",
         "fig24_25_peak_tension.png",
         "robustness.png",
-        "layout_all_threads.png",
+        *(["layout_all_threads.png"] if LAYOUT else []),
         "sensitivity.png",
         "optima_single_vs_ensemble.png",
     ):
@@ -93,7 +95,7 @@ def test_writes_the_report_tables_and_figures(tiny):
         assert f"| {row}" in report, row
     conv = pd.read_csv(out / "convergence.csv")
     # every evaluation of every run, best-so-far never decreasing
-    assert len(conv) == 2 * 2 * 13 + 13 + 13
+    assert len(conv) == 2 * 2 * 13 + 13 + (13 if LAYOUT else 0)
     for _, g in conv.groupby(["part", "optimizer", "seed"]):
         assert np.all(np.diff(g.best_de.to_numpy()) >= 0)
     assert set(summary["compare_at"]["optimizers"]) == {"rbfbs", "random"}
@@ -119,17 +121,32 @@ def test_rerun_takes_everything_from_the_cache(tiny):
     assert "The last invocation that computed every job" in (out / "README.md").read_text()
 
 
-def test_killed_run_resumes_with_the_same_history(tiny, tmp_path):
+def test_runs_are_the_benchmark_suites_own(tiny):
+    """The optimisation runs live in the suite's store (one per part), not in a second cache:
+    the store's evaluations are the convergence table's rows, value for value. Fails if the
+    study evaluated anything outside the runner."""
+    from benchmarks.store import Store
+
     out, _ = tiny
-    done = json.loads((out / "cache" / "runs" / "study_rbfbs_seed1.json").read_text())
-    partial = {**done, "done": False, "rows": done["rows"][:6]}
-    path = tmp_path / "run.json"
-    path.write_text(json.dumps(partial))
-    resumed = ps.run_optimisation(done["key"], str(path))
-    assert resumed["replayed"] == 6  # the cached evaluations were not simulated again
-    assert [r["x"] for r in resumed["rows"]] == [r["x"] for r in done["rows"]]
-    assert [r["f"] for r in resumed["rows"]] == [r["f"] for r in done["rows"]]
-    assert json.loads(path.read_text())["done"] is True
+    stores = sorted((out / "cache" / "runs").iterdir())
+    assert [p.name.split("-")[0] for p in stores] == (["layout"] if LAYOUT else []) + [
+        "robust",
+        "study",
+    ]
+    conv = pd.read_csv(out / "convergence.csv")
+    study = Store(stores[-1]).evaluations()
+    assert len(study) == 2 * 2 * 13
+    ours = conv[conv.part == "study"].sort_values(["optimizer", "seed", "eval_index"])
+    theirs = study.sort_values(["optimizer", "seed", "eval_index"])
+    de = np.where(np.isfinite(theirs.f), -theirs.f, 0.0)
+    np.testing.assert_allclose(ours.de.to_numpy(), de.round(4), atol=1e-9)
+
+
+def test_holm_is_statsmodels():
+    """The one Holm correction: against the step-down adjustment computed by hand."""
+    p = {"a": 0.01, "b": 0.04, "c": 0.03}
+    # sorted 0.01, 0.03, 0.04 times 3, 2, 1 -> 0.03, 0.06, 0.06 (running maximum)
+    assert ps._holm(p) == pytest.approx({"a": 0.03, "c": 0.06, "b": 0.06})
 
 
 def test_stale_cache_is_not_reused(tmp_path):

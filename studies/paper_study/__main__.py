@@ -1,0 +1,5 @@
+import sys
+
+from studies.paper_study.cli import main
+
+sys.exit(main())
