@@ -3,8 +3,8 @@ tensile --model`` and from Python.
 
     >>> from tethernet_gym.discrepancy.model import load_model
     >>> m = load_model("out/model.json")                      # doctest: +SKIP
-    >>> run = m.simulate()                 # deployment: the design and overrides it holds
-    >>> curve = m.tensile().curve          # tensile: the band law with the fitted effects
+    >>> run = m.simulate()  # deployment: the design and overrides it holds  # doctest: +SKIP
+    >>> curve = m.tensile().curve  # tensile: the band law with its effects  # doctest: +SKIP
 
 A deployment model is a preset, a design and ``overrides`` (the sidecar's nominal overrides
 merged with the effects', e.g. ``air_density`` or ``gravity_vector``): ``tethernet simulate``
