@@ -188,7 +188,7 @@ def test_sigkill_midway_then_rerun_gives_every_evaluation_once(tmp_path, referen
 
 
 def test_dask_local_cluster_with_two_workers_matches_one_worker(tmp_path, reference):
-    distributed = pytest.importorskip("distributed")
+    distributed = pytest.importorskip("distributed", reason="pip install tethernet-gym[dask]")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
         assert len(cluster.workers) == 2
@@ -204,7 +204,7 @@ def test_dask_local_cluster_with_two_workers_matches_one_worker(tmp_path, refere
 
 
 def test_a_dead_worker_loses_no_finished_run_and_its_run_is_retried(tmp_path, reference):
-    psutil = pytest.importorskip("psutil")
+    psutil = pytest.importorskip("psutil", reason="pip install tethernet-gym[dask]")
     out = tmp_path / "bench"
     proc = subprocess.Popen(bench("run", *ARGS, "--out", str(out), "--no-progress",
                                   "--workers", "2"),

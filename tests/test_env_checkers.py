@@ -44,7 +44,9 @@ def test_gymnasium_check_env_passes_with_render_checks(env_id):
 
 @pytest.mark.parametrize("env_id", sorted(ENVS))
 def test_stable_baselines3_check_env_passes(env_id):
-    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    sb3_checker = pytest.importorskip(
+        "stable_baselines3.common.env_checker", reason="pip install tethernet-gym[rl]"
+    )
     env = make(env_id)
     messages = run_recording(sb3_checker.check_env, env.unwrapped, warn=True)
     assert [m for m in messages if not ACTION_SCALE_ADVICE.search(m)] == []

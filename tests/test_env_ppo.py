@@ -6,7 +6,7 @@ import pytest
 
 @pytest.mark.slow
 def test_ppo_trains_on_tethernet_v0():
-    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("stable_baselines3", reason="pip install tethernet-gym[rl]")
     import gymnasium as gym
     from stable_baselines3 import PPO
 

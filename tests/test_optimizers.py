@@ -140,7 +140,7 @@ def test_executor_histories_identical_with_1_and_3_workers():
 
 
 def test_dask_executor():
-    distributed = pytest.importorskip("dask.distributed")
+    distributed = pytest.importorskip("dask.distributed", reason="pip install tethernet-gym[dask]")
     f = get_function("ellipsoid-3d")
     kw = dict(budget=15, optimizer="rbfbs", seed=0, **FAST["rbfbs"])
     with distributed.Client(

@@ -6,9 +6,12 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from extras import require_extra
 
-from studies import paper_report as pr
-from studies import paper_study as ps
+require_extra("studies", "statsmodels")
+
+from studies import paper_report as pr  # noqa: E402
+from studies import paper_study as ps  # noqa: E402
 
 #: Whether the installed benchmark suite has the 25-D layout problem (the layout part needs it).
 LAYOUT = ps.known_problem(ps.LAYOUT_PROBLEM)
