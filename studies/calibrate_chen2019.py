@@ -34,10 +34,10 @@ from pathlib import Path
 import numpy as np
 
 import tethernet_gym as tg
+from studies.paper_values import FITTED_METRICS, X_STAR
 from studies.paper_values import OPTIMUM as PAPER_XSTAR
 from studies.paper_values import RATIOS as PAPER_RATIOS
 from studies.paper_values import UNCONTROLLED as PAPER_X0
-from studies.paper_values import X_STAR
 from tethernet_gym.cli._common import ArgumentParser
 from tethernet_gym.io import write_bytes_atomic
 from tethernet_gym.simulation import simulate_launches
@@ -117,15 +117,7 @@ def config_from_unit(u: np.ndarray, base: tg.NetConfig, unknowns=UNKNOWNS) -> tg
 def ensemble_metrics(cfg: tg.NetConfig, design: np.ndarray, members: int, noise: float) -> dict:
     configs = [cfg.replace(start_noise=noise, seed=s + 1) for s in range(members)]
     runs = simulate_launches([design] * members, configs)
-    keys = (
-        "de",
-        "flight_distance",
-        "max_tension",
-        "max_tension_distance",
-        "rebound_pilot_vxy",
-        "final_pilot_vz",
-        "w_max",
-    )
+    keys = FITTED_METRICS
     out = {}
     for k in keys:
         vals = np.array([r.metrics[k] for r in runs], dtype=float)

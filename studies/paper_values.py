@@ -35,3 +35,14 @@ OPTIMUM = {
 
 #: x* against x = 0, as the paper states them.
 RATIOS = {"de": 3.27, "max_tension": 0.783, "flight_distance": 6.0}
+
+#: The metrics the calibration fits and the parameter table reports, in that order.
+FITTED_METRICS = (
+    "de",
+    "flight_distance",
+    "max_tension",
+    "max_tension_distance",
+    "rebound_pilot_vxy",
+    "final_pilot_vz",
+    "w_max",
+)

@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 import tethernet_gym as tg
+from studies.paper_values import FITTED_METRICS
 from tethernet_gym.cli._common import ArgumentParser
 from tethernet_gym.config import NetConfig
 from tethernet_gym.io import write_text_atomic
@@ -99,15 +100,7 @@ def render(preset: str, calibration: Path | None) -> str:
         ]
         info = rec.get("info", {})
         u, c = info.get("uncontrolled", {}), info.get("controlled", {})
-        for k in (
-            "de",
-            "flight_distance",
-            "max_tension",
-            "max_tension_distance",
-            "rebound_pilot_vxy",
-            "final_pilot_vz",
-            "w_max",
-        ):
+        for k in FITTED_METRICS:
             if k in u:
                 lines.append(f"| {k} | {u[k]:.3g} | {c.get(k, float('nan')):.3g} |")
         lines.append("")

@@ -44,11 +44,7 @@ def render_report(summary: dict) -> str:
         "",
         "## In short",
         "",
-        f"- {verdict['factor']}",
-        f"- {verdict['baselines']}",
-        f"- {verdict['robust']}",
-        *([f"- {verdict['layout']}"] if "layout" in verdict else []),
-        f"- {verdict['sensitivity']}",
+        *_verdict_lines(verdict),
         "",
         "## 1. The study: RBFBS with the paper's settings (Fig. 18)",
         "",
@@ -307,11 +303,13 @@ def render_readme_section(summary: dict) -> str:
         "",
         "Over 15 % from the paper: " + "; ".join(misses) + "." if misses else "",
         "",
-        f"- {verdict['factor']}",
-        f"- {verdict['baselines']}",
-        f"- {verdict['robust']}",
-        *([f"- {verdict['layout']}"] if "layout" in verdict else []),
-        f"- {verdict['sensitivity']}",
+        *_verdict_lines(verdict),
         "",
     ]
     return "\n".join(lines)
+
+
+def _verdict_lines(verdict: dict[str, str]) -> list[str]:
+    """The verdicts as bullet points, in the report's order (the layout's when it ran)."""
+    keys = ("factor", "baselines", "robust", "layout", "sensitivity")
+    return [f"- {verdict[k]}" for k in keys if k in verdict]
