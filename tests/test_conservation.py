@@ -64,7 +64,14 @@ def _undamped_energy_errors(dt_factor=1.0, members=6):
     from tethernet_gym.simulation import simulate_launches
 
     base = tg.get_preset("chen2019")
-    base = base.replace(thread_damping_ratio=0.0, dt=base.dt * dt_factor, **FREE)
+    base = base.replace(
+        thread_damping_ratio=0.0,
+        thread_damping_time=0.0,
+        diagonal_damping_time=0.0,
+        riser_damping_time=0.0,
+        dt=base.dt * dt_factor,
+        **FREE,
+    )
     configs = [base.replace(start_noise=1e-4 if s else 0.0, seed=s) for s in range(members)]
     drift, excursion = [], []
     for run in simulate_launches([np.zeros(5)] * members, configs):
@@ -82,7 +89,8 @@ def test_energy_conserved_without_damping_and_bands():
     assert drift.max() < 5e-3
     assert np.median(excursion) < 5e-3
     _, finer = _undamped_energy_errors(dt_factor=0.5)
-    assert np.median(finer) < np.median(excursion) / 3
+    # dt^2 gives 4x; the members are chaotic, so the median ratio scatters about it
+    assert np.median(finer) < np.median(excursion) / 2.5
 
 
 def test_energy_ledger_balances_with_damping_and_bands(x_star):

@@ -16,6 +16,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from tethernet_gym.grid import band_symmetry_classes
+from tethernet_gym.lines import family_lengths, given_line_mass, line_mass
+
 DIAGONAL_LAYOUTS = ("corner", "cells", "none")
 DISTANCE_REFERENCES = ("net", "system", "pilots")
 BAND_LAYOUTS = ("border", "all")
@@ -44,13 +47,24 @@ class NetConfig:
         launcher_radius: distance of each pilot mass from the oz axis at launch (m).
     Masses
         pilot_mass: each of the four pilot masses (kg).
-        net_mass: all threads and knots of the net, risers included (kg); spread over the
-            threads by length and lumped into their end knots (paper section IV).
+        net_mass: all threads and knots of the net, risers included (kg), shared by length
+            among the line families whose linear density is not given (all of them by
+            default); every segment's mass is lumped into its end knots (paper section IV).
+        thread_linear_density, diagonal_linear_density, riser_linear_density: mass per
+            length (kg/m) of the mesh (contour and inner lines), the diagonal lines and the
+            risers; 0 (the default) takes the family's share of ``net_mass``. With all three
+            given, the net's mass is their sum and ``net_mass`` is unused
+            (:mod:`tethernet_gym.lines`).
     Threads, eq. (7)
         thread_EA, diagonal_EA, riser_EA: axial stiffness E*A of the inner and contour
             threads, the diagonal lines and the risers (N); a segment's k = EA / l0.
-        thread_damping_ratio: zeta of every thread segment; c = 2 zeta sqrt(k mu), mu the
-            reduced mass of its two end knots.
+        thread_damping_time, diagonal_damping_time, riser_damping_time: Kelvin-Voigt
+            retardation time tau of each family's material (s): a segment's damping is
+            c = tau k, so it does not change when the mesh is refined. Negative (the
+            default): derived from ``thread_damping_ratio``.
+        thread_damping_ratio: zeta of each family's own fundamental axial mode (the line held
+            at both ends), used for the families whose damping time is negative:
+            tau = 2 zeta / omega_1, omega_1 = (pi / L) sqrt(EA / rho) (mesh-independent).
     Energy dissipation bands, eqs. (1)-(5)
         band_layout: ``"border"`` (the paper: one band beside each contour segment) or
             ``"all"`` (beside every grid segment, the layout the paper's conclusion proposes).
@@ -113,7 +127,13 @@ class NetConfig:
     thread_EA: float = 1.0e4
     diagonal_EA: float = 1.0e4
     riser_EA: float = 1.0e4
+    thread_linear_density: float = 0.0
+    diagonal_linear_density: float = 0.0
+    riser_linear_density: float = 0.0
     thread_damping_ratio: float = 0.05
+    thread_damping_time: float = -1.0
+    diagonal_damping_time: float = -1.0
+    riser_damping_time: float = -1.0
     # bands
     band_layout: str = "border"
     n_stitches: int = 10
@@ -158,9 +178,7 @@ class NetConfig:
         """Length of the design vector, eq. (13): ceil((N_lambda - 1) / 2) for the border."""
         if self.band_layout == "border":
             return math.ceil((self.n_knots - 1) / 2)
-        from tethernet_gym.topology import band_symmetry_classes  # noqa: PLC0415
-
-        return int(band_symmetry_classes(self).max()) + 1
+        return int(band_symmetry_classes(self.n_knots, self.band_layout).max()) + 1
 
     @property
     def mesh_length(self) -> float:
@@ -169,7 +187,8 @@ class NetConfig:
 
     @property
     def total_mass(self) -> float:
-        return self.net_mass + 4.0 * self.pilot_mass
+        """Lines, knots and the four pilot masses (kg)."""
+        return line_mass(self) + 4.0 * self.pilot_mass
 
     def replace(self, **overrides: Any) -> NetConfig:
         """A copy with some fields changed; unknown names and bad values raise ConfigError."""
@@ -264,8 +283,20 @@ def _validate(c: NetConfig) -> None:
         "thread_drag_coefficient",
         "snapshot_interval",
         "start_noise",
+        "thread_linear_density",
+        "diagonal_linear_density",
+        "riser_linear_density",
     ):
         need(getattr(c, key) >= 0, key, "must be >= 0")
+    rho = (c.thread_linear_density, c.diagonal_linear_density, c.riser_linear_density)
+    shares_net_mass = any(r <= 0 < ln for r, ln in zip(rho, family_lengths(c), strict=True))
+    if shares_net_mass:
+        need(
+            given_line_mass(c) < c.net_mass,
+            "net_mass",
+            f"the families with a given linear density already weigh {given_line_mass(c):.4g} "
+            "kg: the others would have no mass",
+        )
     need(
         c.stowed_size < c.side_length, "stowed_size", "the stowed net must be smaller than the net"
     )

@@ -30,6 +30,12 @@ _CHEN2019 = NetConfig(
     diagonal_EA=5.2e4,
     riser_EA=1.88e4,
     thread_damping_ratio=0.159,
+    # Kelvin-Voigt times of each family: the median c / k that zeta = 0.159 gave each family
+    # on this mesh when damping still used the end knots' masses (c = 2 zeta sqrt(k mu)),
+    # so that the calibration carries over; they no longer change with n_knots.
+    thread_damping_time=3.5e-4,
+    diagonal_damping_time=7.8e-5,
+    riser_damping_time=2.37e-4,
     band_layout="border",
     n_stitches=10,
     stitch_lag=0.894,
@@ -50,8 +56,10 @@ _PRESETS: dict[str, NetConfig] = {
     # step: its uncontrolled peak force lands on the paper's 566 N (chen2019 gives about a
     # third of it). Diagonal lines of EA 5.2e5 N would need about 3 mm of Dyneema, heavier
     # than the whole net's 0.21 kg: the paper's peak force cannot come from a net this light.
+    # (Damping times: what zeta = 0.159 gave these stiffer lines, as for chen2019.)
     "chen2019-stiff": _CHEN2019.replace(diagonal_EA=5.2e5, riser_EA=1.88e5, dt=2.0e-5,
-                                        name="chen2019-stiff"),
+                                        diagonal_damping_time=2.47e-5,
+                                        riser_damping_time=7.48e-5, name="chen2019-stiff"),
     # The chen2019 net with 6 knots a side: same size, masses, threads and bands, 8x fewer
     # degrees of freedom; for tests and quick experiments, not for numbers to publish.
     "chen2019-coarse": _CHEN2019.replace(n_knots=6, name="chen2019-coarse"),
