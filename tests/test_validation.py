@@ -50,7 +50,9 @@ def test_unknown_preset():
 
 def test_a_time_step_above_the_bound_diverges_and_is_flagged():
     """Forced past the refusal, the kernel's own detector ends the run as diverged."""
-    cfg = tg.get_preset("chen2019").replace(snapshot_interval=0.0, t_max=2.0)
+    cfg = tg.get_preset("chen2019").replace(
+        snapshot_interval=0.0, t_max=2.0, multiple_time_stepping=False
+    )
     unstable = cfg.replace(dt=2.5 * tg.stable_time_step(cfg))
     with pytest.raises(ValueError, match="stability bound"):
         tg.simulate(np.zeros(5), unstable)

@@ -90,7 +90,14 @@ class NetConfig:
         thread_diameter, thread_drag_coefficient: cross-flow drag of threads, Cd * d * l,
             lumped into the knots like the mass.
     Numerics and end of run
-        dt: time step (s); checked against the stability bound of ``stable_time_step``.
+        dt: time step (s); the outer step when stiff elements are sub-cycled. Checked against
+            the stability bound (``tethernet_gym.stability``).
+        multiple_time_stepping: sub-cycle the elements too stiff for ``dt`` (r-RESPA, two
+            rates, chosen from each element's own stability bound); False forces one rate
+            for every element, and a ``dt`` above the whole net's bound is refused.
+        field_interval: the external field is re-evaluated every this many seconds of the
+            integrator's clock (rounded to whole steps) and held in between; the output
+            sampling does not change it.
         t_max: the run ends here at the latest (s).
         w_open: the expanded-area ratio that counts as open, for de (paper: 0.6).
         w_end: the run ends when w falls below this after deployment (paper: 0.05).
@@ -156,6 +163,8 @@ class NetConfig:
     thread_drag_coefficient: float = 1.2
     # numerics
     dt: float = 1.0e-4
+    multiple_time_stepping: bool = True
+    field_interval: float = 0.01
     t_max: float = 20.0
     w_open: float = 0.6
     w_end: float = 0.05
@@ -271,6 +280,7 @@ def _validate(c: NetConfig) -> None:
         "orbit_radius",
         "sample_interval",
         "stiffness_unit",
+        "field_interval",
     ):
         need(getattr(c, key) > 0, key, "must be positive")
     for key in (

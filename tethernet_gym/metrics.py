@@ -48,7 +48,11 @@ TIMESERIES_COLUMNS = {
     K.C_RELEASED: "released_energy",
     K.C_EXTERNAL_WORK: "external_work",
     K.C_BROKEN: "broken_fraction",
+    K.C_CORNER_W: "corner_w",
 }
+
+#: The phases of a deployment that ``max_tension_phase`` names (see :func:`tension_phase`).
+PHASES = ("launch", "opening", "rebound")
 
 
 def timeseries_frame(samples: np.ndarray) -> pd.DataFrame:
@@ -56,17 +60,23 @@ def timeseries_frame(samples: np.ndarray) -> pd.DataFrame:
     return pd.DataFrame({name: samples[:, col] for col, name in TIMESERIES_COLUMNS.items()})
 
 
-def rebound_speed(samples: np.ndarray) -> float:
-    """Largest mean pilot speed in the xy plane once the pilots first move back inwards.
+def tension_phase(summary: np.ndarray) -> str:
+    """The phase of the deployment in which the largest thread tension came.
 
-    The paper's Fig. 22 reads 14.14 -> 0 -> 11.20 m/s without bands: the pilots are stopped by
-    the taut net and thrown back. The rebound starts when their mean radial velocity first
-    turns negative; 0 when it never does. ``samples`` is the kernel's sample array.
+    From the run's own events: ``"rebound"`` from the first time the pilots' mean radial
+    (outward) speed falls below half its launch value on, the pulse that stops the pilots
+    and throws them back (the mesh alone slows them gradually: about 14.1 -> 10.5 m/s over
+    the first 0.85 s of chen2019, the stopping pulse takes the rest within 0.1 s);
+    ``"opening"`` before that, once w has first reached ``w_open``; ``"launch"`` before
+    both: the lines coming taut out of the stowed state (the launch snap).
     """
-    inward = np.flatnonzero(samples[:, K.C_PILOT_VR] < 0.0)
-    if inward.size == 0:
-        return 0.0
-    return float(samples[inward[0]:, K.C_PILOT_VXY].max())
+    t = summary[K.S_MAX_TENSION_TIME]
+    t_rebound = summary[K.S_REBOUND_START_TIME]
+    if not math.isnan(t_rebound) and t >= t_rebound:
+        return "rebound"
+    if summary[K.S_OPENED] > 0 and t >= summary[K.S_OPEN_TIME]:
+        return "opening"
+    return "launch"
 
 
 def deployment_metrics(summary: np.ndarray, samples: np.ndarray) -> dict:
@@ -101,8 +111,10 @@ def deployment_metrics(summary: np.ndarray, samples: np.ndarray) -> dict:
         "close_time": float(summary[K.S_CLOSE_TIME]) if closed else math.nan,
         "w_max_distance": float(summary[K.S_W_MAX_DISTANCE]),
         "max_tension_time": float(summary[K.S_MAX_TENSION_TIME]),
-        "initial_pilot_vxy": float(samples[0, K.C_PILOT_VXY]),
-        "rebound_pilot_vxy": rebound_speed(samples),
-        "final_pilot_vz": float(samples[-1, K.C_PILOT_VZ]),
+        "max_tension_phase": tension_phase(summary),
+        "corner_w_max": float(summary[K.S_CORNER_W_MAX]),
+        "initial_pilot_vxy": float(summary[K.S_INITIAL_VXY]),
+        "rebound_pilot_vxy": float(summary[K.S_REBOUND_VXY]),
+        "final_pilot_vz": float(summary[K.S_FINAL_VZ]),
         "broken_fraction": float(samples[-1, K.C_BROKEN]),
     }

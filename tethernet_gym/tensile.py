@@ -30,6 +30,7 @@ import pandas as pd
 from tethernet_gym.bands import BandGeometry
 from tethernet_gym.config import ConfigError, reject_unknown_keys
 from tethernet_gym.kernels import band_force_series
+from tethernet_gym.limits import check_work
 
 
 @dataclass(frozen=True)
@@ -180,6 +181,8 @@ def run_tensile(
     can be replayed along an experiment's own samples.
     """
     cfg = cfg or TensileConfig()
+    if elongation is None:
+        check_work(cfg)  # an imposed history is already in memory: its cost is its length
     time_s, elongation, rate = pull_history(cfg, elongation=elongation, time_s=time_s)
     s_rest, s_break, s_k, s_c = stitch_arrays(cfg)
     force = np.empty_like(elongation)

@@ -25,6 +25,7 @@ Each segment's damping is its family's Kelvin-Voigt time times its stiffness, c 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -171,3 +172,22 @@ def build_topology(cfg: NetConfig) -> NetTopology:
         corners=corners,
         net_area=cfg.side_length**2,
     )
+
+
+def net_topology(cfg: NetConfig) -> NetTopology:
+    """The topology of ``cfg``'s net, built once per distinct net (seeds, launches, drag and
+    gravity do not change it)."""
+    return topology_for(topology_key(cfg))
+
+
+@lru_cache(maxsize=256)
+def topology_key(cfg: NetConfig) -> NetConfig:
+    """``cfg`` with every field outside ``TOPOLOGY_FIELDS`` at its default: a cache key
+    (itself cached: building and validating a NetConfig costs more than hashing one)."""
+    return NetConfig(**{f: getattr(cfg, f) for f in TOPOLOGY_FIELDS})
+
+
+@lru_cache(maxsize=32)
+def topology_for(key: NetConfig) -> NetTopology:
+    """The topology of a key of :func:`topology_key`, cached."""
+    return build_topology(key)

@@ -1,0 +1,134 @@
+"""Force laws of the net's elements (paper eqs. (4), (7)) and air drag, as inlined kernels.
+
+thread segment   F = max(0, k (l - l0) + c dl/dt) while l > l0, else 0      (tension only)
+stitch           f = max(0, Ks (L - l0k) + Cs dL/dt) while L > l0k and not broken
+drag             F = -drag_factor |v| v, drag_factor = rho Cd A / 2 per node
+
+Each function adds into a force array and returns the power its dampers dissipate (and, for
+threads, the largest tension), so the caller can keep the energy ledger.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def stitch_force(length, rate, rest, brk, stiff, damp, broken):
+    """Force of one stitch and whether it breaks now; returns (force, elastic, breaks)."""
+    if broken or length <= rest:
+        return 0.0, 0.0, False
+    if length >= brk:
+        return 0.0, 0.5 * stiff * (length - rest) ** 2, True
+    f = stiff * (length - rest) + damp * rate
+    if f < 0.0:
+        f = 0.0
+    return f, 0.0, False
+
+
+@njit(cache=True, inline="always")
+def element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, lo, hi):
+    """Add the forces of thread segments lo..hi-1; returns (largest tension, damper power).
+
+    A slack segment (l <= l0) costs one comparison: the square root and the division are only
+    taken for taut ones, and l0^2 is compared with l^2 so that no root is needed to tell.
+    """
+    t_max = 0.0
+    p_diss = 0.0
+    for e in range(lo, hi):
+        i = e_nodes[e, 0]
+        j = e_nodes[e, 1]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dz = pos[j, 2] - pos[i, 2]
+        l2 = dx * dx + dy * dy + dz * dz
+        r0 = e_rest[e]
+        f = 0.0
+        if l2 > r0 * r0:
+            ln = math.sqrt(l2)
+            inv = 1.0 / ln
+            rate = (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
+                    + dz * (vel[j, 2] - vel[i, 2])) * inv
+            elastic = e_k[e] * (ln - r0)
+            f = max(elastic + e_c[e] * rate, 0.0)
+            p_diss += (f - elastic) * rate
+            t_max = max(t_max, f)
+            s = f * inv
+            force[i, 0] += s * dx
+            force[i, 1] += s * dy
+            force[i, 2] += s * dz
+            force[j, 0] -= s * dx
+            force[j, 1] -= s * dy
+            force[j, 2] -= s * dz
+        tension[e] = f
+    return t_max, p_diss
+
+
+@njit(cache=True, inline="always")
+def band_forces(pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_broken):
+    """Add the forces of every band (eq. (5)); returns (damper power, energy released by
+    stitches breaking now, number of stiff stitches broken now)."""
+    p_diss = 0.0
+    released = 0.0
+    n_new_broken = 0
+    n_st = s_rest.shape[1]
+    for b in range(b_nodes.shape[0]):
+        k0 = b_first[b]
+        if k0 >= n_st:
+            continue  # every stitch broken, or the band has none that acts
+        i = b_nodes[b, 0]
+        j = b_nodes[b, 1]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dz = pos[j, 2] - pos[i, 2]
+        l2 = dx * dx + dy * dy + dz * dz
+        if l2 <= s_rest[b, k0] * s_rest[b, k0]:
+            continue  # shorter than the rest length of every stitch still there
+        ln = math.sqrt(l2)
+        inv = 1.0 / ln
+        rate = (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
+                + dz * (vel[j, 2] - vel[i, 2])) * inv
+        fb = 0.0
+        for k in range(k0, n_st):
+            if ln <= s_rest[b, k]:
+                break  # rest lengths ascend: this stitch and all after it are slack
+            f, e_rel, brk = stitch_force(ln, rate, s_rest[b, k], s_break[b, k],
+                                         s_k[b, k], s_c[b, k], s_broken[b, k])
+            if brk:
+                s_broken[b, k] = True
+                released += e_rel
+                if s_k[b, k] > 0.0:
+                    n_new_broken += 1
+            elif f > 0.0:
+                fb += f
+                p_diss += (f - s_k[b, k] * (ln - s_rest[b, k])) * rate
+        # stitches usually break in order: skip the broken ones from now on
+        while k0 < n_st and s_broken[b, k0]:
+            k0 += 1
+        b_first[b] = k0
+        if fb > 0.0:
+            s = fb * inv
+            force[i, 0] += s * dx
+            force[i, 1] += s * dy
+            force[i, 2] += s * dz
+            force[j, 0] -= s * dx
+            force[j, 1] -= s * dy
+            force[j, 2] -= s * dz
+    return p_diss, released, n_new_broken
+
+
+@njit(cache=True, inline="always")
+def drag_forces(vel, force, drag_factor):
+    """Add quadratic drag at every node; returns its (negative) power."""
+    p_drag = 0.0
+    for i in range(vel.shape[0]):
+        c = drag_factor[i]
+        if c > 0.0:
+            sp = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)
+            force[i, 0] -= c * sp * vel[i, 0]
+            force[i, 1] -= c * sp * vel[i, 1]
+            force[i, 2] -= c * sp * vel[i, 2]
+            p_drag -= c * sp * sp * sp
+    return p_drag

@@ -1,0 +1,70 @@
+"""Index layout of the arrays the kernels exchange with Python: parameters, samples, summary.
+
+Plain integers, no numba: :mod:`tethernet_gym.simulation` fills the parameter vector by these
+names and :mod:`tethernet_gym.metrics` reads the samples and the summary by them.
+"""
+
+# --- the scalar parameter vector ----------------------------------------------------------
+P_DT = 0  # the outer time step (s)
+P_MAX_STEPS = 1
+P_SAMPLE_EVERY = 2
+P_SNAPSHOT_EVERY = 3
+P_NET_AREA = 4
+P_W_OPEN = 5
+P_W_END = 6
+P_W_ARM = 7
+P_SPEED_LIMIT = 8
+P_HAS_DRAG = 9
+P_HAS_FIELD = 10
+P_FIELD_EVERY = 11  # outer steps over which the external field is held
+P_SUBSTEPS = 12  # inner steps per outer step for the fast elements
+P_N_SLOW = 13  # elements [0, n_slow) are stepped at dt, the rest at dt / substeps
+N_PARAMS = 14
+
+# --- columns of the sampled time series ---------------------------------------------------
+C_T = 0
+C_DISTANCE = 1
+C_W = 2
+C_MAX_TENSION = 3  # peak thread tension since the previous sample
+C_PILOT_VXY = 4
+C_PILOT_VZ = 5
+C_PILOT_VR = 6  # radial (outwards) component of the pilots' xy velocity
+C_KINETIC = 7
+C_ELASTIC = 8
+C_DISSIPATED = 9
+C_RELEASED = 10  # elastic energy of stitches at the moment they broke
+C_EXTERNAL_WORK = 11
+C_BROKEN = 12  # fraction of stitches broken
+C_CORNER_W = 13  # area ratio of the polygon through the net's four corner knots
+N_COLUMNS = 14
+
+# --- summary of one run -------------------------------------------------------------------
+S_OPEN_DISTANCE = 0  # d_a
+S_CLOSE_DISTANCE = 1  # d_b
+S_OPEN_TIME = 2
+S_CLOSE_TIME = 3
+S_OPENED = 4
+S_CLOSED = 5
+S_W_MAX = 6
+S_W_MAX_DISTANCE = 7
+S_MAX_TENSION = 8
+S_MAX_TENSION_DISTANCE = 9
+S_MAX_TENSION_TIME = 10
+S_T_END = 11
+S_STEPS = 12
+S_END_CODE = 13
+S_N_SAMPLES = 14
+S_N_SNAPSHOTS = 15
+S_DISTANCE_END = 16
+S_CORNER_W_MAX = 17
+S_REBOUND_START_TIME = 18  # pilots' mean radial speed first below half its launch value
+S_INWARD_TIME = 19  # pilots' mean radial velocity first negative
+S_REBOUND_VXY = 20  # largest mean pilot xy speed from S_INWARD_TIME on
+S_INITIAL_VXY = 21
+S_FINAL_VZ = 22
+N_SUMMARY = 23
+
+END_RUNNING = 0
+END_W_BELOW = 1
+END_T_MAX = 2
+END_DIVERGED = 3
