@@ -255,13 +255,21 @@ def test_fidelity_scales_the_time_step_and_the_cost():
         ([1.0, 2.0, float("inf")], r"action\[2\]=inf"),
         ([1.0, 2.0], r"shape \(3,\).*\(2,\)"),
         ([[1.0, 2.0, 3.0]], r"shape \(3,\).*\(1, 3\)"),
-        (["a", "b", "c"], "cannot read"),
+        (["a", "b", "c"], r"action: expected real numbers, got 'a'"),
+        ("123", r"action: expected numbers, got the text '123'"),
+        ([True, False, True], r"action: expected real numbers, got True"),
+        ([1j, 1.0, 1.0], r"action: expected real numbers, got 1j"),
+        ([[1.0], 2.0, 3.0], r"action: cannot read .* \(ragged"),
     ],
 )
 def test_bad_actions_raise_value_error_naming_the_problem(action, message):
+    """Strings of digits, booleans and complex numbers were read as designs by numpy before
+    issue 16; each now raises DesignError naming the action."""
+    from tethernet_gym.errors import DesignError
+
     env = make()
     env.reset(seed=0)
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(DesignError, match=message):
         env.step(action)
 
 

@@ -1,5 +1,6 @@
 """Bad input gives a clear ValueError naming the field, and exit status 2 on the command line."""
 
+import re
 import subprocess
 import sys
 
@@ -99,3 +100,67 @@ def test_set_values_are_json_literals_never_code(tmp_path):
     marker = tmp_path / "pwned"
     r = _cli("simulate", "--set", f"seed=__import__('os').system('touch {marker}')")
     assert r.returncode == 2 and not marker.exists()
+
+
+# -- malformed designs: DesignError from every entry point (issue 16, validation) ---------
+MALFORMED = [
+    pytest.param("12345", "text", id="string-as-list"),
+    pytest.param(["1", "2", "3", "4", "5"], "'1'", id="strings"),
+    pytest.param([True, False, True, False, True], "True", id="booleans"),
+    pytest.param(np.ones(5, dtype=bool), "booleans", id="bool-array"),
+    pytest.param([1 + 2j, 1, 1, 1, 1], "(1+2j)", id="complex"),
+    pytest.param(np.ones(5, dtype=complex), "complex", id="complex-array"),
+    pytest.param([1, None, 1, 1, 1], "None", id="none"),
+    pytest.param([[1, 2], [3], 4, 5, 6], "[3]", id="ragged"),
+    pytest.param(
+        np.array([1, 2, 3, 4, 5], dtype=object)[:4], "expected 5 values", id="short-object"
+    ),
+    pytest.param(3.0, "single number", id="scalar"),
+    pytest.param([np.float64(0.1), np.nan, 1, 1, 1], "design[1]=nan", id="nan"),
+    pytest.param([1, 1, 1, 1, np.inf], "design[4]=inf", id="inf"),
+    pytest.param(np.array([0.1, 1, 1, 1, -0.5]), "design[4]=-0.5", id="negative"),
+]
+
+
+@pytest.mark.parametrize("design, needle", MALFORMED)
+def test_simulate_raises_design_error(design, needle):
+    """Before issue 16 strings of digits, booleans and complex numbers were simulated (numpy
+    converts them) and ragged input raised a bare ValueError; this fails if any of them is
+    accepted or raises something else than a DesignError naming the field."""
+    from tethernet_gym.errors import DesignError
+
+    with pytest.raises(DesignError, match=re.escape(needle)) as info:
+        tg.simulate(design, t_max=0.01)
+    assert "np.float64" not in str(info.value) and "array(" not in str(info.value)
+    assert str(info.value).startswith("design")
+
+
+@pytest.mark.parametrize(
+    "designs, needle",
+    [
+        pytest.param([[0, 0, 0, 0, 0], [0, 0, 0]], "designs", id="ragged-rows"),
+        pytest.param([[0, 0, 0, 0, 0], "00000"], "designs", id="string-row"),
+        pytest.param([[0, 0, 0, 0, True]], "True", id="bool"),
+        pytest.param(np.zeros((2, 5), dtype=object), "designs", id="object-zeros-ok?"),
+        pytest.param(5, "designs", id="scalar"),
+        pytest.param([[0, 0, 0, 0, np.float64(np.nan)]], "designs[0][4]=nan", id="nan"),
+        pytest.param(np.zeros((2, 4)), "expected 5 values", id="short"),
+    ],
+)
+def test_simulate_batch_raises_design_error(designs, needle):
+    """simulate_batch with ragged or object input raised raw ValueError/TypeError (issue 16)."""
+    from tethernet_gym.errors import DesignError
+
+    if isinstance(designs, np.ndarray) and designs.dtype == object:
+        # an object array holding plain zeros is a valid batch: it must run
+        assert len(tg.simulate_batch(designs, t_max=0.01)) == 2
+        return
+    with pytest.raises(DesignError, match=re.escape(needle)):
+        tg.simulate_batch(designs, t_max=0.01)
+
+
+def test_design_error_is_one_class_everywhere():
+    from tethernet_gym import errors, simulation
+
+    assert tg.DesignError is errors.DesignError is simulation.DesignError
+    assert issubclass(errors.DesignError, ValueError)

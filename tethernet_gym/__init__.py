@@ -8,10 +8,10 @@ Gymnasium environment and a benchmark for expensive black-box optimisation.
 
 from tethernet_gym.config import ConfigError, NetConfig
 from tethernet_gym.envs import registration as _registration  # noqa: F401 - registers the envs
+from tethernet_gym.errors import DesignError
 from tethernet_gym.presets import PRESETS, design_bounds, get_preset
 from tethernet_gym.simulation import (
     Deployment,
-    DesignError,
     simulate,
     simulate_batch,
     simulate_launches,

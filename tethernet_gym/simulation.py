@@ -27,33 +27,10 @@ import pandas as pd
 from tethernet_gym import kernels as K
 from tethernet_gym.bands import BandGeometry
 from tethernet_gym.config import EARTH_MU, ConfigError, NetConfig
+from tethernet_gym.design import DesignError, validate_design, validate_designs  # noqa: F401
 from tethernet_gym.metrics import deployment_metrics, timeseries_frame
 from tethernet_gym.presets import resolve_config
 from tethernet_gym.topology import TOPOLOGY_FIELDS, NetTopology, build_topology
-
-
-class DesignError(ValueError):
-    """A design vector of the wrong length or with impossible values."""
-
-
-def validate_design(design: Any, cfg: NetConfig) -> np.ndarray:
-    """The design as a float array of the right length, or a DesignError naming the problem."""
-    try:
-        x = np.asarray(design, dtype=float)
-    except (TypeError, ValueError):
-        raise DesignError(f"design: cannot read {design!r} as numbers") from None
-    if x.ndim != 1 or x.shape[0] != cfg.design_length:
-        raise DesignError(
-            f"design: expected {cfg.design_length} values (ceil((n_knots - 1) / 2) for "
-            f"n_knots={cfg.n_knots}, band_layout={cfg.band_layout!r}), got shape {x.shape}"
-        )
-    bad = np.flatnonzero(~np.isfinite(x))
-    if bad.size:
-        raise DesignError(f"design[{bad[0]}]={float(x[bad[0]])!r}: stiffness must be finite")
-    neg = np.flatnonzero(x < 0)
-    if neg.size:
-        raise DesignError(f"design[{neg[0]}]={float(x[neg[0]])!r}: stiffness must be >= 0")
-    return x
 
 
 def net_topology(cfg: NetConfig) -> NetTopology:
@@ -440,12 +417,7 @@ def simulate_batch(
     Each design gives the same bits as it would alone.
     """
     cfg = resolve_config(preset, overrides)
-    arr = np.asarray(designs, dtype=float) if len(designs) else np.zeros((0, cfg.design_length))
-    if arr.ndim != 2:
-        raise DesignError(
-            f"designs: expected a 2-D array (n, {cfg.design_length}), got shape {arr.shape}"
-        )
-    xs = np.stack([validate_design(x, cfg) for x in arr]) if len(arr) else arr
+    xs = validate_designs(designs, cfg)
     if len(xs) == 0:
         return []
     return _run(cfg, xs, None, parallel=True)

@@ -13,6 +13,8 @@ from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
 from tethernet_gym.config import NetConfig
+from tethernet_gym.design import as_float_array
+from tethernet_gym.errors import DesignError
 from tethernet_gym.presets import design_bounds, resolve_config
 from tethernet_gym.simulation import Deployment, simulate_launches, stable_time_step
 
@@ -134,8 +136,9 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
     The space is deliberately not normalised (it keeps the paper's units, and its x* lies
     inside it). Learners that want `[-1, 1]`, as Stable-Baselines3 advises, wrap the env:
     `gymnasium.wrappers.RescaleAction(env, -1.0, 1.0)`. Finite values outside the box are
-    clipped (`info["action_clipped"]` is then True); NaN, infinite or wrongly shaped actions
-    raise `ValueError`.
+    clipped (`info["action_clipped"]` is then True, `info["design"]` holds the clipped
+    design); NaN, infinite, boolean, complex, text or wrongly shaped actions raise
+    `tethernet_gym.errors.DesignError` (a `ValueError`) naming the entry.
 
     ## Observation Space
 
@@ -347,17 +350,10 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def check_action(self, action: Any, *, name: str = "action") -> tuple[np.ndarray, bool]:
         """The design an action asks for, clipped into the box, and whether it was clipped."""
-        try:
-            x = np.array(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"{name}: cannot read {action!r} as numbers") from None
+        x = as_float_array(action, field=name, ndim=None)
         d = self.design_lower.shape[0]
         if x.shape != (d,):
-            raise ValueError(f"{name}: expected shape ({d},), got shape {x.shape}")
-        bad = np.flatnonzero(~np.isfinite(x))
-        if bad.size:
-            i = int(bad[0])
-            raise ValueError(f"{name}[{i}]={float(x[i])!r}: every entry must be finite")
+            raise DesignError(f"{name}: expected shape ({d},), got shape {x.shape}")
         design = np.clip(x, self.design_lower, self.design_upper)
         return design, bool(np.any(design != x))
 

@@ -17,9 +17,11 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from tethernet_gym.design import as_float_array
 from tethernet_gym.envs.randomized import TetherNetRandomizedEnv
 from tethernet_gym.envs.robust import TetherNetRobustEnv
 from tethernet_gym.envs.tethernet import Episode, Outcome, TetherNetEnv
+from tethernet_gym.errors import DesignError
 
 
 class TetherNetVectorEnv(VectorEnv):
@@ -131,13 +133,10 @@ class TetherNetVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if any(ep is None for ep in self._episodes):
             raise ResetNeeded("Cannot call env.step() before calling env.reset()")
-        try:
-            acts = np.asarray(actions, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"actions: cannot read {actions!r} as numbers") from None
+        acts = as_float_array(actions, field="actions", ndim=None)
         shape = (self.num_envs, *self.single_action_space.shape)
         if acts.shape != shape:
-            raise ValueError(f"actions: expected shape {shape}, got shape {acts.shape}")
+            raise DesignError(f"actions: expected shape {shape}, got shape {acts.shape}")
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             to_reset = self._done.copy()
         else:
