@@ -131,3 +131,10 @@ def is_finite_number(value: Any) -> bool:
         and not isinstance(value, (bool, np.bool_))
         and math.isfinite(value)
     )
+
+
+def design_label(design: Any, digits: int = 3) -> str:
+    """``design [0.5, 2.29, 7.67, 7.8, 4.91]``: a design as a figure title or legend shows it
+    (plain numbers to ``digits`` significant digits, never a numpy repr)."""
+    values = ", ".join(f"{float(v):.{digits}g}" for v in np.asarray(design, dtype=float).ravel())
+    return f"design [{values}]"

@@ -6,6 +6,7 @@ writes the set for some deployments into a folder.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -13,11 +14,25 @@ from pathlib import Path
 # without a display matplotlib picks Agg by itself.
 import matplotlib.pyplot as plt
 import numpy as np
-from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
+from tethernet_gym.design import design_label
+from tethernet_gym.render import draw_net
 from tethernet_gym.simulation import Deployment
 from tethernet_gym.tensile import TensileResult
-from tethernet_gym.topology import RISER
+
+__all__ = [
+    "design_label",
+    "draw_net",
+    "expanded_area",
+    "figure_slug",
+    "net_shapes",
+    "peak_tension",
+    "pilot_speeds",
+    "pilot_trajectories",
+    "save_all",
+    "save_figure",
+    "tensile_curve",
+]
 
 Runs = Mapping[str, Deployment]
 
@@ -98,38 +113,6 @@ def peak_tension(runs: Runs, ax=None):
     return fig
 
 
-def _segments(run: Deployment, k: int) -> tuple[np.ndarray, np.ndarray]:
-    topo = run.topology
-    pos = run.snapshots.positions[k]
-    nodes = topo.element_nodes
-    return np.stack([pos[nodes[:, 0]], pos[nodes[:, 1]]], axis=1), run.snapshots.tensions[k]
-
-
-def draw_net(
-    ax, run: Deployment, k: int, *, cmap="viridis", vmax: float | None = None, offset_z: float = 0.0
-):
-    """Draw snapshot ``k`` of ``run`` on a 3-D axis: threads coloured by tension, pilots as
-    dots, bands with broken stitches in red."""
-    segs, tension = _segments(run, k)
-    segs = segs.copy()
-    segs[..., 2] -= offset_z
-    vmax = vmax or max(float(run.snapshots.tensions.max()), 1e-9)
-    colors = plt.get_cmap(cmap)(np.clip(tension / vmax, 0, 1))
-    kind = run.topology.element_kind
-    colors[kind == RISER] = (0.4, 0.4, 0.4, 1.0)
-    ax.add_collection3d(Line3DCollection(segs, colors=colors, linewidths=0.8))
-    topo = run.topology
-    pos = run.snapshots.positions[k]
-    p = pos[topo.pilots]
-    ax.scatter(p[:, 0], p[:, 1], p[:, 2] - offset_z, color="k", s=12)
-    broken = run.snapshots.broken_stitches[k] > 0
-    if broken.any():
-        b = topo.band_nodes[broken]
-        mid = 0.5 * (pos[b[:, 0]] + pos[b[:, 1]])
-        ax.scatter(mid[:, 0], mid[:, 1], mid[:, 2] - offset_z, color="red", s=6, marker="x")
-    return ax
-
-
 def net_shapes(run: Deployment, distances: Sequence[float] | None = None, title: str = ""):
     """The net at several flight distances (paper Fig. 20)."""
     snaps = run.snapshots
@@ -167,11 +150,12 @@ def pilot_trajectories(runs: Runs):
         ax = fig.add_subplot(1, len(runs), q + 1, projection="3d")
         p = run.snapshots.positions[:, run.topology.pilots]
         for i in range(p.shape[1]):
-            ax.plot(p[:, i, 0], p[:, i, 1], p[:, i, 2])
+            ax.plot(p[:, i, 0], p[:, i, 1], p[:, i, 2], label=f"pilot mass {i + 1}")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_zlabel("z (m)")
         ax.set_title(name)
+        ax.legend(loc="upper left", fontsize=8)
     return fig
 
 
@@ -186,15 +170,23 @@ def save_all(runs: Runs, out: Path | str) -> list[Path]:
     }
     if all(r.snapshots is not None for r in runs.values()):
         figures["fig21_pilot_trajectories.png"] = pilot_trajectories(runs)
-        for name, run in runs.items():
-            slug = "".join(ch if ch.isalnum() else "_" for ch in name).strip("_")
-            figures[f"fig20_net_shapes_{slug}.png"] = net_shapes(run, title=name)
+        for i, (name, run) in enumerate(runs.items(), start=1):
+            figures[f"fig20_net_shapes_{figure_slug(name, i)}.png"] = net_shapes(run, title=name)
     written = []
     for fname, fig in figures.items():
         path = out / fname
         save_figure(fig, path)
         written.append(path)
     return written
+
+
+def figure_slug(name: str, index: int) -> str:
+    """A short file-name part for the run called ``name``: its index and its words
+    (``"design [0.5, 2.29]"`` -> ``"2_design"``, ``"uncontrolled"`` -> ``"1_uncontrolled"``);
+    the numbers stay in the figure's title, out of the file name."""
+    words = re.findall(r"[a-z]+", name.lower())
+    slug = "_".join(words)[:24].strip("_")
+    return f"{index}_{slug}" if slug else str(index)
 
 
 def save_figure(fig, path: Path | str, dpi: int = 110) -> Path:

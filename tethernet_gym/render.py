@@ -16,21 +16,22 @@ import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
+from mpl_toolkits.mplot3d.art3d import Line3DCollection
+from tqdm import tqdm
 
 from tethernet_gym import kernels as K
 from tethernet_gym.config import NetConfig
+from tethernet_gym.design import design_label
 from tethernet_gym.simulation import Deployment, Snapshots, launch_state
-from tethernet_gym.topology import build_topology
-
-if TYPE_CHECKING:
-    from tethernet_gym.envs.tethernet import Episode, TetherNetEnv
+from tethernet_gym.topology import RISER, build_topology
 
 _log = logging.getLogger(__name__)
 
@@ -93,17 +94,54 @@ def _view_radius(run: Deployment) -> float:
     return max(r, float(np.abs(run.snapshots.positions[..., :2]).max()))
 
 
-def _draw_net():
-    """``plots.draw_net``, imported on first use: pyplot is heavy, and only rendering needs it."""
-    from tethernet_gym.plots import draw_net  # noqa: PLC0415
+def tension_scale(run: Deployment, quantile: float = 99.0) -> float:
+    """The top of the tension colour scale: the ``quantile`` per cent point of the positive
+    thread tensions over every snapshot (at least 1 N, so that a slack net keeps a scale).
+    Not the maximum: the peak lasts a few milliseconds, and scaled to it nearly every thread
+    of nearly every frame would be the bottom colour."""
+    t = run.snapshots.tensions
+    positive = t[t > 0]
+    if positive.size == 0:
+        return 1.0
+    return max(float(np.percentile(positive, quantile)), 1.0)
 
-    return draw_net
+
+def _segments(run: Deployment, k: int) -> tuple[np.ndarray, np.ndarray]:
+    topo = run.topology
+    pos = run.snapshots.positions[k]
+    nodes = topo.element_nodes
+    return np.stack([pos[nodes[:, 0]], pos[nodes[:, 1]]], axis=1), run.snapshots.tensions[k]
+
+
+def draw_net(
+    ax, run: Deployment, k: int, *, cmap="viridis", vmax: float | None = None, offset_z: float = 0.0
+):
+    """Draw snapshot ``k`` of ``run`` on a 3-D axis: threads coloured by tension (scale
+    ``vmax``, default :func:`tension_scale`), pilots as dots, bands with broken stitches in
+    red."""
+    segs, tension = _segments(run, k)
+    segs = segs.copy()
+    segs[..., 2] -= offset_z
+    vmax = vmax or tension_scale(run)
+    colors = matplotlib.colormaps[cmap](np.clip(tension / vmax, 0, 1))
+    kind = run.topology.element_kind
+    colors[kind == RISER] = (0.4, 0.4, 0.4, 1.0)
+    ax.add_collection3d(Line3DCollection(segs, colors=colors, linewidths=0.8))
+    topo = run.topology
+    pos = run.snapshots.positions[k]
+    p = pos[topo.pilots]
+    ax.scatter(p[:, 0], p[:, 1], p[:, 2] - offset_z, color="k", s=12)
+    broken = run.snapshots.broken_stitches[k] > 0
+    if broken.any():
+        b = topo.band_nodes[broken]
+        mid = 0.5 * (pos[b[:, 0]] + pos[b[:, 1]])
+        ax.scatter(mid[:, 0], mid[:, 1], mid[:, 2] - offset_z, color="red", s=6, marker="x")
+    return ax
 
 
 def _compose(
     fig: Figure, run: Deployment, k: int, *, radius: float, vmax: float, title: str | None
 ) -> None:
-    draw_net = _draw_net()
     fig.clear()
     ax = fig.add_axes((-0.07, -0.06, 0.92, 1.02), projection="3d")
     snaps = run.snapshots
@@ -124,6 +162,7 @@ def _compose(
     bar = fig.colorbar(
         ScalarMappable(Normalize(0.0, vmax), cmap="viridis"),
         cax=fig.add_axes((0.89, 0.25, 0.022, 0.5)),
+        extend="max",
     )
     bar.set_label("thread tension (N)")
     t = float(snaps.t[k])
@@ -154,10 +193,10 @@ def _rgb(fig: Figure) -> np.ndarray:
 
 
 def design_title(run: Deployment) -> str:
-    x = np.array2string(np.asarray(run.design), precision=2, separator=", ")
+    """``design [0.5, 2.29, ...], de = 45.12 m``: plain numbers, never a numpy repr."""
     de = run.metrics.get("de")
     tail = "" if de is None else (f", de = {de:.2f} m" if math.isfinite(de) else ", diverged")
-    return f"design {x}{tail}"
+    return design_label(run.design) + tail
 
 
 def frame(
@@ -176,28 +215,15 @@ def frame(
     if not 0 <= k < len(snaps.t):
         raise ValueError(f"k={k}: the deployment has {len(snaps.t)} snapshots")
     fig = _figure(size, dpi)
-    vmax = max(float(snaps.tensions.max()), 1.0)  # 1 N: a slack net keeps a scale
     _compose(
         fig,
         run,
         k,
         radius=_view_radius(run),
-        vmax=vmax,
+        vmax=tension_scale(run),
         title=design_title(run) if title is None else title,
     )
     return _rgb(fig)
-
-
-def episode_frame(env: TetherNetEnv, episode: Episode | None, run: Deployment | None) -> np.ndarray:
-    """The frame an env shows: the deployment of its last step, else the net at launch."""
-    if run is None:
-        launch = episode.launches[0].config(env.config) if episode is not None else env.config
-        return frame(launch_deployment(launch), 0, title=f"{env.preset}: folded net, launch")
-    return frame(run, at=env.render_at)
-
-
-def env_frame(env: TetherNetEnv) -> np.ndarray:
-    return episode_frame(env, env._episode, env.last_deployment())
 
 
 # -- a window for render_mode="human" ---------------------------------------------------------
@@ -218,8 +244,8 @@ def _has_display() -> bool:
 def _interactive_pyplot():
     """pyplot on an interactive backend, or None (headless). Importing
     ``tethernet_gym.plots`` selects Agg, so switch to a GUI backend when a display exists."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-    from matplotlib.backends import BackendFilter, backend_registry  # noqa: PLC0415
+    import matplotlib.pyplot as plt  # noqa: PLC0415 - a window only: pyplot picks a GUI backend
+    from matplotlib.backends import BackendFilter, backend_registry  # noqa: PLC0415 - as above
 
     interactive = set(backend_registry.list_builtin(BackendFilter.INTERACTIVE))
     if plt.get_backend().lower() in interactive:
@@ -255,7 +281,7 @@ def show(rgb: np.ndarray, viewer: Viewer | None, *, fps: float = 4) -> Viewer:
     elif viewer.fig is None:
         return viewer
     else:
-        import matplotlib.pyplot as plt  # noqa: PLC0415
+        import matplotlib.pyplot as plt  # noqa: PLC0415 - a window only: pyplot picks a GUI backend
 
         if not plt.fignum_exists(viewer.fig.number):  # the user closed the window
             return show(rgb, None, fps=fps)
@@ -267,7 +293,7 @@ def show(rgb: np.ndarray, viewer: Viewer | None, *, fps: float = 4) -> Viewer:
 
 def close_viewer(viewer: Viewer) -> None:
     if viewer.fig is not None:
-        import matplotlib.pyplot as plt  # noqa: PLC0415
+        import matplotlib.pyplot as plt  # noqa: PLC0415 - a window only: pyplot picks a GUI backend
 
         plt.close(viewer.fig)
         viewer.fig = None
@@ -283,11 +309,13 @@ def animate(
     title: str | None = None,
     size: tuple[int, int] = FRAME_SIZE,
     dpi: int = FRAME_DPI,
+    progress: bool = False,
 ) -> tuple[Path, int]:
     """Write every ``every``-th snapshot of ``run`` as an animated GIF (or WebP) with
     matplotlib's Pillow writer; returns the path and the number of frames. The file appears
-    whole or not at all (written under a temporary name, then renamed)."""
-    from matplotlib.animation import PillowWriter  # noqa: PLC0415
+    whole or not at all (written under a temporary name, then renamed). ``progress`` shows a
+    bar on stderr (drawing takes about a second a frame)."""
+    from matplotlib.animation import PillowWriter  # noqa: PLC0415 - Pillow: the render extra
 
     path = Path(path)
     if path.suffix.lower() not in ANIMATION_SUFFIXES:
@@ -304,14 +332,14 @@ def animate(
         indices.append(len(snaps.t) - 1)
     fig = _figure(size, dpi)
     radius = _view_radius(run)
-    vmax = max(float(snaps.tensions.max()), 1.0)  # 1 N: a slack net keeps a scale
+    vmax = tension_scale(run)
     title = design_title(run) if title is None else title
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
     writer = PillowWriter(fps=fps)
     try:
         with writer.saving(fig, str(tmp), dpi):
-            for k in indices:
+            for k in tqdm(indices, desc="frames", unit="frame", disable=not progress):
                 _compose(fig, run, k, radius=radius, vmax=vmax, title=title)
                 writer.grab_frame()
         tmp.replace(path)

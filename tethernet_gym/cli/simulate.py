@@ -7,8 +7,20 @@ import time
 
 import numpy as np
 
-from tethernet_gym.cli._common import parse_assignments, parse_float_list, print_json
-from tethernet_gym.presets import PRESETS, resolve_config
+from tethernet_gym import plots
+from tethernet_gym.cli._common import (
+    add_allow_large,
+    apply_allow_large,
+    design_vector,
+    input_file,
+    name,
+    output_dir,
+    print_json,
+)
+from tethernet_gym.cli._inputs import read_run_inputs
+from tethernet_gym.compile_notice import warm_up
+from tethernet_gym.presets import PRESETS
+from tethernet_gym.simulation import simulate
 
 SUMMARY_KEYS = (
     "de",
@@ -22,6 +34,7 @@ SUMMARY_KEYS = (
     "steps",
     "end_reason",
 )
+PROG = "tethernet simulate"
 
 
 def register(sub) -> None:
@@ -32,14 +45,18 @@ def register(sub) -> None:
         "(stitch stiffness per band class, paper eq. (13)).",
     )
     p.add_argument(
-        "--preset", default=None,
+        "--preset",
+        type=name,
+        default=None,
         help=f"one of {', '.join(PRESETS)} (default: chen2019, or the --model's)",
     )
     p.add_argument(
         "--design",
+        type=design_vector,
         default=None,
         help="comma-separated stitch stiffnesses, e.g. 0.5,2.29,7.67,7.8,4.91 "
-        "(default: all zeros, the uncontrolled net)",
+        "(default: all zeros, the uncontrolled net); outside the design box [0, 10] it is "
+        "simulated as given, with a warning",
     )
     p.add_argument(
         "--set",
@@ -51,6 +68,7 @@ def register(sub) -> None:
     p.add_argument(
         "--model",
         metavar="FILE",
+        type=input_file,
         default=None,
         help="a corrected model (DIR/model.json of tethernet discrepancy --out): its preset, "
         "design and overrides; --preset, --design and --set apply on top",
@@ -59,51 +77,35 @@ def register(sub) -> None:
     p.add_argument(
         "--plot",
         metavar="DIR",
+        type=output_dir,
         default=None,
         help="write the paper's Figs. 19-25 for this design (beside the uncontrolled net) into DIR",
     )
+    add_allow_large(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from tethernet_gym.simulation import simulate  # noqa: PLC0415 - keep --help fast
-
-    overrides = parse_assignments(args.overrides)
-    model_design = None
-    if args.model:
-        from tethernet_gym.discrepancy.model import load_model  # noqa: PLC0415
-
-        model = load_model(args.model)
-        model._need("deployment")
-        overrides = {**model.overrides(), **overrides}
-        args.preset = args.preset or model.preset
-        model_design = model.design
-    args.preset = args.preset or "chen2019"
-    cfg = resolve_config(args.preset, overrides)
-    if args.design is not None:
-        design = parse_float_list(args.design, field="--design")
-    elif model_design is not None:
-        design = np.asarray(model_design, dtype=float)
-    else:
-        design = np.zeros(cfg.design_length)
+    apply_allow_large(args)
+    inputs = read_run_inputs(args, PROG)
+    overrides, design = inputs.overrides, inputs.design
     if args.plot:
         overrides = {**overrides, "snapshot_interval": overrides.get("snapshot_interval", 0.05)}
+    warm_up(PROG)
     tic = time.perf_counter()
-    run_ = simulate(design, args.preset, **overrides)
+    run_ = simulate(design, inputs.preset, **overrides)
     wall = time.perf_counter() - tic
     payload = {
         **run_.metrics,
         "design": design.tolist(),
-        "preset": args.preset,
+        "preset": inputs.preset,
         "wall_time_s": wall,
     }
     if args.plot:
-        from tethernet_gym import plots  # noqa: PLC0415
-
-        runs = {f"design {np.array2string(design, precision=2, separator=', ')}": run_}
+        runs = {plots.design_label(design): run_}
         if np.any(design):
             runs = {
-                "uncontrolled": simulate(np.zeros_like(design), args.preset, **overrides),
+                "uncontrolled": simulate(np.zeros_like(design), inputs.preset, **overrides),
                 **runs,
             }
         files = plots.save_all(runs, args.plot)

@@ -4,7 +4,22 @@ from __future__ import annotations
 
 import sys
 
-from tethernet_gym.cli._common import parse_assignments, print_json
+from tethernet_gym import plots
+from tethernet_gym.cli._common import (
+    add_allow_large,
+    apply_allow_large,
+    input_file,
+    output_dir,
+    output_file,
+    parse_assignments,
+    print_json,
+)
+from tethernet_gym.compile_notice import warm_up
+from tethernet_gym.discrepancy.model import load_model
+from tethernet_gym.io import write_csv_atomic
+from tethernet_gym.tensile import TensileConfig, run_tensile
+
+PROG = "tethernet tensile"
 
 
 def register(sub) -> None:
@@ -27,6 +42,7 @@ def register(sub) -> None:
     p.add_argument(
         "--model",
         metavar="FILE",
+        type=input_file,
         default=None,
         help="a corrected model (DIR/model.json of tethernet discrepancy --out): its band and "
         "fitted band-law effects; --set applies on top",
@@ -35,37 +51,38 @@ def register(sub) -> None:
     p.add_argument(
         "--csv",
         metavar="FILE",
+        type=output_file,
         default=None,
         help="write the curve (time_s, elongation_m, force_N)",
     )
-    p.add_argument("--plot", metavar="DIR", default=None, help="write the force curve (Fig. 10)")
+    p.add_argument(
+        "--plot",
+        metavar="DIR",
+        type=output_dir,
+        default=None,
+        help="write the force curve (Fig. 10)",
+    )
+    add_allow_large(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from tethernet_gym.tensile import TensileConfig, run_tensile  # noqa: PLC0415
-
+    apply_allow_large(args)
+    overrides = parse_assignments(args.overrides)
+    warm_up(PROG, "tensile")
     if args.model:
-        from tethernet_gym.discrepancy.model import load_model  # noqa: PLC0415
-
         model = load_model(args.model)
-        cfg = model.config(**parse_assignments(args.overrides))
+        cfg = model.config(**overrides)
         result = model.tensile(cfg)
     else:
-        cfg = TensileConfig().replace(**parse_assignments(args.overrides))
+        cfg = TensileConfig().replace(**overrides)
         result = run_tensile(cfg)
     summary = result.summary
     if args.csv:
-        from tethernet_gym.io import write_csv_atomic  # noqa: PLC0415
-
         write_csv_atomic(result.curve[["time_s", "elongation_m", "force_N"]], args.csv)
         print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot:
-        from pathlib import Path  # noqa: PLC0415
-
-        from tethernet_gym import plots  # noqa: PLC0415
-
-        path = plots.save_figure(plots.tensile_curve(result), Path(args.plot) / "fig10_tensile.png")
+        path = plots.save_figure(plots.tensile_curve(result), args.plot / "fig10_tensile.png")
         print(f"wrote {path}", file=sys.stderr)
     payload = {**summary, "config": cfg.__dict__}
     if args.json:

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import math
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
@@ -12,8 +10,17 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
+from tethernet_gym import render
 from tethernet_gym.config import NetConfig
-from tethernet_gym.design import as_float_array
+from tethernet_gym.design import as_float_array, is_finite_number
+from tethernet_gym.envs.episode import (  # noqa: F401 - re-exported: the variants import them here
+    Episode,
+    EvaluationCost,
+    LaunchConditions,
+    Outcome,
+    metrics_info,
+    safe_de,
+)
 from tethernet_gym.errors import DesignError
 from tethernet_gym.presets import design_bounds, resolve_config
 from tethernet_gym.simulation import Deployment, simulate_launches, stable_time_step
@@ -21,85 +28,6 @@ from tethernet_gym.simulation import Deployment, simulate_launches, stable_time_
 #: Where ``render()`` looks at the deployment: the snapshot of largest expanded area, of
 #: largest thread tension, or the last one. A number picks the snapshot nearest that time (s).
 RENDER_AT = ("w_max", "max_tension", "end")
-
-
-@dataclass(frozen=True)
-class LaunchConditions:
-    """How the pilot masses leave the launcher, and how strong the stitches are.
-
-    ``stiffness_scale`` multiplies the preset's ``stiffness_unit`` (stitch stiffness per unit
-    of the design vector): the same design sews stronger or weaker stitches. ``seed`` seeds
-    the start noise (used only when the config's ``start_noise`` is positive).
-    """
-
-    launch_speed: float
-    launch_angle_deg: float
-    stiffness_scale: float = 1.0
-    seed: int = 0
-
-    def config(self, base: NetConfig) -> NetConfig:
-        """``base`` with these launch conditions."""
-        return base.replace(
-            launch_speed=self.launch_speed,
-            launch_angle_deg=self.launch_angle_deg,
-            stiffness_unit=base.stiffness_unit * self.stiffness_scale,
-            seed=self.seed,
-        )
-
-    def observation(self) -> np.ndarray:
-        return np.array(
-            [self.launch_speed, self.launch_angle_deg, self.stiffness_scale], dtype=np.float32
-        )
-
-
-@dataclass(frozen=True)
-class Episode:
-    """What ``reset`` decided: the conditions the observation shows, and the launches the
-    next ``step`` deploys the design under (one for v0 and the randomised env, K for the
-    robust one)."""
-
-    observed: LaunchConditions
-    launches: tuple[LaunchConditions, ...]
-
-
-@dataclass(frozen=True)
-class EvaluationCost:
-    """What one ``step`` cost: integration steps, deployments, time step and wall time.
-
-    ``wall_time_s`` is a measurement, never reproducible, so equality ignores it: two seeded
-    repeats of a step compare equal (``gymnasium.utils.env_checker`` checks exactly that).
-    """
-
-    steps: int
-    runs: int
-    dt: float
-    fidelity: float
-    n_knots: int
-    wall_time_s: float = field(compare=False)
-
-
-@dataclass(eq=False)
-class Outcome:
-    """The result of one env's ``step``, before it is handed to the caller."""
-
-    reward: float
-    info: dict[str, Any]
-    runs: list[Deployment]
-
-
-def metrics_info(metrics: dict[str, Any]) -> dict[str, Any]:
-    """A fresh copy of ``Deployment.metrics`` for ``info``, values as they are: a metric that
-    is undefined for the run (``close_distance`` of a net still open at ``t_max``, ``de`` of a
-    diverged run) stays NaN, which keeps vector infos numeric arrays."""
-    return dict(metrics)
-
-
-def safe_de(run: Deployment) -> float:
-    """The reward of one deployment: de, or 0 when it diverged (de is NaN then)."""
-    de = run.metrics["de"]
-    if run.metrics["diverged"] or not math.isfinite(de):
-        return 0.0
-    return float(de)
 
 
 class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -254,16 +182,13 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"render_mode={render_mode!r}: expected None or one of "
                 f"{self.metadata['render_modes']}"
             )
-        if isinstance(render_at, str):
-            if render_at not in RENDER_AT:
-                raise ValueError(f"render_at={render_at!r}: expected a time (s) or one of "
-                                 f"{RENDER_AT}")
-        elif not (isinstance(render_at, (int, float)) and math.isfinite(render_at)):
-            raise ValueError(f"render_at={render_at!r}: expected a time (s) or one of "
-                             f"{RENDER_AT}")
-        if isinstance(fidelity, bool) or not isinstance(fidelity, (int, float)) or not (
-            math.isfinite(fidelity) and fidelity > 0
+        if (
+            render_at not in RENDER_AT
+            if isinstance(render_at, str)
+            else not is_finite_number(render_at)
         ):
+            raise ValueError(f"render_at={render_at!r}: expected a time (s) or one of {RENDER_AT}")
+        if not (is_finite_number(fidelity) and fidelity > 0):
             raise ValueError(f"fidelity={fidelity!r}: expected a finite number > 0")
         self.render_mode = render_mode
         self.render_at = render_at
@@ -308,7 +233,11 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
         return Episode(self.nominal, (self.nominal,))
 
     def summarise(
-        self, design: np.ndarray, clipped: bool, episode: Episode, runs: list[Deployment],
+        self,
+        design: np.ndarray,
+        clipped: bool,
+        episode: Episode,
+        runs: list[Deployment],
         cost: EvaluationCost,
     ) -> tuple[float, dict[str, Any]]:
         """Reward and info of a step from its deployments."""
@@ -320,7 +249,11 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
 
     # -- shared machinery -----------------------------------------------------------------
     def _common_info(
-        self, design: np.ndarray, clipped: bool, episode: Episode, cost: EvaluationCost,
+        self,
+        design: np.ndarray,
+        clipped: bool,
+        episode: Episode,
+        cost: EvaluationCost,
         reward: float,
     ) -> dict[str, Any]:
         c = episode.observed
@@ -357,8 +290,9 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
         design = np.clip(x, self.design_lower, self.design_upper)
         return design, bool(np.any(design != x))
 
-    def evaluate(self, designs: list[np.ndarray], clipped: list[bool],
-                 episodes: list[Episode]) -> list[Outcome]:
+    def evaluate(
+        self, designs: list[np.ndarray], clipped: list[bool], episodes: list[Episode]
+    ) -> list[Outcome]:
         """Deploy ``designs[i]`` under every launch of ``episodes[i]``, all in ONE batched
         simulator call (the vector env hands it every sub-env at once)."""
         configs, xs, owner = [], [], []
@@ -401,8 +335,9 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         if options:
-            raise ValueError(f"options: {type(self).__name__} takes no reset options, got "
-                             f"{sorted(options)}")
+            raise ValueError(
+                f"options: {type(self).__name__} takes no reset options, got {sorted(options)}"
+            )
         self._episode = self.draw_episode(self.np_random)
         self._outcome = None
         self._done = False
@@ -435,13 +370,20 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
                 'render_mode="rgb_array")'
             )
             return None
-        from tethernet_gym import render as R  # noqa: PLC0415 - matplotlib only when drawing
-
-        frame = R.env_frame(self)
+        frame = self.episode_frame(self._episode, self.last_deployment())
         if self.render_mode == "rgb_array":
             return frame
-        self._viewer = R.show(frame, self._viewer, fps=self.metadata["render_fps"])
+        self._viewer = render.show(frame, self._viewer, fps=self.metadata["render_fps"])
         return None
+
+    def episode_frame(self, episode: Episode | None, run: Deployment | None) -> np.ndarray:
+        """The frame of an episode: its deployment once stepped, else the net at launch."""
+        if run is not None:
+            return render.frame(run, at=self.render_at)
+        cfg = episode.launches[0].config(self.config) if episode is not None else self.config
+        return render.frame(
+            render.launch_deployment(cfg), 0, title=f"{self.preset}: folded net, launch"
+        )
 
     def last_deployment(self) -> Deployment | None:
         """The deployment of the last step (the first launch for the robust env), or None."""
@@ -449,8 +391,6 @@ class TetherNetEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def close(self) -> None:
         if self._viewer is not None:
-            from tethernet_gym import render as R  # noqa: PLC0415
-
-            R.close_viewer(self._viewer)
+            render.close_viewer(self._viewer)
             self._viewer = None
         super().close()

@@ -50,18 +50,24 @@ class TetherNetVectorEnv(VectorEnv):
         render_mode: str | None = None,
         **kwargs: Any,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or (
-            num_envs < 1
+        if (
+            isinstance(num_envs, bool)
+            or not isinstance(num_envs, (int, np.integer))
+            or (num_envs < 1)
         ):
             raise ValueError(f"num_envs={num_envs!r}: expected an integer >= 1")
         if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode={render_mode!r}: expected None or one of "
-                             f"{self.metadata['render_modes']}")
+            raise ValueError(
+                f"render_mode={render_mode!r}: expected None or one of "
+                f"{self.metadata['render_modes']}"
+            )
         try:
             mode = AutoresetMode(autoreset_mode)
         except ValueError:
-            raise ValueError(f"autoreset_mode={autoreset_mode!r}: expected one of "
-                             f"{[m.value for m in AutoresetMode]}") from None
+            raise ValueError(
+                f"autoreset_mode={autoreset_mode!r}: expected one of "
+                f"{[m.value for m in AutoresetMode]}"
+            ) from None
         # the prototype: its config, spaces, launch draws and evaluate() serve every sub-env
         self.env = self.env_class(render_mode=render_mode, **kwargs)
         self.num_envs = int(num_envs)
@@ -85,8 +91,10 @@ class TetherNetVectorEnv(VectorEnv):
             return [int(seed) + i for i in range(self.num_envs)]
         seeds = list(seed)
         if len(seeds) != self.num_envs:
-            raise ValueError(f"seed: a list of seeds must have num_envs={self.num_envs} "
-                             f"entries, got {len(seeds)}")
+            raise ValueError(
+                f"seed: a list of seeds must have num_envs={self.num_envs} "
+                f"entries, got {len(seeds)}"
+            )
         return seeds
 
     def _reset_one(self, i: int, seed: int | None, infos: dict[str, Any]) -> np.ndarray:
@@ -104,22 +112,28 @@ class TetherNetVectorEnv(VectorEnv):
 
     # -- the VectorEnv API ----------------------------------------------------------------
     def reset(
-        self, *, seed: int | list[int | None] | None = None,
+        self,
+        *,
+        seed: int | list[int | None] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed if isinstance(seed, (int, np.integer)) else None)
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if options:
-            raise ValueError(f"options: {type(self).__name__} takes no reset options "
-                             f"besides reset_mask, got {sorted(options)}")
+            raise ValueError(
+                f"options: {type(self).__name__} takes no reset options "
+                f"besides reset_mask, got {sorted(options)}"
+            )
         if mask is None:
             mask = np.ones(self.num_envs, dtype=bool)
         else:
             mask = np.asarray(mask)
             if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
-                raise ValueError(f"options['reset_mask']: expected a bool array of shape "
-                                 f"({self.num_envs},), got {mask.dtype} {mask.shape}")
+                raise ValueError(
+                    f"options['reset_mask']: expected a bool array of shape "
+                    f"({self.num_envs},), got {mask.dtype} {mask.shape}"
+                )
         if any(ep is None for ep, m in zip(self._episodes, mask, strict=True) if not m):
             raise ResetNeeded("Cannot leave a sub-environment out of the first reset")
         infos: dict[str, Any] = {}
@@ -174,10 +188,8 @@ class TetherNetVectorEnv(VectorEnv):
     def render(self) -> tuple[np.ndarray, ...] | None:
         if self.render_mode is None:
             return None
-        from tethernet_gym import render as R  # noqa: PLC0415 - matplotlib only when drawing
-
         return tuple(
-            R.episode_frame(self.env, ep, out.runs[0] if out is not None else None)
+            self.env.episode_frame(ep, out.runs[0] if out is not None else None)
             for ep, out in zip(self._episodes, self._outcomes, strict=True)
         )
 
