@@ -21,7 +21,7 @@ import pandas as pd
 
 from tethernet_gym import kernels as K
 from tethernet_gym.config import ConfigError, NetConfig
-from tethernet_gym.design import DesignError, validate_design
+from tethernet_gym.design import DesignError, validate_design, validate_designs
 from tethernet_gym.kernel_inputs import (
     distance_weights,
     field_terms,
@@ -176,13 +176,7 @@ def simulate_batch(
     Each design gives the same bits as it would alone.
     """
     cfg = resolve_config(preset, overrides)
-    check_work(cfg, runs=max(1, len(designs)))
-    arr = np.asarray(designs, dtype=float) if len(designs) else np.zeros((0, cfg.design_length))
-    if arr.ndim != 2:
-        raise DesignError(
-            f"designs: expected a 2-D array (n, {cfg.design_length}), got shape {arr.shape}"
-        )
-    xs = np.stack([validate_design(x, cfg) for x in arr]) if len(arr) else arr
+    xs = validate_designs(designs, cfg)
     if len(xs) == 0:
         return []
     return _run(cfg, xs, None, parallel=True)
