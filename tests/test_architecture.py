@@ -28,14 +28,12 @@ PACKAGES = ("tethernet_gym", "optimizers", "benchmarks", "studies")
 #: Cycles that other branches are removing (issue 11); each entry is the set of modules of one
 #: strongly connected component. Remove an entry once its cycle is gone (the test warns).
 KNOWN_CYCLES: dict[frozenset[str], str] = {
-    frozenset({"tethernet_gym.config", "tethernet_gym.topology"}): "engine branch",
     frozenset(
         {
             "tethernet_gym.discrepancy.deployment_problem",
             "tethernet_gym.discrepancy.ensemble_fit",
         }
     ): "disc branch",
-    frozenset({"tethernet_gym.envs.tethernet", "tethernet_gym.render"}): "robust branch",
 }
 
 
