@@ -77,3 +77,41 @@ def test_initial_pilot_speed_in_the_xy_plane_is_v0_sin_alpha():
     cfg = run.config
     expected = cfg.launch_speed * math.sin(math.radians(cfg.launch_angle_deg))
     assert run.metrics["initial_pilot_vxy"] == pytest.approx(expected, rel=1e-12)
+
+
+def test_corner_area_ratio_of_the_flat_net_is_one():
+    """The corners' own polygon is the net's square: S0 exactly when flat and open."""
+    cfg = tg.get_preset("chen2019")
+    topo = build_topology(cfg)
+    area = K.expanded_area.py_func(topo.flat_positions, topo.corners)
+    assert area / topo.net_area == pytest.approx(1.0, rel=1e-12)
+
+
+def test_corner_w_is_reported_beside_w():
+    """corner_w_max is the largest corner_w of every step, so no sample exceeds it, and the
+    mouth (corners) opens less than the pilots' polygon (the risers reach outside it)."""
+    run = tg.simulate(np.zeros(3), "chen2019-coarse", seed=1)
+    ts = run.timeseries
+    assert "corner_w" in ts.columns
+    assert 0 < ts.corner_w.max() <= run.metrics["corner_w_max"]
+    assert run.metrics["corner_w_max"] < run.metrics["w_max"]
+
+
+def test_max_tension_phase_follows_the_runs_own_events():
+    """The phase is read off the time of the peak against the run's events: rebound from the
+    pilots' radial speed first halving on, opening once w reached w_open, launch before.
+    chen2019's uncontrolled peak is the rebound (the pilots stopped by the net at about
+    12 m); a peak forced into the first instants is a launch peak."""
+    from tethernet_gym.metrics import PHASES
+
+    run = tg.simulate(np.zeros(5), "chen2019")
+    m = run.metrics
+    assert m["max_tension_phase"] in PHASES
+    assert m["max_tension_phase"] == "rebound"
+    assert m["max_tension_time"] >= m["rebound_start_time"] > m["open_time"]
+    ts = run.timeseries
+    # the rebound starts where the sampled radial speed has about halved
+    i = np.searchsorted(ts.t.to_numpy(), m["rebound_start_time"])
+    assert ts.pilot_vr.iloc[i] <= 0.5 * ts.pilot_vr.iloc[0] + 0.5
+    early = tg.simulate(np.zeros(5), "chen2019", t_max=0.3)
+    assert early.metrics["max_tension_phase"] == "launch"

@@ -113,6 +113,7 @@ def deployment_metrics(summary: np.ndarray, samples: np.ndarray) -> dict:
         "max_tension_time": float(summary[K.S_MAX_TENSION_TIME]),
         "max_tension_phase": tension_phase(summary),
         "corner_w_max": float(summary[K.S_CORNER_W_MAX]),
+        "rebound_start_time": float(summary[K.S_REBOUND_START_TIME]),
         "initial_pilot_vxy": float(summary[K.S_INITIAL_VXY]),
         "rebound_pilot_vxy": float(summary[K.S_REBOUND_VXY]),
         "final_pilot_vz": float(summary[K.S_FINAL_VZ]),
