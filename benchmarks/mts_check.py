@@ -7,8 +7,10 @@ schemes) is run with sub-cycling at the outer step ``--outer-dt`` (the stiff dia
 risers sub-cycled, the rest at the outer step) and with every element at the single rate
 ``--reference-dt`` (2e-5 s, the preset's own). The ensemble means of de, the peak force, its
 distance and the rebound speed must agree within 2 standard errors of their difference
-(sqrt(se_a^2 + se_b^2)); the deployment is chaotic, so single runs are not compared. Writes
-``mts_check.json`` and ``mts_check.md`` into ``--out`` and exits 1 when a mean disagrees.
+(sqrt(se_a^2 + se_b^2)); the deployment is chaotic, so single runs are not compared. A second
+single-rate reference at ``--second-dt`` (4e-5 s) shows how far the reference itself moves
+with its time step. Writes ``mts_check.json`` and ``mts_check.md`` into ``--out`` and exits 1
+when a mean disagrees with the 2e-5 reference.
 """
 
 from __future__ import annotations
@@ -37,10 +39,28 @@ def ensemble(cfg: tg.NetConfig, design: np.ndarray, members: int) -> tuple[dict,
     return {k: np.array([r.metrics[k] for r in runs], dtype=float) for k in METRICS}, wall
 
 
-def compare(members: int, outer_dt: float, reference_dt: float) -> dict:
+def _rows(a: dict, b: dict, members: int) -> dict:
+    rows = {}
+    for k in METRICS:
+        se = float(np.hypot(a[k].std(ddof=1), b[k].std(ddof=1)) / np.sqrt(members))
+        diff = float(a[k].mean() - b[k].mean())
+        rows[k] = {
+            "multiple_mean": float(a[k].mean()),
+            "multiple_sd": float(a[k].std(ddof=1)),
+            "single_mean": float(b[k].mean()),
+            "single_sd": float(b[k].std(ddof=1)),
+            "difference": diff,
+            "standard_error": se,
+            "within_2_se": bool(abs(diff) <= 2 * se),
+        }
+    return rows
+
+
+def compare(members: int, outer_dt: float, reference_dt: float, second_dt: float) -> dict:
     base = tg.get_preset("chen2019-stiff").replace(snapshot_interval=0.0)
     multi = base.replace(dt=outer_dt, multiple_time_stepping=True)
     single = base.replace(dt=reference_dt, multiple_time_stepping=False)
+    second = base.replace(dt=second_dt, multiple_time_stepping=False)
     plan = time_step_plan(multi, np.zeros((1, 1)), np.zeros((1, 1)))
     out: dict = {
         "members": members,
@@ -48,26 +68,20 @@ def compare(members: int, outer_dt: float, reference_dt: float) -> dict:
         "reference_dt": reference_dt,
         "substeps": plan.substeps,
         "fast_elements": plan.n_fast,
+        "second_dt": second_dt,
         "designs": {},
+        "second_reference": {},
     }
     for name, x in (("x=0", np.zeros(5)), ("x*", np.asarray(X_STAR, dtype=float))):
         a, wall_a = ensemble(multi, x, members)
         b, wall_b = ensemble(single, x, members)
-        rows = {}
-        for k in METRICS:
-            se = float(np.hypot(a[k].std(ddof=1), b[k].std(ddof=1)) / np.sqrt(members))
-            diff = float(a[k].mean() - b[k].mean())
-            rows[k] = {
-                "multiple_mean": float(a[k].mean()),
-                "multiple_sd": float(a[k].std(ddof=1)),
-                "single_mean": float(b[k].mean()),
-                "single_sd": float(b[k].std(ddof=1)),
-                "difference": diff,
-                "standard_error": se,
-                "within_2_se": bool(abs(diff) <= 2 * se),
-            }
-        out["designs"][name] = {"metrics": rows, "wall_multiple_s": wall_a,
+        c, _ = ensemble(second, x, members)
+        out["designs"][name] = {"metrics": _rows(a, b, members), "wall_multiple_s": wall_a,
                                 "wall_single_s": wall_b}
+        out["second_reference"][name] = {
+            "sub_cycled_vs_second": _rows(a, c, members),
+            "reference_vs_second": _rows(b, c, members),
+        }
     out["all_within_2_se"] = all(
         r["within_2_se"] for d in out["designs"].values() for r in d["metrics"].values()
     )
@@ -93,6 +107,14 @@ def markdown(res: dict, command: str) -> str:
                 f"{r['single_mean']:.3f} +- {r['single_sd']:.3f} | {r['difference']:+.3f} | "
                 f"{2 * r['standard_error']:.3f} | {'yes' if r['within_2_se'] else 'NO'} |"
             )
+    lines += ["", f"How far the single-rate reference moves itself: against one rate at "
+              f"{res['second_dt']:g} s (difference / 2 s.e.):", "",
+              "| design | metric | sub-cycled - it | reference - it |", "|---|---|---|---|"]
+    for name, d in res["second_reference"].items():
+        for k in METRICS:
+            a, b = d["sub_cycled_vs_second"][k], d["reference_vs_second"][k]
+            lines.append(f"| {name} | {k} | {a['difference']:+.3f} / {2 * a['standard_error']:.3f}"
+                         f" | {b['difference']:+.3f} / {2 * b['standard_error']:.3f} |")
     lines += ["", "Wall time of each ensemble (batch over the cores, shared machine):", ""]
     for name, d in res["designs"].items():
         lines.append(f"- {name}: sub-cycled {d['wall_multiple_s']:.1f} s, single rate "
@@ -106,9 +128,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--members", type=int, default=16)
     ap.add_argument("--outer-dt", type=float, default=1e-4)
     ap.add_argument("--reference-dt", type=float, default=2e-5)
+    ap.add_argument("--second-dt", type=float, default=4e-5)
     ap.add_argument("--out", type=Path, default=Path("results/mts_check"))
     args = ap.parse_args(argv)
-    res = compare(args.members, args.outer_dt, args.reference_dt)
+    res = compare(args.members, args.outer_dt, args.reference_dt, args.second_dt)
     command = ("python -m benchmarks.mts_check " + " ".join(
         argv if argv is not None else sys.argv[1:])).strip()
     write_json_atomic(args.out / "mts_check.json", {"command": command, **res})

@@ -102,8 +102,11 @@ def test_energy_ledger_balances_with_damping_and_bands(x_star):
 
 
 def test_released_energy_is_what_the_broken_stitches_held(x_star):
-    """Each stitch breaks holding about Ks lsmax^2 / 2 (a little more: one step's overshoot)."""
-    run = tg.simulate(x_star, **FREE)
+    """Each stitch breaks holding Ks lsmax^2 / 2 of its own band's Ks, plus at most one
+    step's overshoot: the released energy lies between the sum over the broken stitches of
+    their own Ks lsmax^2 / 2 and 5 % above it. Fails if a break loses or invents energy, or
+    is booked with another band's stiffness (the classes span 15.6x)."""
+    run = tg.simulate(x_star, gravity_model="none", snapshot_interval=0.05)
     cfg, topo = run.config, run.topology
     from tethernet_gym.bands import BandGeometry
 
@@ -114,13 +117,12 @@ def test_released_energy_is_what_the_broken_stitches_held(x_star):
         cfg.stitch_lag,
     ).max_stitch_stretch
     ks = x_star[topo.band_class] * cfg.stiffness_unit
-    broken = run.snapshots if run.snapshots is not None else None
-    assert broken is None  # snapshots off here; count from the kernel's own broken fraction
-    n_broken = run.metrics["broken_fraction"] * cfg.n_stitches * topo.n_bands
-    expected_max = 0.5 * ks.max() * lsmax**2 * n_broken
+    broken = run.snapshots.broken_stitches[-1]  # per band, at the end of the run
+    assert broken.sum() == round(run.metrics["broken_fraction"] * cfg.n_stitches * topo.n_bands)
+    held = float((broken * 0.5 * ks * lsmax**2).sum())
     released = run.timeseries.released_energy.iloc[-1]
-    assert 0 < released <= 1.2 * expected_max
-    assert released >= 0.5 * ks.min() * lsmax**2 * n_broken * 0.99
+    assert held > 0
+    assert held <= released <= 1.05 * held, (released, held)
 
 
 def test_zero_design_is_a_net_without_bands():

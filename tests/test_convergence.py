@@ -1,6 +1,7 @@
 """Time-step convergence, judged on ensembles: single chaotic runs never converge."""
 
 import numpy as np
+import pytest
 
 import tethernet_gym as tg
 from tethernet_gym.simulation import simulate_launches
@@ -21,3 +22,15 @@ def test_ensemble_mean_de_converges_between_dt_and_dt_over_4():
     assert abs(coarse.mean() - fine.mean()) / fine.mean() < 0.02
     # the spread across members is real (chaos), and larger than the gap of the means
     assert coarse.std() > 0
+
+
+@pytest.mark.slow
+def test_x_star_ensemble_mean_converges_between_dt_and_dt_over_2(x_star):
+    """16-member x* ensembles at dt and dt / 2: means within 2 standard errors of their
+    difference. Fails if the scheme has a dt-dependent bias larger than the chaos' spread
+    (stitch breaks are located to the step, a first-order effect, which this bounds)."""
+    dt = tg.get_preset("chen2019").dt
+    coarse = _ensemble_de(x_star, dt)
+    fine = _ensemble_de(x_star, dt / 2)
+    se = np.hypot(coarse.std(ddof=1), fine.std(ddof=1)) / np.sqrt(len(fine))
+    assert abs(coarse.mean() - fine.mean()) <= 2 * se, (coarse.mean(), fine.mean(), se)
