@@ -8,7 +8,12 @@ Measured in one run, after a warm-up, as medians (this machine is shared and noi
 - the first ``simulate`` call in a fresh Python process with the numba cache warm (import of
   the package included), median of several fresh processes;
 - 64 designs through one ``simulate_batch`` call against 64 ``simulate`` calls, alternated
-  in the same run, as a ratio.
+  in the same run, as a ratio;
+- ``chen2019-stiff`` with its stiff lines sub-cycled at the outer step ``--stiff-dt``
+  (1e-4 s) against the default, as a ratio for the same design;
+- a bare reference loop (:mod:`tethernet_gym.kernels_reference`: springs only, velocity
+  Verlet, same net, same number of steps) timed alternately with the kernel, so that the
+  kernel's cost per step is also quoted as a multiple of the machine's own speed.
 Writes a Markdown table and, beside it, the same numbers as JSON.
 """
 
@@ -27,6 +32,9 @@ import numpy as np
 import tethernet_gym as tg
 from benchmarks.paper_values import X_STAR
 from tethernet_gym.io import write_json_atomic, write_text_atomic
+from tethernet_gym.kernel_inputs import launch_state
+from tethernet_gym.kernels_reference import spring_steps
+from tethernet_gym.topology import net_topology
 
 FIRST_CALL = """
 import time
@@ -67,7 +75,42 @@ def first_call_times(preset: str, repeats: int) -> tuple[float, float]:
     return float(np.median(imports)), float(np.median(calls))
 
 
-def measure(preset: str, repeats: int, batch: int, seed: int) -> dict:
+def reference_ratio(cfg: tg.NetConfig, repeats: int) -> dict:
+    """Kernel and bare loop alternated on the same net and step count: medians and ratio."""
+    topo = net_topology(cfg)
+    zeros = np.zeros(cfg.design_length)
+    steps = tg.simulate(zeros, cfg).metrics["steps"]
+    pos0, vel0 = launch_state(cfg, topo)
+    args = (1.0 / topo.masses, topo.element_nodes, topo.element_rest, topo.element_stiffness,
+            cfg.dt, steps)
+    spring_steps(pos0.copy(), vel0.copy(), *args)  # compile or load
+    kernel, bare = [], []
+    for _ in range(repeats):
+        kernel += _time(lambda: tg.simulate(zeros, cfg), 1)
+        bare += _time(lambda: spring_steps(pos0.copy(), vel0.copy(), *args), 1)
+    return {"steps": steps, "kernel_median_s": float(np.median(kernel)),
+            "bare_median_s": float(np.median(bare)),
+            "ratio": float(np.median(kernel) / np.median(bare))}
+
+
+def stiff_ratio(cfg: tg.NetConfig, stiff_dt: float, repeats: int) -> dict:
+    """chen2019-stiff sub-cycled at ``stiff_dt`` against ``cfg``, alternated, per design."""
+    stiff = tg.get_preset("chen2019-stiff").replace(snapshot_interval=0.0, dt=stiff_dt)
+    out = {"stiff_dt": stiff_dt}
+    for name, x in (("uncontrolled", np.zeros(cfg.design_length)),
+                    ("x_star", X_STAR[: cfg.design_length])):
+        tg.simulate(x, stiff)
+        a, b = [], []
+        for _ in range(repeats):
+            a += _time(lambda x=x: tg.simulate(x, stiff), 1)
+            b += _time(lambda x=x: tg.simulate(x, cfg), 1)
+        out[name] = {"stiff_median_s": float(np.median(a)),
+                     "default_median_s": float(np.median(b)),
+                     "ratio": float(np.median(a) / np.median(b))}
+    return out
+
+
+def measure(preset: str, repeats: int, batch: int, seed: int, stiff_dt: float = 1e-4) -> dict:
     cfg = tg.get_preset(preset).replace(snapshot_interval=0.0)
     zeros = np.zeros(cfg.design_length)
     tg.simulate(zeros, cfg)  # warm-up: compile or load the numba cache
@@ -95,6 +138,8 @@ def measure(preset: str, repeats: int, batch: int, seed: int) -> dict:
         "batch_median_s": float(np.median(batched)),
         "speedup": float(np.median(single) / np.median(batched)),
     }
+    res["reference"] = reference_ratio(cfg, repeats)
+    res["stiff"] = stiff_ratio(cfg, stiff_dt, max(3, repeats // 2))
     imp, call = first_call_times(preset, max(3, repeats // 2))
     res["fresh_process"] = {"import_s": imp, "first_call_s": call, "total_s": imp + call}
     return res
@@ -102,22 +147,34 @@ def measure(preset: str, repeats: int, batch: int, seed: int) -> dict:
 
 def markdown(res: dict, preset: str, command: str) -> str:
     u, s, b, f = res["uncontrolled"], res["x_star"], res["batch"], res["fresh_process"]
+    ref, st = res["reference"], res["stiff"]
     paper_s = 300.0
     machine = platform.processor() or platform.machine()
     rows = [
         ("uncontrolled deployment, x = 0 "
          f"(de = {u['de']:.2f} m, {u['simulated_s']:.2f} s simulated)",
          f"{u['median_s'] * 1e3:.1f} ms ({u['us_per_step']:.2f} us/step, {u['steps']} steps)",
-         "<= 30 ms"),
+         "<= 16 ms"),
         (f"x* deployment (de = {s['de']:.2f} m, {s['simulated_s']:.2f} s simulated)",
          f"{s['median_s'] * 1e3:.1f} ms ({s['us_per_step']:.2f} us/step, {s['steps']} steps)",
-         "<= 150 ms"),
+         "<= 58 ms"),
+        ("x = 0 kernel against a bare spring loop on the same net and steps, alternated",
+         f"{ref['kernel_median_s'] * 1e3:.1f} ms against {ref['bare_median_s'] * 1e3:.1f} ms:"
+         f" **{ref['ratio']:.2f} x** the bare loop", "(1.8 x before issue 12)"),
+        (f"chen2019-stiff sub-cycled at dt = {st['stiff_dt']:g} s against the default, x = 0",
+         f"{st['uncontrolled']['stiff_median_s'] * 1e3:.1f} ms against "
+         f"{st['uncontrolled']['default_median_s'] * 1e3:.1f} ms: "
+         f"**{st['uncontrolled']['ratio']:.2f} x**", "<= 1.5 x"),
+        ("chen2019-stiff sub-cycled against the default, x*",
+         f"{st['x_star']['stiff_median_s'] * 1e3:.1f} ms against "
+         f"{st['x_star']['default_median_s'] * 1e3:.1f} ms: "
+         f"**{st['x_star']['ratio']:.2f} x**", "<= 1.5 x"),
         ("first call in a fresh process, numba cache warm",
          f"{f['first_call_s']:.3f} s (plus {f['import_s']:.3f} s to import the package)",
          "<= 1 s"),
         (f"{b['designs']} designs: one `simulate_batch` against {b['designs']} `simulate` calls",
          f"{b['batch_median_s']:.2f} s against {b['single_median_s']:.2f} s: "
-         f"**{b['speedup']:.2f} times faster**", ">= 1.6"),
+         f"**{b['speedup']:.2f} times faster**", ">= 1.9"),
         ("against the paper's 5 minutes per deployment",
          f"{paper_s / s['median_s']:,.0f} times faster (x*), "
          f"{paper_s / u['median_s']:,.0f} times (x = 0)", ""),
@@ -131,7 +188,7 @@ def markdown(res: dict, preset: str, command: str) -> str:
         f"{res['load_average']['after']:.1f} after).",
         f"Preset `{preset}`, dt = {tg.get_preset(preset).dt} s.",
         "",
-        "| quantity | value | target (issue 2) |",
+        "| quantity | value | target (issue 12) |",
         "|---|---|---|",
         *(f"| {a} | {v} | {t} |" for a, v, t in rows),
         "",
@@ -144,10 +201,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--batch", type=int, default=64)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--stiff-dt", type=float, default=1e-4)
     ap.add_argument("--out", type=Path, default=Path("results/sim_speed.md"))
     args = ap.parse_args(argv)
     load_before = os.getloadavg()[0]
-    res = measure(args.preset, args.repeats, args.batch, args.seed)
+    res = measure(args.preset, args.repeats, args.batch, args.seed, args.stiff_dt)
     res["load_average"] = {"before": load_before, "after": os.getloadavg()[0]}
     command = "python -m benchmarks.sim_speed " + " ".join(
         argv if argv is not None else sys.argv[1:]
