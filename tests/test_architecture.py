@@ -35,7 +35,6 @@ KNOWN_CYCLES: dict[frozenset[str], str] = {
             "tethernet_gym.discrepancy.ensemble_fit",
         }
     ): "disc branch",
-    frozenset({"tethernet_gym.envs.tethernet", "tethernet_gym.render"}): "robust branch",
 }
 
 

@@ -10,12 +10,68 @@ Progress (a tqdm bar) goes to stderr; ``--json`` prints one JSON object on stdou
 
 from __future__ import annotations
 
+import importlib.util
 import sys
 import time
-from pathlib import Path
+from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
-from tethernet_gym.cli._common import UsageError, parse_assignments, print_json
+from tqdm import tqdm
+
+import optimizers
+from tethernet_gym.cli._common import (
+    UsageError,
+    add_allow_large,
+    apply_allow_large,
+    name,
+    nonnegative_int,
+    output_file,
+    parse_assignments,
+    positive_int,
+    print_json,
+)
+from tethernet_gym.compile_notice import warm_up
+from tethernet_gym.io import write_csv_atomic, write_parquet_atomic
+from tethernet_gym.problem import tethernet_problem
+
+PROG = "tethernet optimize"
+
+#: Optimisers that need an optional extra: name -> (extra, modules the extra installs).
+OPTIONAL = {
+    "ppo": ("rl", ("stable_baselines3", "torch")),
+    "optuna-tpe": ("optuna", ("optuna",)),
+    "optuna-gp": ("optuna", ("optuna", "torch")),
+}
+
+
+def missing_extra(optimizer: str) -> str | None:
+    """The extra to install for ``optimizer`` when its dependencies are absent, else None."""
+    extra, modules = OPTIONAL.get(optimizer, (None, ()))
+    if any(importlib.util.find_spec(m) is None for m in modules):
+        return extra
+    return None
+
+
+def listing() -> str:
+    """The optimiser names, each optional one marked with its extra (and whether present)."""
+    parts = []
+    for opt in optimizers.available():
+        if opt in OPTIONAL:
+            extra = OPTIONAL[opt][0]
+            state = "not installed" if missing_extra(opt) else "installed"
+            parts.append(f"{opt} (extra {extra}, {state})")
+        else:
+            parts.append(opt)
+    return ", ".join(parts)
+
+
+def refuse_missing(optimizer: str) -> None:
+    extra = missing_extra(optimizer)
+    if extra is not None:
+        raise UsageError(
+            f"--optimizer {optimizer}: needs the optional dependencies of the {extra!r} extra; "
+            f"install them with pip install 'tethernet-gym[{extra}]'"
+        )
 
 
 def register(subparsers: Any) -> None:
@@ -23,43 +79,58 @@ def register(subparsers: Any) -> None:
         "optimize",
         help="optimise the EDB stitch stiffnesses of a preset (maximise de)",
         description="Optimise the EDB design of a preset: minimise -de (paper eq. 14) with one "
-                    "of the optimisers of the optimizers package.",
+        "of the optimisers of the optimizers package.",
     )
-    p.add_argument("--optimizer", required=True,
-                   help="optimiser name (rbfbs, nsga2, cmaes, ppo, random, lhs, optuna-tpe, "
-                        "optuna-gp, jade)")
-    p.add_argument("--budget", required=True, type=int, help="number of simulations")
-    p.add_argument("--seed", required=True, type=int, help="random seed")
-    p.add_argument("--preset", default="chen2019", help="net preset (default chen2019)")
-    p.add_argument("--batch-size", type=int, default=None,
-                   help="points per batch (default: the optimiser's own; rbfbs 3)")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", dest="overrides",
-                   help="override a preset field (repeatable)")
-    p.add_argument("--option", action="append", metavar="KEY=VALUE", dest="options",
-                   help="optimiser constructor argument (repeatable), e.g. n0=20")
-    p.add_argument("--workers", type=int, default=0,
-                   help="evaluate each batch on a process pool of this size (default 0: in "
-                        "this process, simulate_batch spreads a batch over the cores)")
-    p.add_argument("--history", type=Path, default=None,
-                   help="write the evaluation history to this .csv or .parquet file")
+    p.add_argument("--optimizer", type=name, required=True, help=f"one of {listing()}")
+    p.add_argument("--budget", required=True, type=positive_int, help="number of simulations")
+    p.add_argument("--seed", required=True, type=nonnegative_int, help="random seed")
+    p.add_argument("--preset", type=name, default="chen2019", help="net preset (default chen2019)")
+    p.add_argument(
+        "--batch-size",
+        type=positive_int,
+        default=None,
+        help="points per batch (default: the optimiser's own; rbfbs 3)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        dest="overrides",
+        help="override a preset field (repeatable)",
+    )
+    p.add_argument(
+        "--option",
+        action="append",
+        metavar="KEY=VALUE",
+        dest="options",
+        help="optimiser constructor argument (repeatable), e.g. n0=20",
+    )
+    p.add_argument(
+        "--workers",
+        type=nonnegative_int,
+        default=0,
+        help="evaluate each batch on a process pool of this size (default 0: in "
+        "this process, simulate_batch spreads a batch over the cores)",
+    )
+    p.add_argument(
+        "--history",
+        type=output_file,
+        default=None,
+        help="write the evaluation history to this .csv or .parquet file",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_allow_large(p)
     p.set_defaults(func=run)
 
 
 def run(args: Any) -> int:
-    import optimizers
-    from tethernet_gym.problem import tethernet_problem
-
+    apply_allow_large(args)
     if args.optimizer not in optimizers.available():
-        raise UsageError(f"--optimizer: unknown optimizer {args.optimizer!r}; available: "
-                         f"{', '.join(optimizers.available())}")
-    if args.budget < 1:
-        raise UsageError(f"--budget: expected a positive integer, got {args.budget}")
-    if args.batch_size is not None and args.batch_size < 1:
-        raise UsageError(f"--batch-size: expected a positive integer, got {args.batch_size}")
-    if args.workers < 0:
-        raise UsageError(f"--workers: expected an integer >= 0, got {args.workers}")
+        raise UsageError(
+            f"--optimizer: unknown optimizer {args.optimizer!r}; available: {listing()}"
+        )
+    refuse_missing(args.optimizer)
     if args.history is not None and args.history.suffix not in (".csv", ".parquet"):
         raise UsageError(f"--history: expected a .csv or .parquet file, got {args.history}")
     overrides = parse_assignments(args.overrides, option="--set")
@@ -67,13 +138,30 @@ def run(args: Any) -> int:
 
     problem = tethernet_problem(args.preset, **overrides)
     # fail on bad options and budgets before the first simulation
-    optimizers.get(args.optimizer, bounds=problem.bounds, seed=args.seed,
-                   batch_size=args.batch_size, budget=args.budget, **options)
+    try:
+        optimizers.get(
+            args.optimizer,
+            bounds=problem.bounds,
+            seed=args.seed,
+            batch_size=args.batch_size,
+            budget=args.budget,
+            **options,
+        )
+    except ImportError as exc:  # an optional dependency the check above did not foresee
+        extra = OPTIONAL.get(args.optimizer, ("an optional",))[0]
+        raise UsageError(
+            f"--optimizer {args.optimizer}: {exc}; install pip install 'tethernet-gym[{extra}]'"
+        ) from None
+    warm_up(PROG, "batch")
 
-    from tqdm import tqdm
-
-    bar = tqdm(total=args.budget, file=sys.stderr, unit="sim", desc=args.optimizer,
-               disable=args.no_progress, dynamic_ncols=True)
+    bar = tqdm(
+        total=args.budget,
+        file=sys.stderr,
+        unit="sim",
+        desc=args.optimizer,
+        disable=args.no_progress,
+        dynamic_ncols=True,
+    )
     best = {"de": float("-inf")}
 
     def progress(rows: Any) -> None:
@@ -87,12 +175,17 @@ def run(args: Any) -> int:
     t0 = time.perf_counter()
     try:
         if args.workers:
-            from concurrent.futures import ProcessPoolExecutor
-
             executor = ProcessPoolExecutor(args.workers)
-        res = optimizers.minimize(problem, budget=args.budget, optimizer=args.optimizer,
-                                  seed=args.seed, batch_size=args.batch_size,
-                                  executor=executor, callback=progress, **options)
+        res = optimizers.minimize(
+            problem,
+            budget=args.budget,
+            optimizer=args.optimizer,
+            seed=args.seed,
+            batch_size=args.batch_size,
+            executor=executor,
+            callback=progress,
+            **options,
+        )
     finally:
         bar.close()
         if executor is not None:
@@ -100,11 +193,8 @@ def run(args: Any) -> int:
     wall = time.perf_counter() - t0
 
     if args.history is not None:
-        args.history.parent.mkdir(parents=True, exist_ok=True)
-        if args.history.suffix == ".csv":
-            res.history.to_csv(args.history, index=False)
-        else:
-            res.history.to_parquet(args.history, index=False)
+        write = write_csv_atomic if args.history.suffix == ".csv" else write_parquet_atomic
+        write(res.history, args.history)
 
     rec = res.recommendation
     payload = {
@@ -131,6 +221,8 @@ def run(args: Any) -> int:
         print_json(payload)
     else:
         design = ", ".join(f"{v:.4g}" for v in res.x)
-        print(f"{res.optimizer}: best de = {-res.fun:.4f} m at [{design}] after {res.nfev} "
-              f"simulations ({payload['n_failed']} failed), {wall:.1f} s")
+        print(
+            f"{res.optimizer}: best de = {-res.fun:.4f} m at [{design}] after {res.nfev} "
+            f"simulations ({payload['n_failed']} failed), {wall:.1f} s"
+        )
     return 0 if res.success else 1
