@@ -141,3 +141,64 @@ def test_rendering_keeps_the_users_pyplot_backend():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "svg"
+
+
+# -- figure fixes of issue 16 -----------------------------------------------------------------
+def test_figure_file_names_are_short_and_titles_plain(run, tmp_path):
+    """File names were ``fig20_net_shapes_design__0_5___2_29_...png`` and titles numpy
+    reprs (``[0.5 , 0.5 , 0.5 ]``) before issue 16."""
+    from tethernet_gym import plots
+    from tethernet_gym.design import design_label
+
+    label = design_label(run.design)
+    assert label == "design [0.5, 0.5, 0.5]"
+    files = plots.save_all({"uncontrolled": run, label: run}, tmp_path)
+    names = sorted(f.name for f in files)
+    assert "fig20_net_shapes_1_uncontrolled.png" in names
+    assert "fig20_net_shapes_2_design.png" in names
+    assert all("__" not in n and len(n) <= 40 for n in names), names
+    title = render.design_title(run)
+    assert title.startswith("design [0.5, 0.5, 0.5], de = ") and "array" not in title
+
+
+def test_pilot_trajectories_have_a_legend(run):
+    """Fig. 21 had four unlabelled pilot curves."""
+    from tethernet_gym import plots
+
+    fig = plots.pilot_trajectories({"a": run, "b": run})
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        assert legend is not None
+        assert [t.get_text() for t in legend.get_texts()] == [
+            f"pilot mass {i}" for i in (1, 2, 3, 4)
+        ]
+
+
+def test_tension_colour_scale_follows_the_data(run):
+    """The colour bar ran to the flight's peak tension, a spike of a few milliseconds, so
+    nearly every thread of nearly every frame was the bottom colour. The scale is now the 99th
+    percentile of the positive tensions: at most 1 % of them saturate, and a sizeable share
+    of the threads reaches the upper half of the colours."""
+    t = run.snapshots.tensions
+    positive = t[t > 0]
+    scale = render.tension_scale(run)
+    assert scale < positive.max()
+    assert np.mean(positive > scale) <= 0.011
+    assert np.mean(positive > 0.5 * scale) > 0.02
+    # the frame's colour bar uses it: compose a frame and read the bar's limits
+    fig = render._figure(render.FRAME_SIZE, render.FRAME_DPI)
+    render._compose(fig, run, 1, radius=1.0, vmax=scale, title=None)
+    bar_axes = fig.axes[-1]
+    assert max(bar_axes.get_ylim()) == pytest.approx(scale)
+
+
+def test_animate_reports_progress(tmp_path, capsys):
+    """``tethernet animate`` printed nothing for about a minute while it worked."""
+    out = tmp_path / "a.gif"
+    code = main(
+        ["animate", "--preset", COARSE, "--out", str(out), "--every", "8", "--set", "t_max=1.0"]
+    )
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert "simulating the deployment" in err
+    assert "frames" in err and "100%" in err
