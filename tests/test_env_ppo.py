@@ -1,4 +1,4 @@
-"""A short PPO run on TetherNet-v0 (stable-baselines3): the README's five lines, slow."""
+"""A short PPO run on TetherNet-v0 (stable-baselines3): the README's six lines, slow."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,8 @@ import pytest
 
 @pytest.mark.slow
 def test_ppo_trains_on_tethernet_v0():
-    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("stable_baselines3", reason="needs the rl extra")
+    pytest.importorskip("rich", reason="SB3's progress bar: the rl extra")
     import gymnasium as gym
     from stable_baselines3 import PPO
 
@@ -14,7 +15,8 @@ def test_ppo_trains_on_tethernet_v0():
 
     # the README's lines, on the coarse net to keep the test short
     env = gym.wrappers.RescaleAction(gym.make("TetherNet-v0", preset="chen2019-coarse"), -1, 1)
-    model = PPO("MlpPolicy", env, n_steps=32, batch_size=32, seed=0).learn(total_timesteps=320)
+    model = PPO("MlpPolicy", env, n_steps=32, batch_size=32, seed=0)
+    model.learn(total_timesteps=320, progress_bar=True)
     obs, _ = env.reset(seed=0)
     _, de, terminated, _, info = env.step(model.predict(obs, deterministic=True)[0])
 
