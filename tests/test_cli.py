@@ -147,11 +147,14 @@ def test_design_may_start_with_a_minus_sign(capsys):
         (["optimize", "--optimizer", "", "--budget", "2", "--seed", "0"], ["--optimizer"]),
         (["animate", "--out", "a.gif", "--fps", "nan"], ["--fps"]),
         (["tensile", "--set", "a=Infinity"], ["a=Infinity"]),
+        (["simulate", "--set", "side_length=1e300"], ["side_length", "1e+300"]),
+        (["tensile", "--set", "Ks_N_per_m=1e300"], ["Ks_N_per_m", "1e+300"]),
     ],
 )
 def test_bad_values_exit_2_naming_the_field(capsys, argv, needles):
-    """Before issue 16 ``--preset ""`` meant chen2019 silently and JSON's NaN/Infinity went
-    into the config unchecked (t_max=NaN ran without end)."""
+    """Before issue 16 ``--preset ""`` meant chen2019 silently, JSON's NaN/Infinity went
+    into the config unchecked (t_max=NaN ran without end), side_length=1e300 failed with an
+    OverflowError (exit 1) and Ks_N_per_m=1e300 printed a 1e298 N mean force (exit 0)."""
     code, out, err = _main(capsys, *argv)
     assert code == 2 and out == ""
     _one_error_line(err, *needles)
@@ -283,3 +286,24 @@ def test_compile_notice_once_on_a_cold_cache(tmp_path):
     assert "kernels compiled in" in first.stderr
     assert "compiling" not in second.stderr
     assert json.loads(first.stdout) == json.loads(second.stdout)
+
+
+def test_model_file_errors_name_the_file(capsys, tmp_path):
+    """A model.json whose preset is unknown said ``preset='12345': unknown preset`` without
+    the file (found by the fuzz suite)."""
+    model = tmp_path / "model.json"
+    model.write_text(
+        json.dumps(
+            {
+                "format": "tethernet-model",
+                "version": 1,
+                "experiment": "deployment",
+                "preset": "12345",
+                "design": [0, 0, 0],
+                "effects": [],
+            }
+        )
+    )
+    code, out, err = _main(capsys, "simulate", "--model", str(model))
+    assert code == 2 and out == ""
+    _one_error_line(err, str(model), "preset='12345'")

@@ -36,6 +36,9 @@ EXIT_USAGE = EXIT_BAD_INPUT  # the name tethernet-bench used
 #: The environment variable the simulator's work limits read (``--allow-large`` sets it).
 ALLOW_LARGE_ENV = "TETHERNET_ALLOW_LARGE"
 
+#: Largest magnitude of a real number given with ``--set`` (integers, e.g. seeds, are free).
+MAX_MAGNITUDE = 1e12
+
 _DASH_VALUE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
 
 
@@ -278,7 +281,10 @@ def parse_assignments(items: list[str] | None, *, option: str = "--set") -> dict
 
     A value that is not valid JSON is taken as a plain string, so ``--set gravity_model=none``
     works without quoting; ``--set n_knots=12`` gives the integer 12. Numbers must be finite
-    (JSON's ``NaN`` and ``Infinity`` are refused, naming the key); a list becomes a tuple.
+    (JSON's ``NaN`` and ``Infinity`` are refused, naming the key) and real numbers within
+    +-``MAX_MAGNITUDE``: no quantity of the model comes near it in SI units (the largest,
+    ``orbit_radius``, is 4.2e7 m), while 1e300 overflows the force computation to inf or
+    gives a finite nonsense (a 1e298 N band force). A list becomes a tuple.
     """
     out: dict[str, Any] = {}
     for item in items or []:
@@ -292,20 +298,27 @@ def parse_assignments(items: list[str] | None, *, option: str = "--set") -> dict
             value = json.loads(raw)
         except (json.JSONDecodeError, RecursionError):
             value = raw
-        bad = _non_finite(value)
+        bad = _first_float(value, lambda v: not math.isfinite(v))
         if bad is not None:
             raise UsageError(f"{option} {key}={raw}: {bad!r} is not a finite number")
+        big = _first_float(value, lambda v: abs(v) > MAX_MAGNITUDE)
+        if big is not None:
+            raise UsageError(
+                f"{option} {key}={raw}: {big!r} is outside +-{MAX_MAGNITUDE:g}, beyond any "
+                "physical value of the model"
+            )
         if isinstance(value, list):
             value = tuple(value)
         out[key] = value
     return out
 
 
-def _non_finite(value: Any) -> float | None:
+def _first_float(value: Any, bad: Callable[[float], bool]) -> float | None:
+    """The first float of a nested JSON value for which ``bad`` holds, or None."""
     stack = [value]
     while stack:
         v = stack.pop()
-        if isinstance(v, float) and not math.isfinite(v):
+        if isinstance(v, float) and bad(v):
             return v
         if isinstance(v, (list, tuple)):
             stack.extend(v)

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from tethernet_gym.cli._common import parse_assignments, warn
+from tethernet_gym.cli._common import UsageError, parse_assignments, warn
 from tethernet_gym.config import NetConfig
 from tethernet_gym.design import outside_bounds, show, validate_design
 from tethernet_gym.discrepancy.model import load_model
@@ -41,9 +41,14 @@ def read_run_inputs(args: Any, prog: str) -> RunInputs:
     field = "--design"
     model_path = getattr(args, "model", None)
     if model_path is not None:
-        model = load_model(model_path)
-        model._need("deployment")
-        overrides = {**model.overrides(), **overrides}
+        try:
+            model = load_model(model_path)
+            model._need("deployment")
+            overrides = {**model.overrides(), **overrides}
+        except (TypeError, ValueError) as exc:  # name the file: the user did not type these
+            text = str(exc)
+            prefixed = text if text.startswith(str(model_path)) else f"{model_path}: {text}"
+            raise UsageError(prefixed) from None
         preset = preset if preset is not None else model.preset
         if design is None and model.design is not None:
             design, field = model.design, f"{model_path}: design"
