@@ -263,11 +263,13 @@ def synth_case(draw) -> Case:
     where = draw(st.sampled_from(["data/run.csv", "run.csv", "file.txt", "file.txt/run.csv", ""]))
     case = Case(argv, files={"file.txt": b"keep me"})
     argv += ["--out", where]
-    case.outputs += [
-        where,
-        str(Path(where).with_suffix(".json")),
-        str(Path(where).with_suffix(".truth.json")),
-    ]
+    if where:
+        stem = Path(where)
+        case.outputs += [
+            where,
+            str(stem.with_suffix(".json")),
+            str(stem.with_suffix(".truth.json")),
+        ]
     if draw(st.booleans()):
         argv += [
             "--param",
