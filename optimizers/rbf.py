@@ -1,15 +1,24 @@
 """The multiquadric RBF surrogate of RBFBS (paper eqs. (15)-(19)), guarded against
 ill-conditioning.
 
-The paper's basis is ``phi(r) = sqrt(c^2 + r^2)`` (eq. 16), with ``c = 0.8``. We fit it with
-scipy's ``RBFInterpolator(kernel="multiquadric", epsilon=1/c, degree=0)``. scipy's multiquadric
-is ``-sqrt(1 + (eps r)^2)``; with ``eps = 1/c`` that is ``-(1/c) sqrt(c^2 + r^2)``, the paper's
-basis up to the constant factor ``-1/c``, which the fitted weights absorb (the interpolant is
-the same function). ``degree=0`` adds a constant term to eq. (15) (with the usual
-orthogonality condition on the weights); the multiquadric is conditionally positive definite
-of order 1, so this is the standard well-posed form, and it also makes the model invariant to a
-shift of the data. ``c`` has meaning only relative to the input scale: inputs are in the unit
-box ``[0, 1]^d`` (RBFBS scales them), as the paper's value 0.8 suggests for its 0..10 designs.
+The paper's basis is ``phi(r) = sqrt(c^2 + r^2)`` (eq. 16), with ``c = 0.8``. Two forms:
+
+- ``form="paper"`` (default): the form of the paper's RBF toolbox. The system
+  ``Phi w = y - mean(y)`` (eqs. 17-19 with the data centred) is solved and the mean is added
+  back, ``s(x) = sum_i w_i phi(||x - x_i||) + mean(y)``; no polynomial tail, no side condition
+  on the weights. The multiquadric matrix of distinct points is non-singular (Micchelli 1986),
+  so the system is well posed. Solved here with ``scipy.linalg.solve`` (hand-written because
+  scipy's ``RBFInterpolator`` insists on a polynomial tail for the multiquadric).
+- ``form="constant"``: a constant term ``b`` with ``sum w = 0`` (the standard form for a
+  conditionally positive definite kernel of order 1, scipy's
+  ``RBFInterpolator(kernel="multiquadric", epsilon=1/c, degree=0)``; scipy's multiquadric is
+  ``-sqrt(1 + (eps r)^2) = -(1/c) sqrt(c^2 + r^2)`` with ``eps = 1/c``, the paper's basis up to
+  a factor the weights absorb). Not in the paper; kept as an option (it was this project's
+  first reading).
+
+Both interpolate the data and are invariant to a shift of the values; they differ away from
+the data (the constant form's ``b`` is fitted, the paper's is the mean). ``c`` has meaning only
+relative to the input scale: RBFBS passes unit-box coordinates by default (``c_scale``).
 
 Guards, in order:
 
@@ -24,9 +33,34 @@ Guards, in order:
 
 from __future__ import annotations
 
+import warnings
+from typing import Any
+
 import numpy as np
 from scipy.interpolate import RBFInterpolator
+from scipy.linalg import LinAlgWarning, solve
 from scipy.spatial import cKDTree
+from scipy.spatial.distance import cdist
+
+#: The two forms of eq. (15) (see the module docstring).
+FORMS = ("paper", "constant")
+
+
+class _CentredMultiquadric:
+    """``sum_i w_i sqrt(c^2 + ||x - x_i||^2) + mean(y)`` with ``(Phi + s I) w = y - mean(y)``."""
+
+    def __init__(self, U: np.ndarray, y: np.ndarray, c: float, smoothing: float) -> None:
+        self.U, self.c = U, c
+        self.mean = float(np.mean(y))
+        Phi = np.sqrt(c**2 + cdist(U, U, "sqeuclidean"))
+        if smoothing:
+            Phi[np.diag_indices_from(Phi)] += smoothing
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", LinAlgWarning)  # ill-conditioned: try the ladder
+            self.w = solve(Phi, y - self.mean, assume_a="sym")
+
+    def __call__(self, V: np.ndarray) -> np.ndarray:
+        return np.sqrt(self.c**2 + cdist(V, self.U, "sqeuclidean")) @ self.w + self.mean
 
 
 class RBFSurrogate:
@@ -44,18 +78,31 @@ class RBFSurrogate:
         Points closer than this (unit box, Euclidean) are merged before fitting.
     rtol : float, default 1e-6
         Accepted relative interpolation error of the exact fit before smoothing is tried.
+    form : {"paper", "constant"}, default "paper"
+        ``Phi w = y - mean(y)`` plus the mean (the paper's toolbox) or a constant with
+        ``sum w = 0`` (see the module docstring).
     """
 
     SMOOTHING_LADDER = (1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-2)
 
-    def __init__(self, U: np.ndarray, y: np.ndarray, c: float = 0.8,
-                 merge_distance: float = 1e-12, rtol: float = 1e-6) -> None:
+    def __init__(
+        self,
+        U: np.ndarray,
+        y: np.ndarray,
+        c: float = 0.8,
+        merge_distance: float = 1e-12,
+        rtol: float = 1e-6,
+        form: str = "paper",
+    ) -> None:
         U = np.asarray(U, dtype=float)
         y = np.asarray(y, dtype=float)
         if len(U) < 2:
             raise ValueError(f"U: an RBF needs at least 2 points, got {len(U)}")
         if c <= 0:
             raise ValueError(f"c: the shape parameter must be > 0, got {c!r}")
+        if form not in FORMS:
+            raise ValueError(f"form: expected one of {FORMS}, got {form!r}")
+        self.form = form
         self.c = float(c)
         self.U, self.y = self._merge(U, y, merge_distance)
         self.smoothing = 0.0
@@ -72,17 +119,26 @@ class RBFSurrogate:
         keep[pairs.max(axis=1)] = False
         return U[keep], y[keep]
 
-    def _make(self, smoothing: float) -> RBFInterpolator | None:
+    def _make(self, smoothing: float) -> Any:
         try:
-            model = RBFInterpolator(self.U, self.y, kernel="multiquadric", epsilon=1.0 / self.c,
-                                    degree=0, smoothing=smoothing)
-        except (np.linalg.LinAlgError, ValueError):
+            if self.form == "paper":
+                model: Any = _CentredMultiquadric(self.U, self.y, self.c, smoothing)
+            else:
+                model = RBFInterpolator(
+                    self.U,
+                    self.y,
+                    kernel="multiquadric",
+                    epsilon=1.0 / self.c,
+                    degree=0,
+                    smoothing=smoothing,
+                )
+        except (np.linalg.LinAlgError, ValueError, LinAlgWarning):
             return None
         if not np.all(np.isfinite(model(self.U))):
             return None
         return model
 
-    def _fit(self, rtol: float) -> RBFInterpolator:
+    def _fit(self, rtol: float) -> Any:
         model = self._make(0.0)
         if model is not None:
             scale = float(np.ptp(self.y)) or 1.0

@@ -36,8 +36,13 @@ Choices the paper leaves open, made here:
 
 - Everything runs in the unit box ``u = (x - lower) / (upper - lower)``: ``c = 0.8`` and the
   distances of ``f2`` are in those units (the paper does not say; its designs span 0..10).
-- The RBF is scipy's multiquadric with a constant term, guarded against ill-conditioning
-  (see ``optimizers.rbf``). Failed evaluations (NaN/inf) are left out of the RBF but stay in D
+- The RBF is the paper's toolbox form (``Phi w = y - mean(y)``, the mean added back), guarded
+  against ill-conditioning (see ``optimizers.rbf``); ``rbf_form="constant"`` takes a fitted
+  constant with ``sum w = 0`` instead (not in the paper; an option).
+- ``c_scale="unit"`` (default) measures the RBF's distances, and ``f2``'s, in the unit box;
+  ``c_scale="raw"`` in the problem's own units (the paper's designs span 0..10, so its c = 0.8
+  may have been meant there; the paper does not say). The ablation is in docs/optimizers.md.
+- Failed evaluations (NaN/inf) are left out of the RBF but stay in D
   for ``f2`` and for the no-duplicate rule, so RBFBS neither models them nor goes back.
 - The NSGA-II and JADE populations start uniform in the box, fresh in every iteration.
 - **No point is evaluated twice**: a candidate closer than ``min_distance`` (unit box) to a
@@ -65,7 +70,7 @@ from scipy.stats import qmc
 from optimizers.base import AskTellOptimizer
 from optimizers.jade import jade
 from optimizers.nsde import nsde
-from optimizers.rbf import RBFSurrogate
+from optimizers.rbf import FORMS, RBFSurrogate
 
 
 def select_f1_and_slope(f1: np.ndarray, f2: np.ndarray) -> tuple[int, int | None]:
@@ -113,17 +118,38 @@ class RBFBS(AskTellOptimizer):
         point of the batch are replaced (no point is evaluated twice).
     n_maximin_candidates : int, default 1000
         Random candidates of the maximin fallback.
+    rbf_form : {"paper", "constant"}, default "paper"
+        Eq. (15) as the paper's toolbox solves it, or with a fitted constant and ``sum w = 0``
+        (``optimizers.rbf``).
+    c_scale : {"unit", "raw"}, default "unit"
+        Coordinates in which ``c`` and the distances of ``f2`` are measured: the unit box or
+        the problem's own units.
     """
 
     name = "rbfbs"
     default_batch_size = 3
 
-    def __init__(self, bounds: Any, seed: int = 0, batch_size: int | None = None,
-                 budget: int | None = None, n0: int = 12, c: float = 0.8,
-                 nsga_pop_size: int = 100, nsga_generations: int = 100, de_f: float = 0.5,
-                 de_cr: float = 0.9, jade_pop_size: int = 100, jade_generations: int = 100,
-                 jade_c: float = 0.1, jade_p: float = 0.05, min_distance: float = 1e-6,
-                 n_maximin_candidates: int = 1000) -> None:
+    def __init__(
+        self,
+        bounds: Any,
+        seed: int = 0,
+        batch_size: int | None = None,
+        budget: int | None = None,
+        n0: int = 12,
+        c: float = 0.8,
+        nsga_pop_size: int = 100,
+        nsga_generations: int = 100,
+        de_f: float = 0.5,
+        de_cr: float = 0.9,
+        jade_pop_size: int = 100,
+        jade_generations: int = 100,
+        jade_c: float = 0.1,
+        jade_p: float = 0.05,
+        min_distance: float = 1e-6,
+        n_maximin_candidates: int = 1000,
+        rbf_form: str = "paper",
+        c_scale: str = "unit",
+    ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
         if int(n0) < 2:
             raise ValueError(f"n0: the initial design needs at least 2 points, got {n0!r}")
@@ -139,8 +165,15 @@ class RBFBS(AskTellOptimizer):
         self.jade_c, self.jade_p = float(jade_c), float(jade_p)
         self.min_distance = float(min_distance)
         self.n_maximin_candidates = int(n_maximin_candidates)
+        if rbf_form not in FORMS:
+            raise ValueError(f"rbf_form: expected one of {FORMS}, got {rbf_form!r}")
+        if c_scale not in ("unit", "raw"):
+            raise ValueError(f"c_scale: expected 'unit' or 'raw', got {c_scale!r}")
+        self.rbf_form, self.c_scale = rbf_form, c_scale
+        # unit box -> the coordinates the RBF and f2 measure distances in
+        self._scale = (self.upper - self.lower) if c_scale == "raw" else np.ones(self.dim)
         self.surrogate: RBFSurrogate | None = None  # the model of the last iteration
-        self.last_front: np.ndarray | None = None   # NS of the last iteration (unit box)
+        self.last_front: np.ndarray | None = None  # NS of the last iteration (unit box)
 
     @property
     def min_budget(self) -> int:
@@ -161,16 +194,29 @@ class RBFBS(AskTellOptimizer):
             return self.from_unit(self._maximin_batch(D, self.batch_size))
 
         # line 4: the surrogate on the successful evaluations of D
-        model = RBFSurrogate(D[ok], self.y[ok], c=self.c)
-        self.surrogate = model
+        scale = self._scale
+        surrogate = RBFSurrogate(D[ok] * scale, self.y[ok], c=self.c, form=self.rbf_form)
+        self.surrogate = surrogate
         lower, upper = np.zeros(self.dim), np.ones(self.dim)
+        DS = D * scale
+
+        def model(U: np.ndarray) -> np.ndarray:
+            return surrogate(np.asarray(U) * scale)
 
         def bi_objective(U: np.ndarray) -> np.ndarray:  # eq. (20)
-            return np.column_stack([model(U), -cdist(U, D).min(axis=1)])
+            return np.column_stack([model(U), -cdist(U * scale, DS).min(axis=1)])
 
         # line 5: NSGA-II (DE/rand/1/bin) on eq. (20)
-        res = nsde(bi_objective, lower, upper, self.rng, pop_size=self.nsga_pop_size,
-                   generations=self.nsga_generations, F=self.de_f, CR=self.de_cr)
+        res = nsde(
+            bi_objective,
+            lower,
+            upper,
+            self.rng,
+            pop_size=self.nsga_pop_size,
+            generations=self.nsga_generations,
+            F=self.de_f,
+            CR=self.de_cr,
+        )
         front_U, front_F = self._unique_front(res.X[res.front], res.F[res.front])
         self.last_front = front_U
         # line 6: x_f1 and x_s by eq. (22)
@@ -181,9 +227,15 @@ class RBFBS(AskTellOptimizer):
         ]
         # line 7: JADE on eq. (21), only when the batch has room for x*
         if self.batch_size >= 3:
-            star = jade(model, (lower, upper), pop_size=self.jade_pop_size,
-                        generations=self.jade_generations, c=self.jade_c, p=self.jade_p,
-                        seed=self.rng)
+            star = jade(
+                model,
+                (lower, upper),
+                pop_size=self.jade_pop_size,
+                generations=self.jade_generations,
+                c=self.jade_c,
+                p=self.jade_p,
+                seed=self.rng,
+            )
             proposals.append(("x_star", star.x))
         return self.from_unit(self._assemble(proposals[: self.batch_size], D, front_U))
 
@@ -214,8 +266,9 @@ class RBFBS(AskTellOptimizer):
         self._origins = ["maximin"] * q
         return np.array(out)
 
-    def _assemble(self, proposals: list[tuple[str, np.ndarray | None]], D: np.ndarray,
-                  front: np.ndarray) -> np.ndarray:
+    def _assemble(
+        self, proposals: list[tuple[str, np.ndarray | None]], D: np.ndarray, front: np.ndarray
+    ) -> np.ndarray:
         taken = D
         out: list[np.ndarray] = []
         origins: list[str] = []

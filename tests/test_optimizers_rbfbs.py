@@ -37,32 +37,77 @@ def test_slope_selection_degenerate():
 
 
 # -- the RBF -------------------------------------------------------------------------------
-def _paper_rbf(U, y, c):
-    """Eqs. (15)-(19) with sqrt(c^2 + r^2) plus a constant (sum w = 0), solved by numpy."""
+def _distances(V, U):
+    return np.sqrt(((V[:, None, :] - U[None, :, :]) ** 2).sum(-1))
+
+
+def _paper_toolbox_rbf(U, y, c):
+    """Eqs. (15)-(19) as the paper's toolbox solves them: Phi w = y - mean(y), mean added back
+    (numpy's dense solve, no tail)."""
+    Phi = np.sqrt(c**2 + _distances(U, U) ** 2)
+    w = np.linalg.solve(Phi, y - y.mean())
+    return lambda V: np.sqrt(c**2 + _distances(V, U) ** 2) @ w + y.mean()
+
+
+def _constant_rbf(U, y, c):
+    """Eq. (15) plus a fitted constant with sum w = 0, solved by numpy (the bordered system)."""
     n = len(U)
-    r = np.sqrt(((U[:, None, :] - U[None, :, :]) ** 2).sum(-1))
     A = np.zeros((n + 1, n + 1))
-    A[:n, :n] = np.sqrt(c**2 + r**2)
+    A[:n, :n] = np.sqrt(c**2 + _distances(U, U) ** 2)
     A[:n, n] = A[n, :n] = 1.0
     sol = np.linalg.solve(A, np.append(y, 0.0))
     w, b = sol[:n], sol[n]
-
-    def predict(V):
-        rv = np.sqrt(((V[:, None, :] - U[None, :, :]) ** 2).sum(-1))
-        return np.sqrt(c**2 + rv**2) @ w + b
-
-    return predict
+    return lambda V: np.sqrt(c**2 + _distances(V, U) ** 2) @ w + b
 
 
 def test_rbf_is_the_papers_multiquadric():
+    """The default is the paper's form; it would fail if a constant term were fitted (the two
+    forms differ by far more than the tolerance away from the data, checked below)."""
     rng = np.random.default_rng(0)
     U = rng.random((30, 4))
-    y = np.sin(3 * U).sum(1)
+    y = np.sin(3 * U).sum(1) + 5.0
     model = RBFSurrogate(U, y, c=0.8)
+    assert model.form == "paper"
     V = rng.random((50, 4))
-    np.testing.assert_allclose(model(V), _paper_rbf(U, y, 0.8)(V), rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(model(V), _paper_toolbox_rbf(U, y, 0.8)(V), rtol=1e-8, atol=1e-8)
     np.testing.assert_allclose(model(U), y, atol=1e-8)  # eq. (17): interpolation
     assert model.smoothing == 0.0
+    far = 3.0 + rng.random((20, 4))  # outside the data: the forms extrapolate differently
+    gap = np.abs(_paper_toolbox_rbf(U, y, 0.8)(far) - _constant_rbf(U, y, 0.8)(far))
+    assert gap.max() > 1e-3
+
+
+def test_rbf_constant_form_option():
+    rng = np.random.default_rng(3)
+    U = rng.random((25, 3))
+    y = np.cos(4 * U).sum(1)
+    model = RBFSurrogate(U, y, c=0.8, form="constant")
+    V = rng.random((40, 3))
+    np.testing.assert_allclose(model(V), _constant_rbf(U, y, 0.8)(V), rtol=1e-8, atol=1e-8)
+    with pytest.raises(ValueError, match="form"):
+        RBFSurrogate(U, y, form="cubic")
+
+
+def test_rbfbs_c_scale_raw_measures_in_the_problems_units():
+    """c_scale='raw' fits the RBF on the problem's coordinates (box 0..10 here): the model of
+    the first iteration equals the paper's form fitted on X directly, and differs from the
+    unit-box model (c = 0.8 means another width)."""
+    bounds = ([0.0] * 3, [10.0] * 3)
+    f = get_function("ellipsoid-3d")
+    raw = RBFBS(bounds=bounds, seed=0, c_scale="raw", **_fast())
+    unit = RBFBS(bounds=bounds, seed=0, **_fast())
+    for opt in (raw, unit):
+        X = opt.ask()
+        opt.tell(X, f(X - 5.0))
+        opt.ask()
+    X, y = raw.X, raw.y
+    V = np.random.default_rng(0).random((10, 3)) * 10
+    np.testing.assert_allclose(raw.surrogate(V), _paper_toolbox_rbf(X, y, 0.8)(V), rtol=1e-7)
+    assert not np.allclose(unit.surrogate(V / 10), raw.surrogate(V))
+    with pytest.raises(ValueError, match="c_scale"):
+        RBFBS(bounds=bounds, c_scale="metres")
+    with pytest.raises(ValueError, match="rbf_form"):
+        RBFBS(bounds=bounds, rbf_form="cubic")
 
 
 def test_rbf_survives_duplicates_and_near_duplicates():
@@ -149,6 +194,7 @@ def test_paper_defaults():
     assert defaults["nsga_pop_size"] == 100 and defaults["nsga_generations"] == 100
     assert defaults["de_f"] == 0.5 and defaults["de_cr"] == 0.9
     assert defaults["jade_pop_size"] == 100 and defaults["jade_generations"] == 100
+    assert defaults["rbf_form"] == "paper" and defaults["c_scale"] == "unit"
     assert RBFBS(bounds=([0], [1])).batch_size == 3
 
 

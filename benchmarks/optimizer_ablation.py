@@ -1,0 +1,209 @@
+"""Ablations of the optimisers: variants run on noisy test functions and on TetherNet, each
+judged by the *noise-free* value of what it recommends (``recommend()``), never by the luckiest
+observation.
+
+Problems (strings):
+
+- ``NAME-dD``: a test function of ``benchmarks.functions``, noiseless;
+- ``NAME-dD~S``: the same plus Gaussian noise of standard deviation ``S`` times the standard
+  deviation of the function over the box (estimated once on 4096 Sobol points), drawn
+  afresh at every evaluation from the run's seed; scored by the noise-free value;
+- ``tethernet-v0``: the design problem (-de, start noise seed 0), scored by the mean -de of the
+  recommendation over ``HELDOUT`` start-noise seeds 1..K that the optimiser never sees.
+
+A study is a list of variants ``(label, optimizer, options)``; every variant runs every
+problem for every seed, at one batch size, and its recommendation is scored at each budget
+checkpoint. The result is a JSON of every run and a Markdown table (median and IQR of the
+score per problem, variant and budget), written atomically to ``--out``.
+
+    python -m benchmarks.optimizer_ablation --study rbfbs-form --seeds 5 --out results/ablations
+
+Studies: see ``STUDIES``. Common random numbers: seed s of every variant sees the same noise
+stream (the noise generator is seeded from the problem and the seed, not from the variant).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.stats import qmc
+
+import optimizers
+from benchmarks.functions import get_function
+
+HELDOUT = 8
+_NOISY = re.compile(r"^([a-z]+-\d+d)~([0-9.]+)$")
+Variant = tuple[str, str, dict[str, Any]]
+
+
+class NoisyObjective:
+    """``f(X) + sd * N(0, 1)``, the noise drawn from its own seeded generator, call by call."""
+
+    def __init__(self, fun: Any, sd: float, seed: int) -> None:
+        self.fun, self.sd = fun, float(sd)
+        self.rng = np.random.default_rng(np.random.SeedSequence([7919, seed]))
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        v = np.asarray(self.fun(X), dtype=float)
+        return v + self.sd * self.rng.standard_normal(v.shape)
+
+
+def box_sd(fun: Any) -> float:
+    """The standard deviation of ``fun`` over its box (4096 scrambled Sobol points, seed 0)."""
+    U = qmc.Sobol(fun.dim, rng=np.random.default_rng(0)).random(4096)
+    return float(np.std(fun(fun.lower + U * (fun.upper - fun.lower))))
+
+
+class TetherNetHeldout:
+    """-de of ``tethernet-v0`` (start noise seed 0) and its held-out score over seeds 1..K."""
+
+    def __init__(self, k: int = HELDOUT) -> None:
+        import tethernet_gym
+
+        self.k = k
+        self.bounds = tethernet_gym.design_bounds()
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        import tethernet_gym
+
+        runs = tethernet_gym.simulate_batch(np.asarray(X, dtype=float))
+        return np.array([-float(r.metrics["de"]) for r in runs])
+
+    def score(self, x: np.ndarray) -> float:
+        import tethernet_gym
+
+        x = np.asarray(x, dtype=float)
+        runs = [tethernet_gym.simulate(x, seed=s + 1) for s in range(self.k)]
+        return float(-np.mean([r.metrics["de"] for r in runs]))
+
+
+def make_problem(spec: str, seed: int) -> tuple[Any, tuple[np.ndarray, np.ndarray], Any]:
+    """``(objective, bounds, score)`` for a problem string (see the module docstring)."""
+    if spec == "tethernet-v0":
+        tn = TetherNetHeldout()
+        return tn, tn.bounds, tn.score
+    m = _NOISY.match(spec)
+    fun = get_function(m.group(1) if m else spec)
+
+    def score(x: np.ndarray) -> float:
+        return float(fun(x)[0])
+
+    if m is None:
+        return fun, fun.bounds, score
+    return NoisyObjective(fun, float(m.group(2)) * box_sd(fun), seed), fun.bounds, score
+
+
+def run_one(spec: str, variant: Variant, seed: int, budgets: Sequence[int],
+            batch_size: int) -> dict[str, Any]:
+    """One run of ``variant`` on ``spec``: its recommendation scored at every budget."""
+    label, name, options = variant
+    objective, bounds, score = make_problem(spec, seed)
+    budgets = sorted(budgets)
+    opt = optimizers.get(name, bounds=bounds, seed=seed, batch_size=batch_size,
+                         budget=budgets[-1], **options)
+    scores, seen, opt_seconds = {}, {}, 0.0
+    n = 0
+    for b in budgets:
+        while n < b:
+            t0 = time.perf_counter()
+            X = opt.ask()[: b - n]
+            opt_seconds += time.perf_counter() - t0
+            y = objective(X)
+            t0 = time.perf_counter()
+            opt.tell(X, y)
+            opt_seconds += time.perf_counter() - t0
+            n += len(X)
+        t0 = time.perf_counter()
+        rec = opt.recommend()
+        opt_seconds += time.perf_counter() - t0
+        scores[b] = score(rec.x) if np.all(np.isfinite(rec.x)) else float("inf")
+        seen[b] = score(opt.best_seen().x)
+    return {"problem": spec, "variant": label, "optimizer": name, "options": options,
+            "seed": seed, "batch_size": batch_size, "scores": scores, "best_seen": seen,
+            "optimizer_seconds": opt_seconds}
+
+
+def summarise(runs: list[dict[str, Any]], budgets: Sequence[int]) -> str:
+    """Markdown: per problem and budget, median [IQR] of the recommendation's score."""
+    problems = list(dict.fromkeys(r["problem"] for r in runs))
+    variants = list(dict.fromkeys(r["variant"] for r in runs))
+    lines = []
+    for p in problems:
+        lines.append(f"\n**{p}** (score of `recommend()`, median [IQR] over seeds; lower is "
+                     f"better)\n")
+        lines.append("| variant | " + " | ".join(f"{b} evals" for b in budgets)
+                     + " | opt s/run |")
+        lines.append("|---|" + "---|" * (len(budgets) + 1))
+        for v in variants:
+            rs = [r for r in runs if r["problem"] == p and r["variant"] == v]
+            if not rs:
+                continue
+            cells = []
+            for b in budgets:
+                s = np.array([r["scores"][b] for r in rs])
+                q1, med, q3 = np.percentile(s, [25, 50, 75])
+                cells.append(f"{med:.4g} [{q1:.3g}, {q3:.3g}]")
+            secs = np.median([r["optimizer_seconds"] for r in rs])
+            lines.append(f"| {v} | " + " | ".join(cells) + f" | {secs:.1f} |")
+    return "\n".join(lines) + "\n"
+
+
+#: name -> (problems, variants, budgets)
+STUDIES: dict[str, tuple[list[str], list[Variant], list[int]]] = {
+    "rbfbs-form": (
+        ["ellipsoid-5d", "ackley-5d", "rosenbrock-5d", "ellipsoid-5d~0.02", "tethernet-v0"],
+        [("paper form, unit c", "rbfbs", {}),
+         ("constant form, unit c", "rbfbs", {"rbf_form": "constant"}),
+         ("paper form, raw c", "rbfbs", {"c_scale": "raw"})],
+        [50, 100],
+    ),
+}
+
+
+def run_study(problems: Sequence[str], variants: Sequence[Variant], budgets: Sequence[int],
+              seeds: Sequence[int], batch_size: int, progress: bool = True) -> list[dict]:
+    runs = []
+    for p in problems:
+        for v in variants:
+            for s in seeds:
+                t0 = time.perf_counter()
+                runs.append(run_one(p, v, s, budgets, batch_size))
+                if progress:
+                    print(f"{p} | {v[0]} | seed {s}: {runs[-1]['scores']} "
+                          f"({time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
+    return runs
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--study", required=True, choices=sorted(STUDIES))
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--batch-size", type=int, default=3)
+    ap.add_argument("--problems", nargs="*", help="override the study's problems")
+    ap.add_argument("--out", type=Path, default=Path("results/ablations"))
+    args = ap.parse_args(argv)
+    problems, variants, budgets = STUDIES[args.study]
+    problems = args.problems or problems
+    runs = run_study(problems, variants, budgets, range(args.seeds), args.batch_size)
+    from tethernet_gym.io import write_text_atomic
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    header = (f"# Ablation `{args.study}`\n\n`python -m benchmarks.optimizer_ablation --study "
+              f"{args.study} --seeds {args.seeds} --batch-size {args.batch_size}`\n")
+    write_text_atomic(args.out / f"{args.study}.md", header + summarise(runs, budgets))
+    write_text_atomic(args.out / f"{args.study}.json",
+                      json.dumps(runs, indent=1, default=float))
+    print(summarise(runs, budgets))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
