@@ -101,14 +101,16 @@ def make_problem(spec: str, seed: int) -> tuple[Any, tuple[np.ndarray, np.ndarra
     return NoisyObjective(fun, float(m.group(2)) * box_sd(fun), seed), fun.bounds, score
 
 
-def run_one(spec: str, variant: Variant, seed: int, budgets: Sequence[int],
-            batch_size: int) -> dict[str, Any]:
+def run_one(
+    spec: str, variant: Variant, seed: int, budgets: Sequence[int], batch_size: int
+) -> dict[str, Any]:
     """One run of ``variant`` on ``spec``: its recommendation scored at every budget."""
     label, name, options = variant
     objective, bounds, score = make_problem(spec, seed)
     budgets = sorted(budgets)
-    opt = optimizers.get(name, bounds=bounds, seed=seed, batch_size=batch_size,
-                         budget=budgets[-1], **options)
+    opt = optimizers.get(
+        name, bounds=bounds, seed=seed, batch_size=batch_size, budget=budgets[-1], **options
+    )
     scores, seen, opt_seconds = {}, {}, 0.0
     n = 0
     for b in budgets:
@@ -126,9 +128,17 @@ def run_one(spec: str, variant: Variant, seed: int, budgets: Sequence[int],
         opt_seconds += time.perf_counter() - t0
         scores[b] = score(rec.x) if np.all(np.isfinite(rec.x)) else float("inf")
         seen[b] = score(opt.best_seen().x)
-    return {"problem": spec, "variant": label, "optimizer": name, "options": options,
-            "seed": seed, "batch_size": batch_size, "scores": scores, "best_seen": seen,
-            "optimizer_seconds": opt_seconds}
+    return {
+        "problem": spec,
+        "variant": label,
+        "optimizer": name,
+        "options": options,
+        "seed": seed,
+        "batch_size": batch_size,
+        "scores": scores,
+        "best_seen": seen,
+        "optimizer_seconds": opt_seconds,
+    }
 
 
 def summarise(runs: list[dict[str, Any]], budgets: Sequence[int]) -> str:
@@ -137,10 +147,10 @@ def summarise(runs: list[dict[str, Any]], budgets: Sequence[int]) -> str:
     variants = list(dict.fromkeys(r["variant"] for r in runs))
     lines = []
     for p in problems:
-        lines.append(f"\n**{p}** (score of `recommend()`, median [IQR] over seeds; lower is "
-                     f"better)\n")
-        lines.append("| variant | " + " | ".join(f"{b} evals" for b in budgets)
-                     + " | opt s/run |")
+        lines.append(
+            f"\n**{p}** (score of `recommend()`, median [IQR] over seeds; lower is better)\n"
+        )
+        lines.append("| variant | " + " | ".join(f"{b} evals" for b in budgets) + " | opt s/run |")
         lines.append("|---|" + "---|" * (len(budgets) + 1))
         for v in variants:
             rs = [r for r in runs if r["problem"] == p and r["variant"] == v]
@@ -160,16 +170,24 @@ def summarise(runs: list[dict[str, Any]], budgets: Sequence[int]) -> str:
 STUDIES: dict[str, tuple[list[str], list[Variant], list[int]]] = {
     "rbfbs-form": (
         ["ellipsoid-5d", "ackley-5d", "rosenbrock-5d", "ellipsoid-5d~0.02", "tethernet-v0"],
-        [("paper form, unit c", "rbfbs", {}),
-         ("constant form, unit c", "rbfbs", {"rbf_form": "constant"}),
-         ("paper form, raw c", "rbfbs", {"c_scale": "raw"})],
+        [
+            ("paper form, unit c", "rbfbs", {}),
+            ("constant form, unit c", "rbfbs", {"rbf_form": "constant"}),
+            ("paper form, raw c", "rbfbs", {"c_scale": "raw"}),
+        ],
         [50, 100],
     ),
 }
 
 
-def run_study(problems: Sequence[str], variants: Sequence[Variant], budgets: Sequence[int],
-              seeds: Sequence[int], batch_size: int, progress: bool = True) -> list[dict]:
+def run_study(
+    problems: Sequence[str],
+    variants: Sequence[Variant],
+    budgets: Sequence[int],
+    seeds: Sequence[int],
+    batch_size: int,
+    progress: bool = True,
+) -> list[dict]:
     runs = []
     for p in problems:
         for v in variants:
@@ -177,8 +195,12 @@ def run_study(problems: Sequence[str], variants: Sequence[Variant], budgets: Seq
                 t0 = time.perf_counter()
                 runs.append(run_one(p, v, s, budgets, batch_size))
                 if progress:
-                    print(f"{p} | {v[0]} | seed {s}: {runs[-1]['scores']} "
-                          f"({time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
+                    print(
+                        f"{p} | {v[0]} | seed {s}: {runs[-1]['scores']} "
+                        f"({time.perf_counter() - t0:.1f} s)",
+                        file=sys.stderr,
+                        flush=True,
+                    )
     return runs
 
 
@@ -196,11 +218,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     from tethernet_gym.io import write_text_atomic
 
     args.out.mkdir(parents=True, exist_ok=True)
-    header = (f"# Ablation `{args.study}`\n\n`python -m benchmarks.optimizer_ablation --study "
-              f"{args.study} --seeds {args.seeds} --batch-size {args.batch_size}`\n")
+    header = (
+        f"# Ablation `{args.study}`\n\n`python -m benchmarks.optimizer_ablation --study "
+        f"{args.study} --seeds {args.seeds} --batch-size {args.batch_size}`\n"
+    )
     write_text_atomic(args.out / f"{args.study}.md", header + summarise(runs, budgets))
-    write_text_atomic(args.out / f"{args.study}.json",
-                      json.dumps(runs, indent=1, default=float))
+    write_text_atomic(args.out / f"{args.study}.json", json.dumps(runs, indent=1, default=float))
     print(summarise(runs, budgets))
     return 0
 

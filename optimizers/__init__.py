@@ -8,10 +8,13 @@
     (20, ['eval_index', 'batch_index', 'x', 'f'])
 
 ``minimize`` drives any optimiser; ``get`` gives the ask/tell object itself (pycma style: the
-optimiser never calls the objective); ``available`` lists the names. See docs/optimizers.md.
+optimiser never calls the objective); ``available`` lists the names, ``describe`` says which
+are installed, ``versions`` gives the libraries' versions for a result to record. See
+docs/optimizers.md.
 """
 
 from optimizers.base import AskTellOptimizer, Recommendation, check_bounds
+from optimizers.dependencies import MissingDependencyError, versions
 from optimizers.minimization import minimize
 from optimizers.problems import (
     Problem,
@@ -20,11 +23,12 @@ from optimizers.problems import (
     from_pymoo,
     tethernet_problem,
 )
-from optimizers.registry import available, get, register
+from optimizers.registry import available, describe, get, register
 from optimizers.result import HISTORY_COLUMNS, OptimizeResult
 
 __all__ = [
     "HISTORY_COLUMNS",
+    "MissingDependencyError",
     "AskTellOptimizer",
     "OptimizeResult",
     "Problem",
@@ -32,10 +36,12 @@ __all__ = [
     "Recommendation",
     "available",
     "check_bounds",
+    "describe",
     "env_problem",
     "from_pymoo",
     "get",
     "minimize",
     "register",
     "tethernet_problem",
+    "versions",
 ]

@@ -88,6 +88,13 @@ def check_positive_int(value: Any, field: str, *, minimum: int = 1,
     return int(value)
 
 
+def positive_int(value: Any, field: str, *, minimum: int = 1) -> int:
+    """``check_positive_int`` for a required value (never None)."""
+    out = check_positive_int(value, field, minimum=minimum)
+    assert out is not None
+    return out
+
+
 class AskTellOptimizer(abc.ABC):
     """Base class of every optimiser: ``ask() -> (q, d)``, ``tell(X, y)``, ``recommend()``.
 
@@ -120,10 +127,9 @@ class AskTellOptimizer(abc.ABC):
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
             raise ValueError(f"seed: expected an integer, got {seed!r}")
         self.seed = int(seed)
-        self.batch_size = check_positive_int(batch_size, "batch_size", allow_none=True)
-        if self.batch_size is None:
-            self.batch_size = self.default_batch_size
-        self.budget = check_positive_int(budget, "budget", allow_none=True)
+        q = check_positive_int(batch_size, "batch_size", allow_none=True)
+        self.batch_size: int = self.default_batch_size if q is None else q
+        self.budget: int | None = check_positive_int(budget, "budget", allow_none=True)
         self.rng = np.random.default_rng(np.random.SeedSequence(self.seed))
         self._X = np.zeros((0, self.dim))
         self._y = np.zeros(0)
@@ -138,7 +144,7 @@ class AskTellOptimizer(abc.ABC):
         return 1
 
     def check_budget(self, budget: int) -> int:
-        budget = check_positive_int(budget, "budget")
+        budget = positive_int(budget, "budget")
         if budget < self.min_budget:
             raise ValueError(
                 f"budget: {budget} is smaller than the initial design of {self.name} "

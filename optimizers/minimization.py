@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from optimizers.base import AskTellOptimizer, check_positive_int
+from optimizers.base import AskTellOptimizer, positive_int
 from optimizers.evaluation import evaluate_batch
 from optimizers.problems import Problem
 from optimizers.registry import get
@@ -73,7 +73,7 @@ def minimize(fun: Callable[[np.ndarray], Any] | Problem, bounds: Any = None,
         raise ValueError(f"fun: expected a callable or a Problem, got {fun!r}")
     if bounds is None:
         raise ValueError("bounds: required (lower, upper) unless fun is a Problem")
-    budget = check_positive_int(budget, "budget")
+    budget = positive_int(budget, "budget")
 
     if isinstance(optimizer, AskTellOptimizer):
         opt = optimizer

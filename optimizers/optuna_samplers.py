@@ -1,7 +1,11 @@
 """Peers a practitioner would pick instead: Optuna's TPE and GP samplers, via its ask/tell API.
 
 One Optuna trial per point, with one ``FloatDistribution(0, 1)`` per coordinate of the unit box.
-A batch of q points is q trials asked before any is told (Optuna's own batch mode). Failed
+A batch of q points is q trials asked before any is told (Optuna's own batch mode): TPE then
+uses the *constant liar* (``constant_liar=True``, set explicitly: the running trials are
+given the worst value seen, so the q points spread apart), and the GP sampler conditions on
+the running trials through its q-batch log EI (Optuna >= 4.5). Optuna 5 changed TPE's
+defaults (multivariate on); ``optimizers.versions()`` records the Optuna a result used. Failed
 evaluations are told as ``TrialState.FAIL``, which the samplers skip. Optuna's logging is set to
 WARNING (its INFO line per trial would flood a benchmark's stderr). ``optuna-gp`` needs torch.
 """
@@ -21,8 +25,14 @@ class _OptunaSearch(AskTellOptimizer):
 
     default_batch_size = 1
 
-    def __init__(self, bounds: Any, seed: int = 0, batch_size: int | None = None,
-                 budget: int | None = None, **sampler_kwargs: Any) -> None:
+    def __init__(
+        self,
+        bounds: Any,
+        seed: int = 0,
+        batch_size: int | None = None,
+        budget: int | None = None,
+        **sampler_kwargs: Any,
+    ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
         import optuna
 
@@ -57,7 +67,7 @@ class _OptunaSearch(AskTellOptimizer):
                 else:
                     self.study.tell(trial, float(value))
             # trials asked but cut by the budget are closed as failed, never left running
-            for trial in self._pending[len(y):]:
+            for trial in self._pending[len(y) :]:
                 self.study.tell(trial, state=fail)
         self._pending = []
 
@@ -71,12 +81,13 @@ class OptunaTPE(_OptunaSearch):
         See ``AskTellOptimizer``; ``batch_size`` defaults to 1.
     **sampler_kwargs
         Passed to ``optuna.samplers.TPESampler`` (defaults: Optuna's, e.g. 10 random startup
-        trials; ``multivariate=True`` is a common choice).
+        trials, except ``constant_liar=True`` for batches).
     """
 
     name = "optuna-tpe"
 
     def _make_sampler(self, optuna: Any, seed: int, **kwargs: Any) -> Any:
+        kwargs.setdefault("constant_liar", True)
         return optuna.samplers.TPESampler(seed=seed, **kwargs)
 
 

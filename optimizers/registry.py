@@ -1,7 +1,10 @@
-"""Optimiser names and their classes: ``get``, ``available``, ``register``.
+"""Optimiser names and their classes: ``get``, ``available``, ``describe``, ``register``.
 
 Classes are imported on first use, so that optional, heavy dependencies (torch for ``ppo``,
-optuna for ``optuna-*``) are only needed by the optimisers that use them.
+optuna for ``optuna-*``, BoTorch for ``botorch-qlognei`` and ``turbo``, pySOT for
+``pysot-dycors``) are only needed by the optimisers that use them. An optimiser whose library
+is missing stays listed (``describe()`` marks it ``installed=False`` with the extra to install);
+``get`` raises ``MissingDependencyError`` naming the extra.
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 from optimizers.base import AskTellOptimizer
+from optimizers.dependencies import LIBRARIES, installed, require
 
 # name -> "module:attribute" (lazy) or a callable registered at run time
 _REGISTRY: dict[str, str | Callable[..., AskTellOptimizer]] = {
@@ -23,12 +27,43 @@ _REGISTRY: dict[str, str | Callable[..., AskTellOptimizer]] = {
     "optuna-tpe": "optimizers.optuna_samplers:OptunaTPE",
     "optuna-gp": "optimizers.optuna_samplers:OptunaGP",
     "jade": "optimizers.jade:JADESearch",
+    "botorch-qlognei": "optimizers.botorch_qlognei:BoTorchQLogNEI",
+    "turbo": "optimizers.turbo:TuRBO",
+    "pysot-dycors": "optimizers.pysot_dycors:PySOTDYCORS",
+}
+
+#: name -> the optional libraries (import names) it needs
+_REQUIRES: dict[str, tuple[str, ...]] = {
+    "ppo": ("torch", "stable_baselines3"),
+    "optuna-tpe": ("optuna",),
+    "optuna-gp": ("optuna", "torch"),
+    "botorch-qlognei": ("torch", "gpytorch", "botorch"),
+    "turbo": ("torch", "gpytorch", "botorch"),
+    "pysot-dycors": ("pySOT", "poap"),
 }
 
 
 def available() -> tuple[str, ...]:
     """The names ``get`` and ``minimize`` accept."""
     return tuple(_REGISTRY)
+
+
+def describe() -> list[dict[str, Any]]:
+    """One dict per optimiser: ``name``, ``requires`` (libraries), ``extra`` (the pip extra
+    that installs them, None for the core) and ``installed`` (every library importable)."""
+    rows = []
+    for name in _REGISTRY:
+        needs = _REQUIRES.get(name, ())
+        extras = sorted({e for m in needs if (e := LIBRARIES.get(m, (m, None))[1])})
+        rows.append(
+            {
+                "name": name,
+                "requires": list(needs),
+                "extra": ",".join(extras) or None,
+                "installed": all(installed(m) for m in needs),
+            }
+        )
+    return rows
 
 
 def register(name: str, factory: Callable[..., AskTellOptimizer] | str) -> None:
@@ -48,13 +83,22 @@ def get_class(name: str) -> Callable[..., AskTellOptimizer]:
             f"optimizer: unknown optimizer {name!r}; available: {', '.join(available())}"
         ) from None
     if isinstance(entry, str):
+        for lib in _REQUIRES.get(name, ()):
+            require(lib, name)  # one line naming the extra, before any deeper import fails
         module, _, attr = entry.partition(":")
         entry = getattr(importlib.import_module(module), attr)
     return entry
 
 
-def get(name: str, *, bounds: Any, seed: int = 0, batch_size: int | None = None,
-        budget: int | None = None, **options: Any) -> AskTellOptimizer:
+def get(
+    name: str,
+    *,
+    bounds: Any,
+    seed: int = 0,
+    batch_size: int | None = None,
+    budget: int | None = None,
+    **options: Any,
+) -> AskTellOptimizer:
     """A fresh ask/tell optimiser ``name`` on ``bounds``; ``options`` go to its constructor.
 
     >>> opt = get("random", bounds=([0, 0], [1, 1]), seed=1, batch_size=4)
