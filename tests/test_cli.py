@@ -266,12 +266,16 @@ def test_optional_optimizer_without_its_extra_is_refused_naming_it():
         " '--preset', 'chen2019-coarse']))\n"
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 2, r.stderr
-    _one_error_line(r.stderr, "ppo", "tethernet-gym[rl]")
+    import optimizers
     from tethernet_gym.cli.optimize import listing
 
+    extras = {d["name"]: d["extra"] for d in optimizers.describe()}
+    assert r.returncode == 2, r.stderr
+    assert "rl" in extras["ppo"]
+    _one_error_line(r.stderr, "ppo", f"pip install 'tethernet-gym[{extras['ppo']}]'")
     text = listing()
-    assert "ppo (extra rl" in text and "optuna-tpe (extra optuna" in text
+    assert f"ppo (extra {extras['ppo']}" in text
+    assert f"optuna-tpe (extra {extras['optuna-tpe']}" in text
 
 
 def test_compile_notice_once_on_a_cold_cache(tmp_path):

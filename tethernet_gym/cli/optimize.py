@@ -10,7 +10,6 @@ Progress (a tqdm bar) goes to stderr; ``--json`` prints one JSON object on stdou
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -36,38 +35,29 @@ from tethernet_gym.problem import tethernet_problem
 
 PROG = "tethernet optimize"
 
-#: Optimisers that need an optional extra: name -> (extra, modules the extra installs).
-OPTIONAL = {
-    "ppo": ("rl", ("stable_baselines3", "torch")),
-    "optuna-tpe": ("optuna", ("optuna",)),
-    "optuna-gp": ("optuna", ("optuna", "torch")),
-}
 
-
-def missing_extra(optimizer: str) -> str | None:
-    """The extra to install for ``optimizer`` when its dependencies are absent, else None."""
-    extra, modules = OPTIONAL.get(optimizer, (None, ()))
-    if any(importlib.util.find_spec(m) is None for m in modules):
-        return extra
-    return None
+def _described() -> dict[str, dict[str, Any]]:
+    """``optimizers.describe()`` by name: each optimiser's extra and whether it is installed."""
+    return {d["name"]: d for d in optimizers.describe()}
 
 
 def listing() -> str:
     """The optimiser names, each optional one marked with its extra (and whether present)."""
     parts = []
-    for opt in optimizers.available():
-        if opt in OPTIONAL:
-            extra = OPTIONAL[opt][0]
-            state = "not installed" if missing_extra(opt) else "installed"
-            parts.append(f"{opt} (extra {extra}, {state})")
+    for opt, d in _described().items():
+        if d["extra"]:
+            state = "installed" if d["installed"] else "not installed"
+            parts.append(f"{opt} (extra {d['extra']}, {state})")
         else:
             parts.append(opt)
     return ", ".join(parts)
 
 
 def refuse_missing(optimizer: str) -> None:
-    extra = missing_extra(optimizer)
-    if extra is not None:
+    """``UsageError`` naming the extra to install when ``optimizer`` needs a missing one."""
+    d = _described().get(optimizer)
+    if d is not None and not d["installed"]:
+        extra = d["extra"]
         raise UsageError(
             f"--optimizer {optimizer}: needs the optional dependencies of the {extra!r} extra; "
             f"install them with pip install 'tethernet-gym[{extra}]'"
@@ -137,21 +127,16 @@ def run(args: Any) -> int:
     options = parse_assignments(args.options, option="--option")
 
     problem = tethernet_problem(args.preset, **overrides)
-    # fail on bad options and budgets before the first simulation
-    try:
-        optimizers.get(
-            args.optimizer,
-            bounds=problem.bounds,
-            seed=args.seed,
-            batch_size=args.batch_size,
-            budget=args.budget,
-            **options,
-        )
-    except ImportError as exc:  # an optional dependency the check above did not foresee
-        extra = OPTIONAL.get(args.optimizer, ("an optional",))[0]
-        raise UsageError(
-            f"--optimizer {args.optimizer}: {exc}; install pip install 'tethernet-gym[{extra}]'"
-        ) from None
+    # fail on bad options and budgets before the first simulation (a missing optional
+    # dependency raises optimizers.MissingDependencyError, a ValueError naming the extra)
+    optimizers.get(
+        args.optimizer,
+        bounds=problem.bounds,
+        seed=args.seed,
+        batch_size=args.batch_size,
+        budget=args.budget,
+        **options,
+    )
     warm_up(PROG, "batch")
 
     bar = tqdm(
