@@ -177,6 +177,25 @@ STUDIES: dict[str, tuple[list[str], list[Variant], list[int]]] = {
         ],
         [50, 100],
     ),
+    "plus-design": (
+        ["ellipsoid-5d~0.02", "ackley-5d~0.02", "rosenbrock-5d~0.02", "ellipsoid-5d"],
+        [("rbfbs-plus", "rbfbs-plus", {}),
+         ("warp none", "rbfbs-plus", {"warp": "none"}),
+         ("no trust region", "rbfbs-plus", {"trust_region": False}),
+         ("length_max 0.4", "rbfbs-plus", {"length_max": 0.4}),
+         ("best-seen output", "rbfbs-plus", {"recommend": "best_seen"}),
+         ("rbfbs", "rbfbs", {})],
+        [40, 80],
+    ),
+    "plus-peers": (
+        ["ellipsoid-5d~0.02", "ackley-5d~0.02", "rosenbrock-5d~0.02", "ellipsoid-10d",
+         "tethernet-v0"],
+        [("rbfbs-plus", "rbfbs-plus", {}), ("rbfbs", "rbfbs", {}),
+         ("optuna-tpe", "optuna-tpe", {}), ("cmaes", "cmaes", {}), ("nsga2", "nsga2", {}),
+         ("random", "random", {}), ("pysot-dycors", "pysot-dycors", {}),
+         ("turbo", "turbo", {}), ("botorch-qlognei", "botorch-qlognei", {})],
+        [40, 80],
+    ),
 }
 
 
@@ -210,10 +229,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--batch-size", type=int, default=3)
     ap.add_argument("--problems", nargs="*", help="override the study's problems")
+    ap.add_argument("--variants", nargs="*", help="run only these variants (labels)")
     ap.add_argument("--out", type=Path, default=Path("results/ablations"))
+    ap.add_argument("--tag", default="", help="suffix of the output files")
     args = ap.parse_args(argv)
     problems, variants, budgets = STUDIES[args.study]
     problems = args.problems or problems
+    if args.variants:
+        variants = [v for v in variants if v[0] in args.variants]
     runs = run_study(problems, variants, budgets, range(args.seeds), args.batch_size)
     from tethernet_gym.io import write_text_atomic
 
@@ -222,8 +245,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"# Ablation `{args.study}`\n\n`python -m benchmarks.optimizer_ablation --study "
         f"{args.study} --seeds {args.seeds} --batch-size {args.batch_size}`\n"
     )
-    write_text_atomic(args.out / f"{args.study}.md", header + summarise(runs, budgets))
-    write_text_atomic(args.out / f"{args.study}.json", json.dumps(runs, indent=1, default=float))
+    write_text_atomic(args.out / f"{args.study}{args.tag}.md", header + summarise(runs, budgets))
+    write_text_atomic(args.out / f"{args.study}{args.tag}.json", json.dumps(runs, indent=1, default=float))
     print(summarise(runs, budgets))
     return 0
 

@@ -30,6 +30,7 @@ _REGISTRY: dict[str, str | Callable[..., AskTellOptimizer]] = {
     "botorch-qlognei": "optimizers.botorch_qlognei:BoTorchQLogNEI",
     "turbo": "optimizers.turbo:TuRBO",
     "pysot-dycors": "optimizers.pysot_dycors:PySOTDYCORS",
+    "rbfbs-plus": "optimizers.rbfbs_plus:RBFBSPlus",
 }
 
 #: name -> the optional libraries (import names) it needs

@@ -27,12 +27,14 @@ FAST = {
     "optuna-tpe": {},
     "rbfbs-plus": dict(n0=6),
 }
-NAMES = tuple(n for n in REQUIRES if n != "rbfbs-plus")
+NAMES = tuple(REQUIRES)
 BOUNDS = ([-2.0, -1.0, 0.0], [2.0, 3.0, 1.0])
 
 
 def _need(name):
     module, extra = REQUIRES[name]
+    if extra == "core":
+        return
     pytest.importorskip(
         module, reason=f"{name} needs the '{extra}' extra: pip install 'tethernet-gym[{extra}]'"
     )
@@ -127,3 +129,45 @@ def test_tpe_batches_use_the_constant_liar():
     _need("optuna-tpe")
     opt = optimizers.get("optuna-tpe", bounds=BOUNDS, seed=0, batch_size=4)
     assert opt.study.sampler._constant_liar is True
+
+
+def test_rbfbs_plus_recommends_by_posterior_mean_not_luck():
+    """On a flat bowl with one lucky (noise) observation far from the minimum, the best seen is
+    the lucky point and the posterior-mean recommendation is not (it would be if the GP
+    interpolated the noise or recommend() returned the best observation)."""
+    rng = np.random.default_rng(0)
+    opt = optimizers.get("rbfbs-plus", bounds=([0.0, 0.0], [1.0, 1.0]), seed=0, n0=6)
+    X = rng.random((60, 2))
+    y = np.sum((X - 0.5) ** 2, axis=1) + 0.01 * rng.standard_normal(60)
+    lucky = int(np.argmax(np.sum((X - 0.5) ** 2, axis=1)))
+    y[lucky] = -1.0
+    opt.tell(X, y)
+    assert opt.best_seen().f == -1.0
+    x, _ = opt.recommend()
+    assert np.sum((x - 0.5) ** 2) < 0.05
+    assert not np.array_equal(x, X[lucky])
+
+
+def test_pareto_front_2d_matches_the_general_sort():
+    from optimizers.nsde import non_dominated_fronts
+    from optimizers.rbfbs_plus import pareto_front_2d
+
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        F = rng.integers(0, 8, (60, 2)).astype(float)  # ties and duplicates
+        ours = {tuple(F[i]) for i in pareto_front_2d(F[:, 0], F[:, 1])}
+        assert ours == {tuple(F[i]) for i in non_dominated_fronts(F)[0]}
+
+
+def test_rbfbs_plus_batch_points_are_spread_and_the_region_adapts():
+    """A q = 4 batch never has two points closer than 1e-6 (unit box); the trust-region side
+    changes over a run on a sphere (successes double it, failures halve it)."""
+    res = _run("rbfbs-plus", 4, budget=60)
+    U = (np.array(res.history.x.tolist()) - BOUNDS[0]) / (np.array(BOUNDS[1]) - BOUNDS[0])
+    for _, rows in res.history.groupby("batch_index"):
+        idx = rows.index.to_numpy()
+        d = np.linalg.norm(U[idx][:, None] - U[idx][None], axis=-1)
+        assert d[np.triu_indices(len(idx), 1)].min() > 1e-6
+    opt = optimizers.get("rbfbs-plus", bounds=BOUNDS, seed=0, batch_size=4, n0=6)
+    optimizers.minimize(_sphere, BOUNDS, 60, optimizer=opt)
+    assert len(set(opt.length_history)) > 1

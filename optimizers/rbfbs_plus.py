@@ -1,0 +1,243 @@
+"""``rbfbs-plus``: RBFBS's skeleton made fit for noisy, expensive problems (the project's own).
+
+What it keeps from RBFBS (paper Algorithm 1): a Latin hypercube start, a surrogate refitted on
+every successful evaluation, and the bi-objective infill of eq. (20), predicted value ``f1``
+against distance to the evaluated points ``f2``, with ``x_f1`` and the largest-slope point of
+eq. (22). What it changes, each for a reason the review of RBFBS on TetherNet found (and each
+switchable, for the ablations in docs/optimizers.md):
+
+- **surrogate**: a GP with a nugget on rank-warped values (``optimizers.gp_nugget``) instead of
+  an exact multiquadric interpolant, which fits the noise and, growing like r, puts its minimum
+  on a face of the box (``warp``);
+- **trust region**: candidates come from a box of side ``length`` (unit box) around the
+  evaluated point with the best *predicted* value, not the luckiest observation. The side
+  doubles after ``success_tolerance`` successes in a row and halves after
+  ``failure_tolerance = ceil(max(4, d) / q)`` failures (TuRBO's rule); a success is a batch
+  one of whose points becomes the best predicted point. Below ``length_min`` the side is reset
+  to ``length_init`` (the data are kept: one global model) (``trust_region``);
+- **infill**: NSGA-II's front of eq. (20) is replaced by the front of ``n_candidates`` points
+  drawn in the trust region (uniform in the box, each perturbing a coordinate of the centre with
+  probability ``min(1, 20 / d)`` as DYCORS does in high dimension): same two objectives, a
+  fraction of the cost;
+- **a batch spread apart**: the batch is built greedily: ``x_f1`` (least predicted value), then
+  each next point is the largest-slope point of the front *recomputed with the points already
+  chosen counted in f2*, so a batch cannot collapse onto one place; with ``q = 1`` the
+  iterations alternate ``x_f1`` and ``x_s``;
+- **recommendation**: the evaluated point with the best posterior mean (``recommend``), not the
+  best observation (``recommend="best_seen"`` restores RBFBS's output).
+
+Failed evaluations stay out of the GP and in D for ``f2`` (never re-proposed), as in RBFBS.
+
+The linear algebra runs on one BLAS thread (``threadpoolctl``, when installed): on this shared
+2-core machine a 200 x 200 Cholesky took 72 ms on OpenBLAS's two threads and 1.5 ms on one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numpy as np
+from scipy.spatial.distance import cdist
+from scipy.stats import qmc
+
+from optimizers.base import AskTellOptimizer, Recommendation, positive_int
+from optimizers.gp_nugget import WARPS, NuggetGP
+from optimizers.rbfbs import select_f1_and_slope
+
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def single_blas_thread(fn: _F) -> _F:
+    """Run ``fn`` with BLAS limited to one thread (``threadpoolctl`` if installed)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            from threadpoolctl import threadpool_limits
+        except ImportError:  # optional: without it BLAS keeps its own threads
+            limits: Any = contextlib.nullcontext()
+        else:
+            limits = threadpool_limits(1)
+        with limits:
+            return fn(*args, **kwargs)
+
+    return wrapper  # type: ignore[return-value]
+
+
+def pareto_front_2d(f1: np.ndarray, f2: np.ndarray) -> np.ndarray:
+    """Indices of the non-dominated points of two minimised objectives, by one sort
+    (O(n log n); the general sorting of ``optimizers.nsde`` is quadratic)."""
+    order = np.lexsort((f2, f1))
+    best = np.minimum.accumulate(f2[order])
+    keep = np.ones(len(order), dtype=bool)
+    keep[1:] = f2[order][1:] < best[:-1]
+    return order[keep]
+
+
+class RBFBSPlus(AskTellOptimizer):
+    """RBFBS with a smoothing GP, a trust region, spread batches and a posterior-mean output.
+
+    Parameters
+    ----------
+    bounds, seed, batch_size, budget
+        See ``AskTellOptimizer``; ``batch_size`` defaults to 3 (RBFBS's).
+    n0 : int or None
+        Latin hypercube points of the start (default ``max(12, 2 d + 2)``), rounded up to a
+        multiple of q and handed out q at a time.
+    warp : {"rank", "none"}, default "rank"
+        Output warp of the GP.
+    trust_region : bool, default True
+        Candidates in the trust region (False: in the whole box).
+    length_init, length_min, length_max : float, default 0.4, 0.025, 1.0
+        Trust-region side (unit box).
+    success_tolerance : int, default 3
+        Successes in a row that double the side.
+    n_candidates : int or None
+        Candidates of the infill (default ``min(5000, max(1000, 200 d))``).
+    recommend : {"mean", "best_seen"}, default "mean"
+        What ``recommend()`` returns.
+    """
+
+    name = "rbfbs-plus"
+    default_batch_size = 3
+
+    def __init__(self, bounds: Any, seed: int = 0, batch_size: int | None = None,
+                 budget: int | None = None, n0: int | None = None, warp: str = "rank",
+                 trust_region: bool = True, length_init: float = 0.4,
+                 length_min: float = 0.025, length_max: float = 1.0,
+                 success_tolerance: int = 3, n_candidates: int | None = None,
+                 recommend: str = "mean") -> None:
+        super().__init__(bounds, seed, batch_size, budget)
+        self.n0 = positive_int(n0 if n0 is not None else max(12, 2 * self.dim + 2), "n0",
+                               minimum=3)
+        self.n0 = -(-self.n0 // self.batch_size) * self.batch_size  # whole batches of q
+        if warp not in WARPS:
+            raise ValueError(f"warp: expected one of {WARPS}, got {warp!r}")
+        if recommend not in ("mean", "best_seen"):
+            raise ValueError(f"recommend: expected 'mean' or 'best_seen', got {recommend!r}")
+        if not 0 < length_min <= length_init <= length_max:
+            raise ValueError(f"length_init: expected 0 < length_min <= length_init <= "
+                             f"length_max, got {length_min}, {length_init}, {length_max}")
+        self.warp, self.trust_region, self.recommend_mode = warp, bool(trust_region), recommend
+        self.length_init, self.length_min = float(length_init), float(length_min)
+        self.length_max = float(length_max)
+        self.length = self.length_init
+        self.success_tolerance = positive_int(success_tolerance, "success_tolerance")
+        self.failure_tolerance = math.ceil(max(4.0, self.dim) / self.batch_size)
+        n_cand = n_candidates if n_candidates is not None else min(5000, max(1000, 200 * self.dim))
+        self.n_candidates = positive_int(n_cand, "n_candidates")
+        self._successes = self._failures = 0
+        self.model: NuggetGP | None = None
+        self._model_n = -1
+        self._hyper: tuple[float, float] | None = None
+        self._incumbent = -1  # index in X of the best predicted point
+        self.length_history: list[float] = []
+        self._lhs = np.zeros((0, self.dim))
+
+    @property
+    def min_budget(self) -> int:
+        return self.n0
+
+    # -- the model --------------------------------------------------------------------------------
+    def _fit(self) -> NuggetGP | None:
+        if self._model_n == len(self.y):
+            return self.model
+        ok = np.isfinite(self.y)
+        if ok.sum() < 3:
+            return None
+        model = NuggetGP(self.to_unit(self.X[ok]), self.y[ok], warp=self.warp,
+                         start=self._hyper)
+        self.model, self._model_n = model, len(self.y)
+        self._hyper = (model.lengthscale, model.nugget)
+        return model
+
+    def _best_predicted(self, model: NuggetGP) -> int:
+        idx = np.flatnonzero(np.isfinite(self.y))
+        return int(idx[np.argmin(model.predict(self.to_unit(self.X[idx])))])
+
+    # -- ask / tell -------------------------------------------------------------------------------
+    @single_blas_thread
+    def _ask(self) -> np.ndarray:
+        q = self.batch_size
+        if self.n_asks == 0 and len(self.y) < self.n0:
+            self._lhs = qmc.LatinHypercube(d=self.dim, rng=self.rng).random(self.n0 - len(self.y))
+        if len(self._lhs):  # the start design, q points at a time (equal batches)
+            U, self._lhs = self._lhs[:q], self._lhs[q:]
+            self._origins = ["lhs"] * len(U)
+            return self.from_unit(U)
+        model = self._fit()
+        D = self.to_unit(self.X)
+        if model is None:  # too few successes for a model: spread points out
+            U = self.rng.random((self.n_candidates, self.dim))
+            return self.from_unit(self._greedy(U, np.zeros(len(U)), D, q, ["random"] * q))
+        centre = self.to_unit(self.X[self._best_predicted(model)])
+        cand = self._candidates(centre)
+        f1 = model.predict(cand)
+        first = "x_f1" if (q > 1 or self.n_asks % 2 == 1) else "x_s"
+        return self.from_unit(self._greedy(cand, f1, D, q, [first] + ["x_s"] * (q - 1)))
+
+    def _candidates(self, centre: np.ndarray) -> np.ndarray:
+        n, d = self.n_candidates, self.dim
+        if not self.trust_region:
+            return np.vstack([self.rng.random((n, d)), centre])
+        half = self.length / 2.0
+        lo, hi = np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
+        pert = lo + (hi - lo) * self.rng.random((n, d))
+        mask = self.rng.random((n, d)) <= min(1.0, 20.0 / d)
+        none = np.flatnonzero(~mask.any(axis=1))
+        mask[none, self.rng.integers(0, d, size=len(none))] = True
+        return np.where(mask, pert, centre)
+
+    def _greedy(self, cand: np.ndarray, f1: np.ndarray, D: np.ndarray, q: int,
+                roles: list[str]) -> np.ndarray:
+        """The batch: each point x_f1 or the largest-slope point of the front of (f1, f2), with
+        f2 counting the points already chosen (eq. 20, 22)."""
+        dist = cdist(cand, D).min(axis=1) if len(D) else np.full(len(cand), np.inf)
+        out, origins = [], []
+        for role in roles[:q]:
+            f2 = -dist
+            front = pareto_front_2d(f1, f2)
+            i_f1, i_s = select_f1_and_slope(f1[front], f2[front])
+            pick = front[i_f1] if role == "x_f1" or i_s is None else front[i_s]
+            if dist[pick] <= 1e-9:  # the front's best is an evaluated point: take the farthest
+                pick, role = int(np.argmax(dist)), "maximin"
+            out.append(cand[pick])
+            origins.append(role)
+            dist = np.minimum(dist, np.linalg.norm(cand - cand[pick], axis=1))
+        self._origins = origins
+        return np.array(out)
+
+    @single_blas_thread
+    def _tell(self, X: np.ndarray, y: np.ndarray, failed: np.ndarray) -> None:
+        if len(self.y) - len(y) < self.n0 or len(self._lhs) or not self.trust_region:
+            return  # the start design is no success or failure
+        model = self._fit()
+        if model is None:
+            return
+        best = self._best_predicted(model)
+        if best >= len(self.y) - len(y) and best != self._incumbent:
+            self._successes, self._failures = self._successes + 1, 0
+        else:
+            self._successes, self._failures = 0, self._failures + 1
+        self._incumbent = best
+        if self._successes >= self.success_tolerance:
+            self.length, self._successes = min(2.0 * self.length, self.length_max), 0
+        elif self._failures >= self.failure_tolerance:
+            self.length, self._failures = self.length / 2.0, 0
+        if self.length < self.length_min:
+            self.length = self.length_init
+        self.length_history.append(self.length)
+
+    @single_blas_thread
+    def recommend(self) -> Recommendation:
+        """The evaluated point with the best posterior mean (``recommend="mean"``)."""
+        model = self._fit() if self.recommend_mode == "mean" else None
+        if model is None:
+            return self.best_seen()
+        i = self._best_predicted(model)
+        return Recommendation(self.X[i].copy(), float(self.y[i]))
