@@ -49,7 +49,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from tethernet_gym.discrepancy import residuals as R
-from tethernet_gym.discrepancy.fitting import Fit, free_parameters
+from tethernet_gym.discrepancy.ensemble_fit import fit_ensemble
+from tethernet_gym.discrepancy.fitting import Fit, _layout, _with, free_parameters
 from tethernet_gym.discrepancy.noise import noise_floor
 from tethernet_gym.discrepancy.spec import ModelSpec
 from tethernet_gym.discrepancy.tensile_problem import RawResiduals
@@ -133,6 +134,7 @@ class DeploymentProblem:
     experiment = "deployment"
     channel_unit = "m"
     n_measured = N_RAW
+    ensemble_seed = ENSEMBLE_SEED
 
     def __init__(self, data, *, base_ensemble: int = BASE_ENSEMBLE):
         from tethernet_gym.presets import resolve_config  # noqa: PLC0415
@@ -259,8 +261,6 @@ class DeploymentProblem:
         return base
 
     def _posterior_specs(self, spec: ModelSpec, covariance, m: int) -> list[ModelSpec]:
-        from tethernet_gym.discrepancy.fitting import _layout, _with  # noqa: PLC0415
-
         slots, cov = covariance
         own, lo, hi, theta = _layout(self, spec)
         if [s for s in own] != list(slots):
@@ -307,8 +307,6 @@ class DeploymentProblem:
         return self.whiten(base.mean[:, N_RAW:], base)
 
     def fit_model(self, spec: ModelSpec, base: Base) -> Fit:
-        from tethernet_gym.discrepancy.ensemble_fit import fit_ensemble  # noqa: PLC0415
-
         return fit_ensemble(self, spec, base)
 
     def raw(
@@ -339,6 +337,14 @@ class DeploymentProblem:
         )
         raw = RawResiduals(self.t_hold, self.Y_hold - h.mean, sd, CHANNELS + FEATURES, h.chaos)
         return r, raw
+
+    def parts(self, spec: ModelSpec, base: Base) -> list:
+        """(raw residuals, prediction) of the window and the held-out frames."""
+        out = [(self.raw(spec, base), base.mean)]
+        held = self.holdout(spec, base)
+        if held is not None:
+            out.append((held[1], base.hold.mean))
+        return out
 
     def noise_floor_value(self, spec: ModelSpec, base: Base) -> float:
         """Measurement noise and the ensemble's chaotic spread, RMS over the 12 coordinates."""

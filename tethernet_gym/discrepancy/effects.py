@@ -53,6 +53,9 @@ class Effect:
     parameters: tuple[Parameter, ...]
     fitted: bool = True
     extra: dict = field(default_factory=dict)
+    #: "library" (a physical effect the nominal model lacks) or "parameter" (a nominal
+    #: parameter refitted, :mod:`tethernet_gym.discrepancy.parameters`)
+    tier: str = "library"
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -78,6 +81,10 @@ class Effect:
         return {p.name: p.default for p in self.parameters}
 
     # -- how the effect enters the model --------------------------------------------------
+    def config_overrides(self, values: dict) -> dict:
+        """Tensile: TensileConfig fields the term changes (library effects change none)."""
+        return {}
+
     def law_terms(self, values: dict, state: dict | None) -> dict:
         """Tensile: keyword arguments of BandLaw."""
         if self.name == "stitch_friction":

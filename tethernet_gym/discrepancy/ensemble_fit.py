@@ -64,8 +64,6 @@ def _basis_grad(z: np.ndarray, quadratic: bool) -> np.ndarray:
 
 
 def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
-    from tethernet_gym.discrepancy.deployment_problem import ENSEMBLE_SEED, N_RAW  # noqa: PLC0415
-
     slots, lo, hi, theta = _layout(problem, spec)
     p = len(slots)
     probe = np.array(
@@ -97,7 +95,7 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         m = members_for(p, len(near) >= 8)
         thetas = _mirror(theta + delta * design(p, m), lo, hi)
         specs = [_with(spec, slots, th) for th in thetas]
-        seeds = [ENSEMBLE_SEED + SEED_OFFSET + k for k in range(m)]
+        seeds = [problem.ensemble_seed + SEED_OFFSET + k for k in range(m)]
         Y_new = problem.member_outputs(specs, seeds).reshape(m, -1)
         sims += m
         Y = np.concatenate(
@@ -114,7 +112,7 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         X = _basis(d, delta, quadratic)
         coef = np.linalg.pinv(X) @ Y  # X is small (runs x basis): one pseudo-inverse
         coef_all = coef.reshape(coef.shape[0], n, n_out)
-        coef_f = coef_all[:, :, N_RAW:]
+        coef_f = coef_all[:, :, problem.n_measured :]
 
         # the surrogate is linear in its coefficients: whiten them once, then every
         # evaluation is a small matrix product
@@ -159,6 +157,8 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
             float(2.0 * sol.cost),
             np.tensordot(x_best, coef_all, axes=1),
             jac(sol.x),
+            resid,
+            (a, b),
         )
         inside = np.all(np.abs(step) <= delta * (1.0 + 1e-9))
         theta = sol.x
@@ -174,7 +174,7 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
             delta = np.maximum(0.5 * probe, np.minimum(0.5 * delta, 4.0 * np.abs(step)))
         else:  # the minimum lies beyond the box: the effect is large, widen the box
             delta = np.where(np.abs(step) > delta, 2.0 * delta, delta)
-    theta_best, chi2, prediction, J = result
+    theta_best, chi2, prediction, J, surrogate, box = result
     final = _with(spec, slots, theta_best)
     cov = np.linalg.pinv(J.T @ J)
     se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
@@ -192,6 +192,10 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         prediction=prediction,
         reference_chi2=reference,
         covariance=(slots, cov),
+        jacobian=J,
+        surrogate=surrogate,
+        theta=theta_best,
+        box=box,
     )
 
 

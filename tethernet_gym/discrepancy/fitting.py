@@ -44,6 +44,13 @@ class Fit:
     prediction: object = None  # the deployment's predicted outputs, when not recomputable
     reference_chi2: float | None = None  # the base refitted on the candidate's own surrogate
     covariance: tuple | None = None  # (slots, cov) of the fitted parameters, deployment
+    #: for profiles and identifiability: whitened residual sensitivities at the optimum
+    #: (n, slots), the residuals as a function of the slots' values (the model itself or the
+    #: deployment's surrogate), the optimum and the box in which that function holds
+    jacobian: np.ndarray | None = None
+    surrogate: object = None
+    theta: np.ndarray | None = None
+    box: tuple | None = None
 
     @property
     def bic(self) -> float:
@@ -123,6 +130,9 @@ def fit(problem, spec: ModelSpec, base, *, max_rounds: int = 4) -> Fit:
     out.nfev, out.message = nfev, message
     if jac is not None:
         out.stderr = _stderr(slots, jac)
+        frozen = current
+        out.jacobian, out.theta, out.box = jac, np.asarray(x, dtype=float), (lo, hi)
+        out.surrogate = lambda v: problem.fit_residuals(_with(frozen, slots, v), base)
     return out
 
 

@@ -69,7 +69,26 @@ OFF_LIBRARY: dict[str, OffLibraryEffect] = {
             "the band slips in its clamps: its length is the crosshead's less a slack",
             (_p("slack_m", "m", 2e-3, "length lost in the clamps"),),
         ),
+        OffLibraryEffect(
+            "load_cell_jump",
+            "tensile",
+            "the load cell's zero jumps once during the test (a cable knocked)",
+            (
+                _p("jump_N", "N", 0.5, "the zero's jump"),
+                _p("at_s", "s", 12.0, "time of the jump", 0.0),
+            ),
+        ),
         # deployment
+        OffLibraryEffect(
+            "tracking_jump",
+            "deployment",
+            "the video tracking of one pilot mass jumps to a neighbouring marker",
+            (
+                _p("jump_m", "m", 0.05, "the jump, along x"),
+                _p("at_s", "s", 0.6, "time of the jump", 0.0),
+                _p("pilot", "1", 2.0, "which pilot (1-4)", 1.0, 4.0),
+            ),
+        ),
         OffLibraryEffect(
             "launch_angle_error",
             "deployment",

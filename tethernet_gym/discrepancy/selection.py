@@ -35,6 +35,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
+from tethernet_gym.discrepancy import identifiability
+from tethernet_gym.discrepancy import parameters as P
 from tethernet_gym.discrepancy import residuals as R
 from tethernet_gym.discrepancy.effects import effects_for
 from tethernet_gym.discrepancy.fitting import Fit, evaluate, fit
@@ -45,6 +47,13 @@ from tethernet_gym.discrepancy.spec import ModelSpec, Term
 #: calibration.json`` (null calibration with the calibrated chen2019 preset: tensile 40 cases,
 #: most negative +3.5; deployment 80 cases, -2.4).
 ADD_THRESHOLD = {"tensile": 10.0, "deployment": 10.0}
+#: The same for a nominal parameter (the second tier), by the same rule on the same null data.
+PARAMETER_THRESHOLD = {"tensile": 10.0, "deployment": 10.0}
+#: Rounds of the second tier (effects and parameters together, from the nominal model).
+MAX_ROUNDS_PARAMETER = 3
+#: The second tier's later rounds try only this many of the candidates that improved the
+#: fit most alone (each deployment candidate costs an ensemble fit).
+SCREEN_KEEP = 4
 #: Goodness-of-fit level: a model whose chi^2 is this improbable does not explain the data.
 FIT_ALPHA = 0.001
 
@@ -109,12 +118,29 @@ class Selection:
     steps: list[list[Candidate]] = field(default_factory=list)
     before: Check | None = None
     after: Check | None = None
+    #: term index -> the parameters the data cannot tell from that term's (identifiability)
+    groups: dict = field(default_factory=dict)
+    #: "library" or, when no library effect explained the data, "parameter"
+    tier: str = "library"
+    #: the library stage's selection, when the parameter tier ran after it
+    library: Selection | None = None
+    #: the parameter candidates at the nominal model (when asked for: calibration)
+    parameter_screen: list[Candidate] = field(default_factory=list)
+
+    @property
+    def display_names(self) -> list[str]:
+        """The terms' names, a group's (``parameter:A+B``) for a term the data cannot tell
+        from other parameters."""
+        return [
+            self.groups[i].name if i in self.groups else t.name
+            for i, t in enumerate(self.spec.terms)
+        ]
 
     @property
     def named_effect(self) -> str:
         if not self.after.passed:
             return "unexplained"
-        return self.spec.names[0] if self.spec.terms else "none"
+        return self.display_names[0] if self.spec.terms else "none"
 
 
 def rms_of(problem, spec: ModelSpec, base, prediction=None) -> float:
@@ -142,18 +168,32 @@ def check(problem, spec: ModelSpec, base, k: int) -> Check:
     return out
 
 
-def select(problem, progress=None) -> Selection:
-    say = progress or (lambda msg: None)
-    spec = ModelSpec()
-    base = problem.prepare(spec)
-    nominal_base = base
+def _touches(problem, eff) -> set:
+    """The configuration fields a candidate sets (two candidates on one field conflict)."""
+    if problem.experiment == "deployment":
+        return set(eff.overrides(eff.defaults(), problem.cfg0))
+    return set(eff.config_overrides(eff.defaults()))
+
+
+def _stepwise(problem, pool, spec, base, say, *, first=None, max_rounds=None, screen=False):
+    """Add candidates of ``pool`` one at a time while one lowers the BIC by more than its
+    tier's threshold. ``first``: candidates already fitted at ``spec`` (by name), reused in
+    the first round. ``screen``: after the first round only candidates that improved alone
+    are tried again. Returns (spec, evaluation, base, steps, groups)."""
     current = evaluate(problem, spec, base)
-    before = check(problem, spec, base, 0)
     steps: list[list[Candidate]] = []
-    remaining = list(effects_for(problem.experiment))
-    while remaining:
+    groups: dict = {}
+    remaining = list(pool)
+    first = dict(first or {})
+    while remaining and (max_rounds is None or len(steps) < max_rounds):
+        taken = set().union(*(_touches(problem, t.effect) for t in spec.terms))
         trials = []
         for eff in remaining:
+            if _touches(problem, eff) & taken:
+                continue
+            if not steps and eff.name in first:
+                trials.append(first[eff.name])
+                continue
             term = Term(eff, {p.name: p.initial for p in eff.parameters})
             f = fit(problem, spec.with_term(term), base)
             # a candidate refits the effects already added; it must beat the base refitted
@@ -164,21 +204,77 @@ def select(problem, progress=None) -> Selection:
             cand = Candidate(eff.name, f, f.bic - ref, rms_of(problem, f.spec, base, f.prediction))
             say(f"  {'+'.join(spec.names + [eff.name])}: delta_bic {cand.delta_bic:.1f}")
             trials.append(cand)
-        steps.append(trials)
-        best = min(trials, key=lambda c: c.delta_bic)
-        if not best.delta_bic < -ADD_THRESHOLD[problem.experiment]:
+        if not trials:
             break
+        steps.append(trials)
+        best = min(trials, key=lambda c: threshold_for(problem, c) + c.delta_bic)
+        if not best.delta_bic < -threshold_for(problem, best):
+            break
+        group = identifiability.group_of(best, trials, threshold_for(problem, best))
         spec = best.fit.spec
+        if group is not None:
+            groups[len(spec.terms) - 1] = group
+            say(f"  {group.name}: the data cannot tell these apart ({group.describe()})")
         remaining = [e for e in remaining if e.name != best.effect]
+        if screen:  # later rounds try the first round's strongest few that improved alone
+            helped = sorted(
+                (c for c in trials if c.delta_bic < -threshold_for(problem, c)),
+                key=lambda c: c.delta_bic,
+            )
+            keep = {c.effect for c in helped[: SCREEN_KEEP + 1]}
+            remaining = [e for e in remaining if e.name in keep]
         base = (
             problem.prepare(spec, best.fit)
             if problem.experiment == "deployment"
-            else (problem.prepare(spec))
+            else problem.prepare(spec)
         )
         current = evaluate(problem, spec, base)
         current.stderr = best.fit.stderr
-    after = check(problem, spec, base, current.k)
-    return Selection(spec, current, base, nominal_base, steps, before, after)
+    return spec, current, base, steps, groups
+
+
+def threshold_for(problem, cand: Candidate) -> float:
+    tier = cand.fit.spec.terms[-1].effect.tier
+    table = PARAMETER_THRESHOLD if tier == "parameter" else ADD_THRESHOLD
+    return table[problem.experiment]
+
+
+def _parameter_pool(problem) -> tuple:
+    return P.candidates(problem.experiment, problem.context, getattr(problem, "design", None))
+
+
+def select(problem, progress=None, *, parameter_tier=True, screen_parameters=False) -> Selection:
+    """Library effects first; when they leave the data unexplained (and ``parameter_tier``),
+    stepwise again from the nominal model over the effects and the nominal parameters.
+    ``screen_parameters`` also fits every parameter candidate at the nominal model (what the
+    null calibration of their threshold needs)."""
+    say = progress or (lambda msg: None)
+    spec = ModelSpec()
+    base = problem.prepare(spec)
+    before = check(problem, spec, base, 0)
+    library = list(effects_for(problem.experiment))
+    spec1, cur1, base1, steps1, _ = _stepwise(problem, library, spec, base, say)
+    after1 = check(problem, spec1, base1, cur1.k)
+    lib = Selection(spec1, cur1, base1, base, steps1, before, after1)
+    first = {c.effect: c for c in steps1[0]} if steps1 else {}
+    if screen_parameters or (parameter_tier and not after1.passed):
+        say("  the nominal model's parameters at the nominal model:")
+        _, _, _, screen, _ = _stepwise(
+            problem, _parameter_pool(problem), spec, base, say, max_rounds=1
+        )
+        lib.parameter_screen = screen[0] if screen else []
+        first |= {c.effect: c for c in lib.parameter_screen}
+    if after1.passed or not parameter_tier:
+        return lib
+    say("no library effect explains the data: the effects and the nominal parameters together")
+    pool = library + list(_parameter_pool(problem))
+    spec2, cur2, base2, steps2, groups = _stepwise(
+        problem, pool, spec, base, say, first=first, max_rounds=MAX_ROUNDS_PARAMETER, screen=True
+    )
+    after2 = check(problem, spec2, base2, cur2.k)
+    sel = Selection(spec2, cur2, base2, base, steps2, before, after2, groups, "parameter", lib)
+    sel.parameter_screen = lib.parameter_screen
+    return sel
 
 
 def stderr_by_effect(sel: Selection) -> dict:

@@ -25,9 +25,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from tethernet_gym.discrepancy import parameters as P
 from tethernet_gym.discrepancy.data import DEPLOYMENT_COLUMNS
-from tethernet_gym.discrepancy.effects import EFFECTS, Effect, scatter_of
+from tethernet_gym.discrepancy.effects import EFFECTS, Effect, Parameter, scatter_of
 from tethernet_gym.discrepancy.offlibrary import OFF_LIBRARY, OffLibraryEffect
+from tethernet_gym.discrepancy.parameters import fields_of, is_parameter
 from tethernet_gym.io import write_csv_atomic, write_json_atomic
 
 DEFAULTS = {
@@ -66,15 +68,56 @@ class SynthSpec:
     hide_noise: bool = False
 
 
+#: What ``--effect parameter:FIELD`` hides when no ``--param`` says: the field 10 % higher.
+PARAMETER_DEFAULT_FACTOR = 1.1
+
+
+def _parameter_hidden(experiment: str, name: str) -> OffLibraryEffect:
+    """``parameter:FIELD`` as a hidden effect: a wrong nominal value of FIELD, given as
+    ``value`` (the true value) or ``factor`` (true / nominal)."""
+    field = fields_of(name)[0]
+    want = {f.field for f in (P._TENSILE if experiment == "tensile" else P._DEPLOYMENT_ALL)}
+    if len(fields_of(name)) != 1 or field not in want:
+        raise ValueError(
+            f"--effect {name!r}: a {experiment} parameter error is parameter:FIELD with FIELD "
+            f"one of {', '.join(sorted(want))}"
+        )
+    return OffLibraryEffect(
+        name,
+        experiment,
+        f"the nominal {field} is off",
+        (
+            Parameter("value", "", -1e300, 1e300, math.nan, f"the true {field}"),
+            Parameter("factor", "1", 1e-6, 1e6, PARAMETER_DEFAULT_FACTOR, "true / nominal"),
+        ),
+    )
+
+
+def _true_value(h: Hidden, cfg) -> tuple[str, float]:
+    """The field of a hidden parameter error and its true value; ``h.values`` becomes
+    ``{FIELD: value}``, the key the analysis reports it under."""
+    field = fields_of(h.name)[0]
+    nominal = float(getattr(cfg, field))
+    v = h.values.get("value")
+    value = float(v) if v is not None and math.isfinite(v) else nominal * h.values["factor"]
+    h.values = {field: value}
+    return field, value
+
+
 def resolve_effects(experiment: str, names: list[str], params: dict[str, Any]) -> list[Hidden]:
     """Effect names (``none`` for none) and ``key=value`` parameters: ``key`` alone when only
-    one hidden effect has it, else ``effect.key``."""
+    one hidden effect has it, else ``effect.key``. ``parameter:FIELD`` hides a wrong nominal
+    parameter: ``--param value=V`` (the true value) or ``--param factor=F``."""
     names = [n for n in names if n != "none"]
     if len(set(names)) != len(names):
         raise ValueError(f"--effect: {names}: an effect is named twice")
     found: list[Effect | OffLibraryEffect] = []
     for n in names:
-        eff = EFFECTS.get(n) or OFF_LIBRARY.get(n)
+        eff = (
+            _parameter_hidden(experiment, n)
+            if is_parameter(n)
+            else EFFECTS.get(n) or OFF_LIBRARY.get(n)
+        )
         if eff is None:
             known = [e.name for e in EFFECTS.values() if e.experiment == experiment]
             off = [e.name for e in OFF_LIBRARY.values() if e.experiment == experiment]
@@ -110,7 +153,11 @@ def resolve_effects(experiment: str, names: list[str], params: dict[str, Any]) -
                 f"--param {key}={val!r}: outside [{par.lower:g}, {par.upper:g}] {par.unit}"
             )
         values[eff.name][pn] = float(val)
-    return [Hidden(e.name, values[e.name], e.name in OFF_LIBRARY) for e in found]
+        if is_parameter(eff.name):  # one of value and factor: the one given wins
+            values[eff.name]["factor" if pn == "value" else "value"] = math.nan
+    return [
+        Hidden(e.name, values[e.name], e.name in OFF_LIBRARY or is_parameter(e.name)) for e in found
+    ]
 
 
 def _drop(rng: np.random.Generator, n: int, rate: float) -> np.ndarray:
@@ -125,6 +172,15 @@ def _tensile(spec: SynthSpec) -> tuple[pd.DataFrame, dict, dict]:
     from tethernet_gym.tensile import TensileConfig  # noqa: PLC0415
 
     cfg = TensileConfig().replace(**spec.config)
+    true_band = {}
+    for h in spec.effects:
+        if is_parameter(h.name):
+            field, value = _true_value(h, cfg)
+            true_band[field] = value
+    try:
+        true_cfg = cfg.replace(**true_band)
+    except ValueError as exc:
+        raise ValueError(f"--param: {exc}") from None
     ss = np.random.SeedSequence(spec.seed)
     rng_real, rng_noise, rng_drop = (np.random.default_rng(s) for s in ss.spawn(3))
     duration = (cfg.end_length - cfg.initial_length_m) / cfg.pull_speed_m_per_s
@@ -134,7 +190,7 @@ def _tensile(spec: SynthSpec) -> tuple[pd.DataFrame, dict, dict]:
     v = np.full(n, cfg.pull_speed_m_per_s)
     law: dict[str, Any] = {}
     realisation: dict[str, Any] = {}
-    gain, offset, slack = 1.0, 0.0, 0.0
+    gain, offset, slack = 1.0, np.zeros(n), 0.0
     for h in spec.effects:
         p = h.values
         if h.name == "stitch_friction":
@@ -154,7 +210,9 @@ def _tensile(spec: SynthSpec) -> tuple[pd.DataFrame, dict, dict]:
         elif h.name == "sensor_gain":
             gain = 1.0 + p["gain"]
         elif h.name == "load_cell_offset":
-            offset = p["offset_N"]
+            offset = offset + p["offset_N"]
+        elif h.name == "load_cell_jump":
+            offset = offset + np.where(t >= p["at_s"], p["jump_N"], 0.0)
         elif h.name == "stitch_stiffness_error":
             law["stitch_stiffness_factor"] = p["stiffness_factor"]
         elif h.name == "stick_slip":
@@ -162,7 +220,7 @@ def _tensile(spec: SynthSpec) -> tuple[pd.DataFrame, dict, dict]:
             law["stick_slip_period_m"] = p["period_m"]
         elif h.name == "clamp_slip":
             slack = p["slack_m"]
-    force = band_force(cfg, np.maximum(L - slack, 0.0), v, BandLaw(**law))[0]
+    force = band_force(true_cfg, np.maximum(L - slack, 0.0), v, BandLaw(**law))[0]
     force = gain * force + offset + rng_noise.normal(0.0, spec.noise, n)
     keep = _drop(
         rng_drop, n, DEFAULTS["tensile"]["drop_rate"] if spec.drop_rate is None else spec.drop_rate
@@ -191,11 +249,14 @@ def _deployment(spec: SynthSpec) -> tuple[pd.DataFrame, dict, dict]:
     s_fold, s_noise, s_drop = ss.spawn(3)
     fold_seed = int(s_fold.generate_state(1)[0])
     hidden: dict[str, Any] = {}
-    delay, scale, tilt = 0.0, 1.0, 0.0
+    delay, scale, tilt, jump = 0.0, 1.0, 0.0, None
     for h in spec.effects:
         p = h.values
         if h.name in EFFECTS:
             hidden.update(EFFECTS[h.name].overrides(p, nominal))
+        elif is_parameter(h.name):
+            field, value = _true_value(h, nominal)
+            hidden[field] = value
         elif h.name == "launch_angle_error":
             hidden["launch_angle_deg"] = nominal.launch_angle_deg + p["angle_error_deg"]
         elif h.name == "pilot_mass_change":
@@ -209,6 +270,8 @@ def _deployment(spec: SynthSpec) -> tuple[pd.DataFrame, dict, dict]:
             scale = p["scale"]
         elif h.name == "camera_tilt":
             tilt = math.radians(p["tilt_deg"])
+        elif h.name == "tracking_jump":
+            jump = (int(round(p["pilot"])) - 1, p["jump_m"], p["at_s"])
     fps = spec.frame_rate_hz
     n = int(math.floor(spec.duration_s * fps + 1e-9)) + 1
     t = np.arange(n) / fps
@@ -236,6 +299,9 @@ def _deployment(spec: SynthSpec) -> tuple[pd.DataFrame, dict, dict]:
         rot = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
         pos = pos @ rot.T
     pos = scale * pos
+    if jump is not None:
+        q, size, at = jump
+        pos[t >= at, q, 0] += size
     pos = pos + np.random.default_rng(s_noise).normal(0.0, spec.noise, pos.shape)
     rate = DEFAULTS["deployment"]["drop_rate"] if spec.drop_rate is None else spec.drop_rate
     keep = _drop(np.random.default_rng(s_drop), n, rate)

@@ -15,12 +15,14 @@ one stitch's peak load Ks lsmax) are left out of every fit and test, for every m
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
 
 from tethernet_gym.discrepancy import residuals as R
 from tethernet_gym.discrepancy.effects import scatter_of
+from tethernet_gym.discrepancy.fitting import fit
 from tethernet_gym.discrepancy.noise import noise_floor
 from tethernet_gym.discrepancy.spec import ModelSpec, Term
 from tethernet_gym.discrepancy.tensile_model import (
@@ -39,6 +41,10 @@ class RawResiduals:
     sd: np.ndarray  # (n, c) noise sd
     channels: tuple[str, ...]
     chaos: np.ndarray | None = None  # (M, n, c) ensemble deviations, deployment only
+
+
+#: Blocks of consecutive samples for the held-out check (fit on the even, test on the odd).
+HOLDOUT_BLOCKS = 8
 
 
 class TensileProblem:
@@ -71,8 +77,13 @@ class TensileProblem:
         return mask
 
     # -- the model ----------------------------------------------------------------------------
+    def config_of(self, spec: ModelSpec):
+        """The band of ``spec``: the nominal one with its parameter corrections."""
+        ov = spec.config_overrides()
+        return self.cfg.replace(**ov) if ov else self.cfg
+
     def predict(self, spec: ModelSpec) -> np.ndarray:
-        return band_force(self.cfg, self.L, self.rate, BandLaw(**spec.law_kwargs()))[0]
+        return band_force(self.config_of(spec), self.L, self.rate, BandLaw(**spec.law_kwargs()))[0]
 
     def prepare(self, spec: ModelSpec):
         return None  # white noise of known sd: nothing depends on the base model
@@ -85,6 +96,10 @@ class TensileProblem:
         return RawResiduals(
             self.t[self.idx], r[:, None], np.full((r.size, 1), self.sigma), ("force_N",)
         )
+
+    def parts(self, spec: ModelSpec, base=None) -> list:
+        """(raw residuals, prediction) of the record, for localisation."""
+        return [(self.raw(spec), self.predict(spec)[self.idx][:, None])]
 
     def curves(self, spec: ModelSpec, base=None) -> dict:
         return {"x": self.L, "y": self.predict(spec)}
@@ -105,7 +120,8 @@ class TensileProblem:
             return spec
         i_sc = pos[0]
         term = spec.terms[i_sc]
-        rest, lsmax = stitch_geometry(self.cfg)
+        cfg = self.config_of(spec)
+        rest, lsmax = stitch_geometry(cfg)
         n_st = rest.size
         lo, hi = term.effect.extra["factor_bounds"]
         factors = np.array(term.state.get("break_factors") or np.ones(n_st), dtype=float)
@@ -114,12 +130,12 @@ class TensileProblem:
         w = self.used.astype(float)
         M = np.maximum.accumulate(self.L)
         never = BandLaw(**{**kw, "break_factors": tuple(np.full(n_st, 1e9))})
-        g_all = self._per_stitch(never)
+        g_all = self._per_stitch(never, cfg)
         for _ in range(sweeps):
             changed = False
             for k in range(n_st):
                 law = BandLaw(**{**kw, "break_factors": tuple(factors)})
-                model = band_force(self.cfg, self.L, self.rate, law)[0]
+                model = band_force(cfg, self.L, self.rate, law)[0]
                 brk = rest[k] + lsmax * factors[k]
                 g = g_all[:, k]
                 alive = M < brk
@@ -141,7 +157,7 @@ class TensileProblem:
                 if gain[best] < gain[cur] - 1e-9:
                     factors[k] = float(np.clip(f_mid[best - 1], lo, hi))
                     changed = True
-            changed |= self._swap_pass(factors, kw, rest, lsmax, lo, hi)
+            changed |= self._swap_pass(cfg, factors, kw, rest, lsmax, lo, hi)
             if not changed:
                 break
         new_term = Term(
@@ -153,16 +169,16 @@ class TensileProblem:
         terms[i_sc] = new_term
         return ModelSpec(tuple(terms))
 
-    def _sse(self, law: BandLaw) -> float:
-        r = (band_force(self.cfg, self.L, self.rate, law)[0] - self.F)[self.idx]
+    def _sse(self, cfg, law: BandLaw) -> float:
+        r = (band_force(cfg, self.L, self.rate, law)[0] - self.F)[self.idx]
         return float(r @ r)
 
-    def _swap_pass(self, factors, kw, rest, lsmax, lo, hi) -> bool:
+    def _swap_pass(self, cfg, factors, kw, rest, lsmax, lo, hi) -> bool:
         """Try exchanging the break lengths of neighbouring stitches: one stitch at a time
         cannot undo two stitches that took each other's force drop."""
         changed = False
         n_st = rest.size
-        best = self._sse(BandLaw(**{**kw, "break_factors": tuple(factors)}))
+        best = self._sse(cfg, BandLaw(**{**kw, "break_factors": tuple(factors)}))
         for k in range(n_st):
             for j in range(k + 1, min(k + 4, n_st)):
                 bk, bj = rest[k] + lsmax * factors[k], rest[j] + lsmax * factors[j]
@@ -171,16 +187,15 @@ class TensileProblem:
                     continue
                 trial = factors.copy()
                 trial[k], trial[j] = fk, fj
-                sse = self._sse(BandLaw(**{**kw, "break_factors": tuple(trial)}))
+                sse = self._sse(cfg, BandLaw(**{**kw, "break_factors": tuple(trial)}))
                 if sse < best - 1e-9:
                     factors[:] = trial
                     best = sse
                     changed = True
         return changed
 
-    def _per_stitch(self, law: BandLaw) -> np.ndarray:
+    def _per_stitch(self, law: BandLaw, cfg) -> np.ndarray:
         """Each stitch's force as if it never broke, (n, N_xi)."""
-        cfg = self.cfg
         rest, lsmax = stitch_geometry(cfg)
         stretch = self.L[:, None] - rest[None, :]
         s = np.where(stretch > 0, stretch, 0.0)
@@ -191,13 +206,36 @@ class TensileProblem:
         return np.where(stretch > 0, np.maximum(f + cs * self.rate[:, None], 0.0), 0.0)
 
     def tearing(self, spec: ModelSpec) -> np.ndarray:
-        rest, lsmax = stitch_geometry(self.cfg)
+        cfg = self.config_of(spec)
+        rest, lsmax = stitch_geometry(cfg)
         f = spec.law_kwargs().get("break_factors")
         brk = rest + lsmax * (np.ones(rest.size) if f is None else np.asarray(f))
-        return tearing_mask(self.cfg, self.L, self.rate, brk)
+        return tearing_mask(cfg, self.L, self.rate, brk)
 
-    def scan(self, spec: ModelSpec, base=None, alpha: float = R.WINDOW_ALPHA) -> list:
-        raw = self.raw(spec, base)
+    # -- held out: interleaved blocks, for the parameter tier --------------------------------
+    def restricted(self, keep: np.ndarray) -> TensileProblem:
+        """The same problem seeing only the samples ``self.idx[keep]``."""
+        sub = copy.copy(self)
+        sub.idx = self.idx[keep]
+        sub.n_fit = int(sub.idx.size)
+        sub.used = np.zeros_like(self.used)
+        sub.used[sub.idx] = True
+        return sub
+
+    def holdout(self, spec: ModelSpec, base=None):
+        """A model with a corrected parameter is refitted on the even ones of
+        ``HOLDOUT_BLOCKS`` consecutive blocks of samples and must predict the odd ones, which
+        that fit never saw (whitened residuals, raw residuals); None for library effects
+        alone, whose selection was calibrated without it."""
+        if not any(t.effect.tier == "parameter" for t in spec.terms):
+            return None
+        block = np.arange(self.idx.size) * HOLDOUT_BLOCKS // max(self.idx.size, 1)
+        train, test = self.restricted(block % 2 == 0), self.restricted(block % 2 == 1)
+        refit = fit(train, spec, None).spec
+        return test.fit_residuals(refit), test.raw(refit)
+
+    def scan(self, spec: ModelSpec, base=None, alpha: float = R.WINDOW_ALPHA, raw=None) -> list:
+        raw = self.raw(spec, base) if raw is None else raw
         n_tests = R.count_tests(raw.x.size, chi2_test=True)
         return R.scan(
             "force_N",

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from tethernet_gym.discrepancy import data as D
 from tethernet_gym.discrepancy import selection as S
+from tethernet_gym.discrepancy.localisation import localise
 from tethernet_gym.discrepancy.residuals import WINDOW_ALPHA
 
 
@@ -56,6 +57,21 @@ class Result:
 
         return from_result(self)
 
+    def unexplained(self) -> dict | None:
+        """Where the disagreement the final model leaves lives (None when it explains)."""
+        sel = self.selection
+        if sel.named_effect != "unexplained":
+            return None
+        if not hasattr(self, "_unexplained"):
+            # against the nominal model: the corrections did not explain the data, so what
+            # the data show against the model as given is what to localise
+            parts = self.problem.parts(S.ModelSpec(), sel.nominal_base)
+            self._unexplained = localise(self.problem, sel.before, parts, [])
+            self._unexplained["windows_left_after_corrections"] = len(sel.after.windows) + (
+                len(sel.after.holdout.windows) if sel.after.holdout else 0
+            )
+        return self._unexplained
+
     def to_json(self) -> dict:
         sel, pb = self.selection, self.problem
         nominal = S.ModelSpec()
@@ -64,15 +80,26 @@ class Result:
         first = sel.steps[0] if sel.steps else []
         return {
             "experiment": self.experiment,
-            "effects": sel.spec.names,
+            "effects": sel.display_names,
             "named_effect": sel.named_effect,
-            "parameters": sel.spec.parameters(),
+            "parameters": parameters_json(sel),
             "rms_before": rms_before,
             "rms_after": rms_after,
             "noise_floor": pb.noise_floor_value(sel.spec, sel.base),
             "candidates": [c.to_json() for c in sorted(first, key=lambda c: c.delta_bic)],
             "disagreement": [w.to_json() for w in sel.before.windows],
-            # beyond INTERFACES.md
+            # beyond the interface's first round
+            "tier": sel.tier,
+            "identifiability": [g.to_json() for g in sel.groups.values()],
+            "library_stage": None
+            if sel.library is None
+            else {
+                "effects": sel.library.display_names,
+                "explained": sel.library.after.passed,
+                "rms_after": S.rms_of(pb, sel.library.spec, sel.library.base),
+            },
+            "parameter_candidates": [c.to_json() for c in sel.parameter_screen],
+            "unexplained": self.unexplained(),
             "parameter_stderr": S.stderr_by_effect(sel),
             "measurement_noise": {
                 "sigma": pb.sigma,
@@ -113,6 +140,7 @@ class Result:
                 "information_criterion": "BIC = chi2 + k ln n; delta_bic = BIC(with) - "
                 "BIC(without), an effect is added when delta_bic < -threshold",
                 "add_threshold": S.ADD_THRESHOLD[self.experiment],
+                "parameter_threshold": S.PARAMETER_THRESHOLD[self.experiment],
                 "goodness_of_fit": "z-test of chi2/dof of the whitened residuals, one-sided",
                 "fit_alpha": S.FIT_ALPHA,
                 "windows": "window-mean z-test (and chi2 for the tensile test) over dyadic "
@@ -125,7 +153,39 @@ class Result:
         }
 
 
-def analyse(csv_path: str | Path, progress=None) -> Result:
+def parameters_json(sel: S.Selection) -> dict:
+    """``parameters`` by effect; a corrected parameter also with its standard error, its
+    nominal value and the relative change (``FIELD_stderr``, ``FIELD_nominal``,
+    ``FIELD_relative_change``); a group with each member's own fit."""
+    out: dict = {}
+    stderr = S.stderr_by_effect(sel)
+    for i, (term, shown) in enumerate(zip(sel.spec.terms, sel.display_names, strict=True)):
+        if term.effect.tier != "parameter":
+            out[shown] = dict(term.values)
+            continue
+        members = sel.groups[i].members if i in sel.groups else None
+        fits = (
+            [
+                (m.fit.spec.terms[-1], m.fit.stderr.get(len(m.fit.spec.terms) - 1, {}))
+                for m in members
+            ]
+            if members
+            else [(term, stderr.get(term.name, {}))]
+        )
+        block: dict = {}
+        for t, se in fits:
+            f, v, nom = t.effect.field_name, t.values[t.effect.field_name], t.effect.nominal
+            block |= {
+                f: v,
+                f"{f}_stderr": se.get(f, float("nan")),
+                f"{f}_nominal": nom,
+                f"{f}_relative_change": (v - nom) / nom if nom else float("nan"),
+            }
+        out[shown] = block
+    return out
+
+
+def analyse(csv_path: str | Path, progress=None, *, screen_parameters: bool = False) -> Result:
     tic = time.perf_counter()
     dataset = D.load(csv_path)
     problem = make_problem(dataset)
@@ -135,5 +195,5 @@ def analyse(csv_path: str | Path, progress=None) -> Result:
             f"{problem.sigma:.3g} {problem.channel_unit} ({problem.noise.source}); window "
             f"{problem.window[0]:.3g}-{problem.window[1]:.3g} s"
         )
-    sel = S.select(problem, progress)
+    sel = S.select(problem, progress, screen_parameters=screen_parameters)
     return Result(dataset, problem, sel, time.perf_counter() - tic)
