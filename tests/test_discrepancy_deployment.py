@@ -54,10 +54,14 @@ def test_null_is_none(tmp_path):
 
 
 def test_off_library_is_unexplained(tmp_path):
-    _, res = _run(tmp_path, ["launch_angle_error"], {"angle_error_deg": 3.0}, seed=5)
+    """A tracking jump of pilot 2 by 5 cm at 0.6 s is outside both tiers: "unexplained",
+    localised to pilot 2's x channel from about 0.6 s as a jump."""
+    _, res = _run(tmp_path, ["tracking_jump"], {"jump_m": 0.05, "at_s": 0.6}, seed=5)
     js = res.summary()
     assert js["named_effect"] == "unexplained"
-    assert js["disagreement_after"]
+    u = js["unexplained"]
+    assert u["channels"][0] == "p2_x_m" and u["shape"] == "jump"
+    assert abs(u["window"]["start"] - 0.6) < 0.05
 
 
 def test_features_are_symmetric_averages():

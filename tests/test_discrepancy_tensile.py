@@ -86,10 +86,10 @@ def test_null_is_none(tmp_path, seed):
     assert js["named_effect"] == "none" and js["effects"] == [] and js["disagreement"] == []
 
 
-@pytest.mark.parametrize(
-    "effect", ["sensor_gain", "load_cell_offset", "stitch_stiffness_error", "stick_slip"]
-)
+@pytest.mark.parametrize("effect", ["load_cell_offset", "stick_slip", "load_cell_jump"])
 def test_off_library_is_unexplained(tmp_path, effect):
+    """Outside both tiers (sensor_gain and stitch_stiffness_error are now a Ks error:
+    tests/test_discrepancy_parameters.py)."""
     _, res = _run(tmp_path, [effect], {}, 0.1, 5)
     assert res.summary()["named_effect"] == "unexplained"
 

@@ -100,6 +100,8 @@ def fit(problem, spec: ModelSpec, base, *, max_rounds: int = 4) -> Fit:
     nfev = 0
     message = ""
     jac = None
+    if slots and spec.terms[-1].effect.tier == "parameter":
+        x = _grid_start(problem, spec, base, slots, lo, hi, x)
     current = _with(spec, slots, x) if slots else spec
     chi2_prev = math.inf
     for _ in range(max_rounds):
@@ -134,6 +136,27 @@ def fit(problem, spec: ModelSpec, base, *, max_rounds: int = 4) -> Fit:
         out.jacobian, out.theta, out.box = jac, np.asarray(x, dtype=float), (lo, hi)
         out.surrogate = lambda v: problem.fit_residuals(_with(frozen, slots, v), base)
     return out
+
+
+#: Points of the 1-D scan a parameter candidate starts from.
+GRID_POINTS = 61
+
+
+def _grid_start(problem, spec, base, slots, lo, hi, x) -> np.ndarray:
+    """The best start for a nominal parameter on a grid over its bounds (the new, last
+    slot; the others held). A band's lengths and lag move whole force drops: chi^2 is then
+    a staircase in the parameter whose gradient a local method cannot follow from the
+    nominal value, while the model costs a millisecond."""
+    best, x = math.inf, np.array(x, dtype=float)
+    start = x.copy()
+    for v in np.linspace(lo[-1], hi[-1], GRID_POINTS):
+        trial = start.copy()
+        trial[-1] = v
+        r = problem.fit_residuals(_with(spec, slots, trial), base)
+        chi2 = float(r @ r)
+        if chi2 < best:
+            best, x = chi2, trial
+    return x
 
 
 def _stderr(slots, jac: np.ndarray) -> dict:

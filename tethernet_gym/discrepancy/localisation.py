@@ -57,6 +57,7 @@ def _fit_shape(t, r, sd, y) -> dict:
         bic = chi2 + k * math.log(max(n, 2))
         if best is None or bic < best["bic"]:
             best = {"shape": shape, "bic": bic, "chi2": chi2, "coef": float(coef[0]), **extra}
+            best["curve"] = cols[:, 0] * coef[0]
 
     consider("constant", np.ones((n, 1)), {}, 1)
     dy = np.gradient(y, t) if n > 2 else np.zeros(n)
@@ -90,20 +91,23 @@ def _size(shape: dict, unit: str) -> dict:
     return {f"offset_{unit}": c}
 
 
+def series(parts: list):
+    """Time, residual, sd and prediction of ``parts`` joined in time order."""
+    t = np.concatenate([raw.x for raw, _ in parts])
+    r = np.concatenate([raw.residual for raw, _ in parts])
+    sd = np.concatenate([raw.sd for raw, _ in parts])
+    y = np.concatenate([pred for _, pred in parts])
+    order = np.argsort(t, kind="stable")
+    return t[order], r[order], sd[order], y[order]
+
+
 def localise(problem, check, parts: list, model: list[str]) -> dict:
     """The ``unexplained`` block from the final model's ``check`` (windows) and ``parts``,
     pairs of raw residuals (:class:`RawResiduals`) and the model's predictions (n, c), one
     per part of the record (the window, the held-out frames); ``model`` its terms."""
-    residuals = [raw for raw, _ in parts]
-    predictions = [pred for _, pred in parts]
     windows = list(check.windows) + (list(check.holdout.windows) if check.holdout else [])
-    t = np.concatenate([raw.x for raw in residuals])
-    r = np.concatenate([raw.residual for raw in residuals])
-    sd = np.concatenate([raw.sd for raw in residuals])
-    y = np.concatenate(predictions)
-    order = np.argsort(t, kind="stable")
-    t, r, sd, y = t[order], r[order], sd[order], y[order]
-    channels = residuals[0].channels
+    t, r, sd, y = series(parts)
+    channels = parts[0][0].channels
     if windows:
         score: dict = {}
         for w in windows:

@@ -15,12 +15,12 @@ package's band law evaluates.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from tethernet_gym.discrepancy.errors import ModelFileError
+from tethernet_gym.discrepancy.limits import check_work, read_json
 from tethernet_gym.discrepancy.spec import ModelSpec
 
 FORMAT = "tethernet-model"
@@ -44,6 +44,7 @@ class CorrectedModel:
     nominal_overrides: dict = field(default_factory=dict)
     tensile_config: dict = field(default_factory=dict)
     source: dict = field(default_factory=dict)
+    path: str = "model.json"  # where it was read from, for messages
 
     # -- deployment ------------------------------------------------------------------------------
     def overrides(self) -> dict:
@@ -69,7 +70,8 @@ class CorrectedModel:
         from tethernet_gym.tensile import TensileConfig  # noqa: PLC0415
 
         self._need("tensile")
-        return TensileConfig().replace(**{**self.tensile_config, **overrides})
+        corrected = {**self.tensile_config, **self.spec.config_overrides(), **overrides}
+        return TensileConfig().replace(**corrected)
 
     def band_law(self):
         from tethernet_gym.discrepancy.tensile_model import BandLaw  # noqa: PLC0415
@@ -95,7 +97,7 @@ class CorrectedModel:
     def _need(self, experiment: str) -> None:
         if self.experiment != experiment:
             raise ModelFileError(
-                f"model.json: experiment={self.experiment!r}: this is a {self.experiment} "
+                f"{self.path}: experiment={self.experiment!r}: this is a {self.experiment} "
                 f"model, not a {experiment} one"
             )
 
@@ -119,6 +121,7 @@ class CorrectedModel:
         else:
             out |= {
                 "config": dict(self.tensile_config),
+                "corrected_config": self.config().__dict__ | {},
                 "effects": effects,
                 "band_law": _plain(self.spec.law_kwargs()),
             }
@@ -132,6 +135,8 @@ class CorrectedModel:
 
 
 def from_payload(payload: dict, where: str = "model.json") -> CorrectedModel:
+    """A model from a parsed model.json; every field checked, errors naming ``where`` and the
+    field (a ``ModelFileError``, exit status 2 on the command line)."""
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise ModelFileError(f"{where}: not a tethernet model file (format={FORMAT!r} missing)")
     if payload.get("version") != VERSION:
@@ -145,32 +150,61 @@ def from_payload(payload: dict, where: str = "model.json") -> CorrectedModel:
         spec = ModelSpec.from_json(payload.get("effects") or [], experiment)
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelFileError(f"{where}: effects: {exc}") from None
+    source = _object(payload, "source", where)
     if experiment == "deployment":
-        return CorrectedModel(
-            experiment,
-            spec,
-            preset=payload.get("preset", "chen2019"),
-            design=list(payload.get("design") or []),
-            nominal_overrides=dict(payload.get("nominal_overrides") or {}),
-            source=dict(payload.get("source") or {}),
-        )
-    return CorrectedModel(
-        experiment,
+        return _deployment_model(payload, spec, source, where)
+    config = _object(payload, "config", where)
+    model = CorrectedModel(experiment, spec, tensile_config=config, source=source, path=where)
+    try:
+        model.config()
+    except ValueError as exc:
+        raise ModelFileError(f"{where}: config: {exc}") from None
+    return model
+
+
+def _object(payload: dict, key: str, where: str) -> dict:
+    value = payload.get(key) or {}
+    if not isinstance(value, dict):
+        raise ModelFileError(f"{where}: {key}: must be an object, got {type(value).__name__}")
+    return dict(value)
+
+
+def _deployment_model(payload: dict, spec: ModelSpec, source: dict, where: str):
+    from tethernet_gym.presets import resolve_config  # noqa: PLC0415
+    from tethernet_gym.simulation import validate_design  # noqa: PLC0415
+
+    preset = payload.get("preset", "chen2019")
+    if not isinstance(preset, str) or not preset:
+        raise ModelFileError(f"{where}: preset={preset!r}: must be a preset name")
+    nominal = _object(payload, "nominal_overrides", where)
+    nominal = {k: tuple(v) if isinstance(v, list) else v for k, v in nominal.items()}
+    design = payload.get("design")
+    if not isinstance(design, list) or any(
+        isinstance(v, bool) or not isinstance(v, (int, float)) for v in design
+    ):
+        raise ModelFileError(f"{where}: design={design!r}: must be a list of numbers")
+    model = CorrectedModel(
+        "deployment",
         spec,
-        tensile_config=dict(payload.get("config") or {}),
-        source=dict(payload.get("source") or {}),
+        preset=preset,
+        design=list(design),
+        nominal_overrides=nominal,
+        source=source,
+        path=where,
     )
+    try:
+        cfg = resolve_config(preset, model.overrides())
+        validate_design(design, cfg)
+        check_work(cfg)
+    except ValueError as exc:
+        raise ModelFileError(f"{where}: {exc}") from None
+    return model
 
 
 def load_model(path: str | Path) -> CorrectedModel:
     """Read a ``model.json`` written by ``tethernet discrepancy --out``."""
     path = Path(path)
-    try:
-        payload = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelFileError(f"{path}: no such model file") from None
-    except json.JSONDecodeError as exc:
-        raise ModelFileError(f"{path}: not valid JSON (line {exc.lineno}: {exc.msg})") from None
+    payload = read_json(path, ModelFileError, "model file")
     return from_payload(payload, str(path))
 
 

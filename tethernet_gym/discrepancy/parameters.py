@@ -42,6 +42,7 @@ class FieldRange:
     high: float = 2.0
     probe: float = 0.05  # relative half-width of the first ensemble's spread
     absolute: float | None = None  # angle-like fields: nominal +- absolute, probe in units
+    cap: float | None = None  # a hard upper limit of the field (a lag fraction <= 1)
 
 
 _DEPLOYMENT = (
@@ -58,13 +59,13 @@ _DEPLOYMENT = (
 _DEPLOYMENT_BANDS = (
     FieldRange("stiffness_unit", "N/m", "stitch stiffness per design unit", probe=0.1),
     FieldRange("band_damping_time", "s", "stitch damping Cs / Ks", probe=0.2),
-    FieldRange("stitch_lag", "1", "stitch lag a", low=0.5, high=1.1, probe=0.05),
-    FieldRange("band_end_ratio", "1", "band length at the last break", low=0.5, high=1.2),
+    FieldRange("stitch_lag", "1", "stitch lag a", low=0.5, high=1.1, probe=0.05, cap=1.0),
+    FieldRange("band_end_ratio", "1", "band length at the last break", low=0.5, high=1.2, cap=1.0),
 )
 _TENSILE = (
     FieldRange("Ks_N_per_m", "N/m", "stitch stiffness Ks", probe=0.05),
     FieldRange("Cs_Ns_per_m", "N s/m", "stitch damping Cs", low=0.0, high=5.0, probe=0.2),
-    FieldRange("a", "1", "stitch lag a", low=0.5, high=1.5, probe=0.05),
+    FieldRange("a", "1", "stitch lag a", low=0.5, high=1.5, probe=0.05, cap=1.0),
     FieldRange("L0_m", "m", "band length where the first stitch starts", probe=0.05),
     FieldRange("LN_m", "m", "band length where the last stitch breaks", low=0.7, high=1.3),
 )
@@ -96,8 +97,11 @@ class ParameterEffect(Effect):
         return {self.field_name: float(values[self.field_name])}
 
 
-def parameter_effect(experiment: str, field: str, nominal: float) -> ParameterEffect:
-    """The candidate for ``field`` around its nominal value."""
+def parameter_effect(
+    experiment: str, field: str, nominal: float, limits: tuple[float, float] | None = None
+) -> ParameterEffect:
+    """The candidate for ``field`` around its nominal value (``limits``: what the rest of
+    the configuration allows, e.g. L0 below LN)."""
     if field not in RANGES:
         known = ", ".join(sorted(RANGES))
         raise ValueError(f"parameter:{field}: not a parameter candidate; known: {known}")
@@ -110,6 +114,10 @@ def parameter_effect(experiment: str, field: str, nominal: float) -> ParameterEf
         lo, hi, probe = nominal * rng.low, nominal * rng.high, rng.probe * scale
         if rng.low == 0.0:  # a field whose nominal may be far too small (damping)
             hi = max(hi, 5.0 * scale)
+    if rng.cap is not None:
+        hi = min(hi, rng.cap)
+    if limits is not None:
+        lo, hi = max(lo, limits[0]), min(hi, limits[1])
     par = Parameter(field, rng.unit, lo, hi, nominal, rng.doc, initial=nominal, probe=probe)
     return ParameterEffect(
         f"{PREFIX}{field}",
@@ -134,7 +142,14 @@ def candidates(experiment: str, context: Any, design=None) -> tuple[ParameterEff
         nominal = float(getattr(context, rng.field))
         if nominal == 0.0 and rng.absolute is None and rng.low != 0.0:
             continue  # a relative range around zero is no range
-        out.append(parameter_effect(experiment, rng.field, nominal))
+        limits = None
+        if rng.field == "L0_m":  # the band's first stitch starts before its last breaks
+            limits = (0.0, 0.5 * (context.L0_m + context.LN_m))
+        elif rng.field == "LN_m":
+            limits = (0.5 * (context.L0_m + context.LN_m), float("inf"))
+        eff = parameter_effect(experiment, rng.field, nominal, limits)
+        if eff.parameters[0].upper > eff.parameters[0].lower:
+            out.append(eff)
     return tuple(out)
 
 

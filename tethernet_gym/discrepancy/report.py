@@ -1,159 +1,15 @@
-"""``report.md`` and its figures: measured, nominal and corrected model overlaid; residuals
-before and after with the disagreement windows marked."""
+"""``report.md``: the verdict, the fitted effects and parameters, the tests, the windows, where
+an unexplained disagreement lives, and the figures (:mod:`.report_figures`)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from tethernet_gym.discrepancy.spec import ModelSpec  # noqa: E402
-from tethernet_gym.io import write_text_atomic  # noqa: E402
-
-COLORS = {"measured": "0.45", "nominal": "tab:red", "corrected": "tab:blue"}
+from tethernet_gym.discrepancy import report_figures as RF
+from tethernet_gym.discrepancy.model import from_result
+from tethernet_gym.io import write_text_atomic
 
 
-def _save(fig, path: Path) -> Path:
-    from tethernet_gym.plots import save_figure  # noqa: PLC0415
-
-    out = save_figure(fig, path)
-    plt.close(fig)
-    return out
-
-
-def _union(intervals):
-    out = []
-    for a, b in sorted(intervals):
-        if out and a <= out[-1][1]:
-            out[-1][1] = max(out[-1][1], b)
-        else:
-            out.append([a, b])
-    return out
-
-
-def _shade(ax, windows, channel_filter=None, color="tab:orange"):
-    """Shade the union of the windows of the channels kept by ``channel_filter``."""
-    spans = [
-        (w.start, w.end) for w in windows if channel_filter is None or channel_filter(w.channel)
-    ]
-    for a, b in _union(spans):
-        ax.axvspan(a, b, color=color, alpha=0.2, lw=0)
-
-
-# -- tensile -----------------------------------------------------------------------------------
-def tensile_figures(result, out: Path) -> list[Path]:
-    pb, sel = result.problem, result.selection
-    L = pb.L * 1e3
-    nominal = pb.predict(ModelSpec())
-    corrected = pb.predict(sel.spec)
-    used = pb.used
-    label = " + ".join(sel.spec.names) or "none added"
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    ax.plot(L[used], pb.F[used], ".", ms=2, color=COLORS["measured"], label="measured")
-    ax.plot(L, nominal, lw=1.0, color=COLORS["nominal"], label="nominal model, eqs. (1)-(5)")
-    ax.plot(L, corrected, lw=1.0, color=COLORS["corrected"], label=f"corrected: {label}")
-    ax.set_xlabel("band length L_AB (mm)")
-    ax.set_ylabel("force (N)")
-    ax.set_title(f"{result.data.path.name}: tensile test")
-    ax.legend(loc="upper right", fontsize=8)
-    files = [_save(fig, out / "overlay.png")]
-
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    t_used = pb.t[used]
-    x = L[used]
-    for ax, pred, windows, title in (
-        (axes[0], nominal, sel.before.windows, "before: measured - nominal"),
-        (axes[1], corrected, sel.after.windows, f"after: measured - corrected ({label})"),
-    ):
-        r = (pb.F - pred)[used]
-        ax.plot(x, r, ".", ms=2, color="0.3")
-        for a, b in _union([(w.start, w.end) for w in windows]):
-            a, b = np.interp([a, b], t_used, x)
-            ax.axvspan(a, b, color="tab:orange", alpha=0.2, lw=0)
-        for k in (-3, 3):
-            ax.axhline(k * pb.sigma, color="k", lw=0.6, ls="--")
-        ax.set_ylabel("residual (N)")
-        ax.set_title(f"{title}; +-3 sigma dashed, windows shaded", fontsize=9)
-    axes[1].set_xlabel("band length L_AB (mm)")
-    fig.tight_layout()
-    files.append(_save(fig, out / "residuals.png"))
-    return files
-
-
-# -- deployment --------------------------------------------------------------------------------
-def deployment_figures(result, out: Path) -> list[Path]:
-    from tethernet_gym.discrepancy.deployment_problem import FEATURES, N_RAW  # noqa: PLC0415
-
-    pb, sel = result.problem, result.selection
-    t = pb.t
-    nominal = sel.nominal_base.mean
-    corrected = sel.base.mean
-    spread = np.sqrt(
-        pb.sigma**2 * np.array([0.25] * 4) + np.mean(sel.base.chaos[:, :, N_RAW:] ** 2, axis=0)
-    )
-    label = " + ".join(sel.spec.names) or "none added"
-    titles = (
-        "pilot centroid x",
-        "pilot centroid y",
-        "pilot centroid z (axial)",
-        "mean opening radius",
-    )
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
-    for j, ax in enumerate(axes.ravel()):
-        c = N_RAW + j
-        ax.plot(t, pb.Y[:, c], ".", ms=3, color=COLORS["measured"], label="measured")
-        ax.plot(t, nominal[:, c], color=COLORS["nominal"], lw=1.0, label="nominal")
-        ax.plot(t, corrected[:, c], color=COLORS["corrected"], lw=1.0, label=f"corrected: {label}")
-        ax.fill_between(
-            t,
-            corrected[:, c] - 2 * spread[:, j],
-            corrected[:, c] + 2 * spread[:, j],
-            color=COLORS["corrected"],
-            alpha=0.15,
-            lw=0,
-        )
-        ax.set_title(titles[j], fontsize=9)
-        ax.set_ylabel("m")
-    for ax in axes[1]:
-        ax.set_xlabel("time since launch (s)")
-    axes[0, 0].legend(fontsize=7)
-    fig.suptitle(
-        f"{result.data.path.name}: opening phase (0 - {pb.window[1]:.3f} s), "
-        "ensemble means, band = +-2 sd of noise and chaos",
-        fontsize=10,
-    )
-    fig.tight_layout()
-    files = [_save(fig, out / "overlay.png")]
-
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
-    for row, (pred, windows, name) in enumerate(
-        ((nominal, sel.before.windows, "before"), (corrected, sel.after.windows, "after"))
-    ):
-        r = pb.Y - pred
-        ax = axes[row, 0]
-        for c in range(N_RAW):
-            ax.plot(t, r[:, c] * 1e3, lw=0.6, alpha=0.7)
-        _shade(ax, windows, lambda ch: ch.startswith("p"))
-        ax.set_title(f"{name}: the 12 coordinates (mm), windows shaded", fontsize=9)
-        ax = axes[row, 1]
-        for j, feat in enumerate(FEATURES):
-            ax.plot(t, r[:, N_RAW + j] * 1e3, lw=0.9, label=feat)
-        _shade(ax, windows, lambda ch: not ch.startswith("p"))
-        ax.set_title(f"{name}: centroid and radius (mm), windows shaded", fontsize=9)
-        if row == 0:
-            ax.legend(fontsize=7)
-    for ax in axes[1]:
-        ax.set_xlabel("time since launch (s)")
-    fig.tight_layout()
-    files.append(_save(fig, out / "residuals.png"))
-    return files
-
-
-# -- report.md ---------------------------------------------------------------------------------
 def _fmt(v) -> str:
     if isinstance(v, float):
         return f"{v:.4g}"
@@ -172,6 +28,80 @@ def _windows_table(windows, unit: str, limit: int = 25) -> list[str]:
     if len(windows) > limit:
         rows.append(f"| ... {len(windows) - limit} more | | | |")
     return rows
+
+
+def _held_label(js: dict) -> str:
+    h = js["holdout_window"]
+    return "odd blocks" if h is None else f"{h['start']:.3g}-{h['end']:.3g} s"
+
+
+def _parameter_lines(js: dict) -> list[str]:
+    """The parameter tier: corrections, groups, the library stage's outcome."""
+    lines = []
+    if js["library_stage"] is not None:
+        ls = js["library_stage"]
+        lines += [
+            "## The two tiers",
+            "",
+            f"The effect library alone ({', '.join(ls['effects']) or 'no effect added'}) did "
+            f"not explain the data (RMS after {ls['rms_after']:.4g}); the nominal model's "
+            "parameters were then tried with the effects, from the nominal model.",
+            "",
+        ]
+    rows = []
+    for name, block in js["parameters"].items():
+        if not name.startswith("parameter:"):
+            continue
+        for field in name.split(":", 1)[1].split("+"):
+            change = 100 * block[f"{field}_relative_change"]
+            rows.append(
+                f"| {name} | {field} | {block[f'{field}_nominal']:.5g} | {block[field]:.5g} | "
+                f"{_fmt(block[f'{field}_stderr'])} | {change:+.2f} % |"
+            )
+    if rows:
+        lines += [
+            "## Corrected parameters",
+            "",
+            "| result | field | nominal | fitted | std. error | change |",
+            "|---|---|---|---|---|---|",
+            *rows,
+            "",
+        ]
+    for g in js["identifiability"]:
+        corr = g["correlation"][0][1:]
+        lines += [
+            f"**{g['group']}**: the data cannot tell {', '.join(g['fields'])} apart (delta_bic "
+            + ", ".join(f"{f} {v:.1f}" for f, v in g["delta_bic"].items())
+            + ", within the threshold of each other); correlation of their estimates "
+            + ", ".join(f"{v:+.3f}" for v in corr)
+            + f". Each row above is that parameter fitted alone; model.json applies "
+            f"{g['applied_in_model']}. The profile figure shows the valley.",
+            "",
+        ]
+    u = js["unexplained"]
+    if u is not None:
+        size = ", ".join(f"{k} = {v:.4g}" for k, v in u["size"].items()) or "-"
+        lines += [
+            "## Where the data leave the model (unexplained)",
+            "",
+            "Neither an effect of the library nor a nominal parameter explains the data. "
+            "Against the nominal model the disagreement lives in:",
+            "",
+            "| channel | shape | size | peak residual | windows |",
+            "|---|---|---|---|---|",
+            *(
+                f"| {c['channel']} | {c['shape']} | "
+                + (", ".join(f"{k} = {v:.4g}" for k, v in c["size"].items()) or "-")
+                + f" | {c['peak_residual']:.4g} {u['unit']} | {c['windows']} |"
+                for c in u["by_channel"]
+            ),
+            "",
+            f"Window {u['window']['start']:.4g} - {u['window']['end']:.4g} s; leading shape "
+            f"**{u['shape']}** ({size}). The shapes describe the residual; they were not "
+            "added to the model.",
+            "",
+        ]
+    return lines
 
 
 def write_report(result, out: Path, figures: list[Path]) -> Path:
@@ -208,6 +138,7 @@ def write_report(result, out: Path, figures: list[Path]) -> Path:
             for k, v in pars.items():
                 lines.append(f"| {eff} | {k} | {v:.5g} | {_fmt(se.get(k, '-'))} |")
         lines.append("")
+    lines += _parameter_lines(js)
     nm = js["measurement_noise"]
     lines += [
         "## Noise floor",
@@ -265,8 +196,7 @@ def write_report(result, out: Path, figures: list[Path]) -> Path:
         f"{ca['windows']} | {ca['ljung_box']['p_value']:.3g} |",
         *(
             [
-                f"| after, held out ({js['holdout_window']['start']:.3g}-"
-                f"{js['holdout_window']['end']:.3g} s) | {ca['holdout']['chi2_per_dof']:.3f} | "
+                f"| after, held out ({_held_label(js)}) | {ca['holdout']['chi2_per_dof']:.3f} | "
                 f"{ca['holdout']['z']:.2f} | {ca['holdout']['p_value']:.3g} | "
                 f"{ca['holdout']['windows']} | {ca['holdout']['ljung_box']['p_value']:.3g} |"
             ]
@@ -277,8 +207,13 @@ def write_report(result, out: Path, figures: list[Path]) -> Path:
         f"The corrected model explains the data when p >= {js['tests']['fit_alpha']} and no "
         "window remains"
         + (
-            ", in the analysis window and on the held-out frames after full opening (never "
-            "fitted; predicted by an ensemble spread over the fitted parameters' uncertainty)"
+            (
+                ", in the analysis window and on the held-out frames after full opening (never "
+                "fitted; predicted by an ensemble spread over the fitted parameters' uncertainty)"
+                if js["holdout_window"]
+                else ", and on the held-out blocks of samples (the odd ones of eight, "
+                "predicted by the model refitted on the even ones)"
+            )
             if ca.get("holdout")
             else ""
         )
@@ -317,9 +252,8 @@ def write_report(result, out: Path, figures: list[Path]) -> Path:
 def write_all(result, out: str | Path) -> list[Path]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    from tethernet_gym.discrepancy.model import from_result  # noqa: PLC0415
-
-    figs = (tensile_figures if result.experiment == "tensile" else deployment_figures)(result, out)
+    main = RF.tensile_figures if result.experiment == "tensile" else RF.deployment_figures
+    figs = main(result, out) + RF.profile_figure(result, out) + RF.localisation_figure(result, out)
     model_path = from_result(result).save(out / "model.json")
     report = write_report(result, out, figs)
     return [report, model_path, *figs]

@@ -149,6 +149,7 @@ class Result:
                 "whiteness": "Ljung-Box on the whitened residuals",
             },
             "data": str(self.data.path),
+            "decimation": self.data.decimation,
             "wall_time_s": self.wall_time_s,
         }
 

@@ -1,0 +1,158 @@
+"""The second tier (nominal parameters), identifiability groups and the localisation of what
+stays unexplained, on seeded synthetic data whose truth is known."""
+
+import json
+
+import numpy as np
+import pytest
+
+from tethernet_gym.cli import main
+from tethernet_gym.discrepancy import analyse
+from tethernet_gym.discrepancy import identifiability as I
+from tethernet_gym.discrepancy.fitting import Fit
+from tethernet_gym.discrepancy.localisation import _fit_shape
+from tethernet_gym.discrepancy.model import load_model
+from tethernet_gym.discrepancy.parameters import parameter_effect
+from tethernet_gym.discrepancy.selection import Candidate
+from tethernet_gym.discrepancy.spec import ModelSpec, Term
+from tethernet_gym.discrepancy.synth import SynthSpec, resolve_effects, synthesize
+from tethernet_gym.tensile import TensileConfig, run_tensile
+
+
+def _run(tmp_path, experiment, effects, params, noise, seed):
+    path = tmp_path / f"{'+'.join(effects) or 'none'}-{seed}.csv".replace(":", "_")
+    spec = SynthSpec(experiment, resolve_effects(experiment, effects, params), noise, seed)
+    truth = synthesize(spec, path)
+    return truth, analyse(path), path
+
+
+@pytest.mark.parametrize(
+    "field, factor", [("Ks_N_per_m", 1.15), ("Ks_N_per_m", 0.9), ("a", 1.2), ("LN_m", 0.95)]
+)
+def test_tensile_parameter_error_is_named_with_its_value(tmp_path, field, factor):
+    """A wrong band constant hidden by synth is named parameter:FIELD with the true value
+    (within 10 %, here far closer); fails if the tier is skipped (the library alone says
+    "unexplained") or if the fit reports the nominal."""
+    truth, res, _ = _run(tmp_path, "tensile", [f"parameter:{field}"], {"factor": factor}, 0.1, 4)
+    js = res.summary()
+    name = f"parameter:{field}"
+    assert js["named_effect"] == name, js["effects"]
+    true_value = truth["parameters"][name][field]
+    assert true_value == pytest.approx(factor * getattr(TensileConfig(), field))
+    got = js["parameters"][name]
+    assert abs(got[field] - true_value) / true_value < 0.02
+    assert got[f"{field}_relative_change"] == pytest.approx(factor - 1.0, abs=0.02)
+    assert got[f"{field}_stderr"] > 0
+    assert js["tier"] == "parameter" and js["library_stage"]["explained"] is False
+    assert js["check_after"]["holdout"]["passed"]  # the interleaved held-out blocks
+    assert js["unexplained"] is None
+
+
+def test_model_json_applies_the_correction_to_tensile(tmp_path):
+    """model.json carries the corrected Ks; the model's tensile test equals the simulator's
+    run_tensile with the true Ks (an independent implementation) to the fit's precision."""
+    truth, res, _ = _run(tmp_path, "tensile", ["parameter:Ks_N_per_m"], {"factor": 1.2}, 0.05, 2)
+    res.write(tmp_path / "out")
+    model = load_model(tmp_path / "out" / "model.json")
+    fitted = res.summary()["parameters"]["parameter:Ks_N_per_m"]["Ks_N_per_m"]
+    assert model.config().Ks_N_per_m == pytest.approx(fitted)
+    ours = model.tensile().curve["force_N"].to_numpy()
+    true_ks = truth["parameters"]["parameter:Ks_N_per_m"]["Ks_N_per_m"]
+    ref = run_tensile(TensileConfig(Ks_N_per_m=true_ks)).curve["force_N"].to_numpy()
+    assert np.max(np.abs(ours - ref)) < 0.01 * np.max(ref)
+
+
+def test_sensor_gain_is_a_stiffness_error_to_a_one_speed_test(tmp_path):
+    """A load cell reading 5 % high is, at one pull speed, the same data as stitches 5 %
+    stiffer (Cs v is 0.005 N per stitch): the honest answer is parameter:Ks_N_per_m at
+    1.05 x nominal, documented as such."""
+    _, res, _ = _run(tmp_path, "tensile", ["sensor_gain"], {"gain": 0.05}, 0.1, 5)
+    js = res.summary()
+    assert js["named_effect"] == "parameter:Ks_N_per_m"
+    change = js["parameters"]["parameter:Ks_N_per_m"]["Ks_N_per_m_relative_change"]
+    assert change == pytest.approx(0.05, abs=0.005)
+
+
+def test_unexplained_jump_is_localised(tmp_path):
+    """A load-cell zero jumping by 0.5 N at 12 s is outside both tiers: "unexplained", the
+    block says force_N, from about 12 s, a jump of about 0.5 N. Fails if localisation
+    reads the corrected model (whose friction absorbs part of it) or misplaces t0."""
+    _, res, _ = _run(tmp_path, "tensile", ["load_cell_jump"], {"jump_N": 0.5, "at_s": 12.0}, 0.1, 5)
+    js = res.summary()
+    assert js["named_effect"] == "unexplained"
+    u = js["unexplained"]
+    assert u["channels"] == ["force_N"] and u["shape"] == "jump"
+    assert abs(u["size"]["t0"] - 12.0) < 0.3 and abs(u["window"]["start"] - 12.0) < 0.5
+    assert u["size"]["jump_N"] == pytest.approx(0.5, rel=0.2)
+
+
+def test_unexplained_offset_is_constant(tmp_path):
+    _, res, _ = _run(tmp_path, "tensile", ["load_cell_offset"], {"offset_N": 0.5}, 0.1, 5)
+    u = res.summary()["unexplained"]
+    assert u["shape"] == "constant" and u["size"]["offset_N"] == pytest.approx(0.5, rel=0.1)
+
+
+@pytest.mark.parametrize(
+    "shape, make",
+    [
+        ("constant", lambda t, y: 0.3 + 0 * t),
+        ("jump", lambda t, y: np.where(t >= 0.6, -0.4, 0.0)),
+        ("drift", lambda t, y: np.where(t >= 0.3, 2.0 * (t - 0.3), 0.0)),
+        ("delay", lambda t, y: -0.01 * np.gradient(y, t)),
+        ("gain", lambda t, y: 0.05 * y),
+    ],
+)
+def test_shapes_are_told_apart(shape, make):
+    """Each template, plus noise, is classified as itself (a misclassification fails)."""
+    t = np.linspace(0, 1, 400)
+    y = 3 * np.sin(2 * np.pi * 1.3 * t) + 5 * t
+    r = make(t, y) + np.random.default_rng(0).normal(0, 0.01, t.size)
+    best = _fit_shape(t, r, np.full(t.size, 0.01), y)
+    assert best["shape"] == shape
+
+
+def _fake(field, column, delta_bic):
+    eff = parameter_effect("tensile", field, 1.0)
+    fit = Fit(ModelSpec((Term(eff, {field: 1.1}),)), 0.0, 1, 100)
+    fit.jacobian = np.asarray(column)[:, None]
+    return Candidate(eff.name, fit, delta_bic, 0.0)
+
+
+def test_group_of_indistinguishable_parameters_and_its_correlation():
+    """Two candidates within the margin form a group whose correlation is -cos of the angle
+    between their sensitivities (the joint linearised fit's, computed by hand here); a third
+    far behind stays out; a clear winner is not grouped."""
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=200)
+    b = a + 0.1 * rng.normal(size=200)
+    c = rng.normal(size=200)
+    A, B, C = _fake("Ks_N_per_m", a, -500.0), _fake("L0_m", b, -495.0), _fake("a", c, -100.0)
+    g = I.group_of(A, [A, B, C], 10.0)
+    assert g.name == "parameter:Ks_N_per_m+L0_m"
+    cos = a @ b / np.linalg.norm(a) / np.linalg.norm(b)
+    assert g.correlation[0, 1] == pytest.approx(-cos, rel=1e-9)
+    assert I.group_of(A, [A, C], 10.0) is None
+
+
+def test_synth_cli_hides_a_parameter_error_and_rejects_unknown_fields(tmp_path, capsys):
+    out = tmp_path / "run.csv"
+    argv = ["synth", "--experiment", "tensile", "--noise", "0.1", "--seed", "1"]
+    assert main(argv + ["--effect", "parameter:a", "--param", "value=0.36", "--out", str(out)]) == 0
+    truth = json.loads(out.with_suffix(".truth.json").read_text())
+    assert truth["parameters"] == {"parameter:a": {"a": 0.36}}
+    assert "0.36" not in out.with_suffix(".json").read_text()  # the sidecar keeps the nominal
+    code = main(argv + ["--effect", "parameter:pilot_mass", "--out", str(out)])
+    assert code == 2 and "parameter:FIELD" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_deployment_launch_angle_error_is_named(tmp_path):
+    """Pilots launched 3 degrees wide (outside the effect library, the old off-library
+    test) are now named parameter:launch_angle_deg with the angle within 10 %."""
+    truth, res, _ = _run(
+        tmp_path, "deployment", ["parameter:launch_angle_deg"], {"value": 48.0}, 0.01, 5
+    )
+    js = res.summary()
+    assert js["named_effect"] == "parameter:launch_angle_deg", js["effects"]
+    got = js["parameters"]["parameter:launch_angle_deg"]["launch_angle_deg"]
+    assert abs(got - 48.0) / 48.0 < 0.1
