@@ -103,12 +103,30 @@ def _params(effect: str, level: int, seed: int) -> dict:
     return _gravity(mag, seed) if effect == "gravity" else dict(mag)
 
 
-SEEDS = {  # per cell: library, null, parameter, off_tier, pair, parameter_pair
-    "full": {"library": 5, "null": 20, "parameter": 5, "off_tier": 5, "pair": 10, "ppair": 10},
-    "reduced": {"library": 1, "null": 3, "parameter": 2, "off_tier": 2, "pair": 2, "ppair": 3},
-    "quick": {"library": 1, "null": 1, "parameter": 1, "off_tier": 1, "pair": 1, "ppair": 1},
+#: Seeds per cell, by size and experiment. "reduced" is the evidence a busy shared machine
+#: affords: the deployment's library and null cells (the first tier's code, unchanged by the
+#: parameter tier, which runs only when it fails) get one seed at the lower noise.
+_FULL = {"library": 5, "null": 20, "parameter": 5, "off_tier": 5, "pair": 10, "ppair": 10}
+SEEDS = {
+    "full": {"tensile": _FULL, "deployment": _FULL},
+    "reduced": {
+        "tensile": {"library": 1, "null": 3, "parameter": 2, "off_tier": 2, "pair": 1, "ppair": 2},
+        "deployment": {
+            "library": 1,
+            "null": 1,
+            "parameter": 1,
+            "off_tier": 1,
+            "pair": 0,
+            "ppair": 1,
+            "noise_levels": 1,
+        },
+    },
+    "quick": {
+        "tensile": dict.fromkeys(_FULL, 1),
+        "deployment": dict.fromkeys(_FULL, 1),
+    },
 }
-CALIBRATION_CASES = {"full": (20, 40), "reduced": (10, 5), "quick": (2, 2)}
+CALIBRATION_CASES = {"full": (20, 40), "reduced": (10, 3), "quick": (2, 2)}
 
 
 def _case(group, experiment, effects, params, noise, seed, tag) -> dict:
@@ -135,40 +153,46 @@ def calibration_cases(size: str = "full") -> list[dict]:
 
 
 def cases(size: str = "full") -> list[dict]:
-    n = SEEDS[size]
     out = []
+
+    def seeds(exp, group):
+        return SEEDS[size][exp].get(group, 0)
+
+    def noises(exp):
+        return NOISE[exp][: SEEDS[size][exp].get("noise_levels", 2)]
+
     for eff, exp in EXPERIMENT.items():
         for level in (0, 1):
-            for noise in NOISE[exp]:
-                for s in range(1, 1 + n["library"]):
+            for noise in noises(exp):
+                for s in range(1, 1 + seeds(exp, "library")):
                     seed = s + 10 * level + (100 if noise == NOISE[exp][1] else 0)
                     par = {eff: _params(eff, level, seed)}
                     out.append(_case("library", exp, [eff], par, noise, seed, f"{eff}-m{level}"))
     for exp in ("tensile", "deployment"):
-        for noise in NOISE[exp]:
-            for s in range(1, 1 + n["null"]):
+        for noise in noises(exp):
+            for s in range(1, 1 + seeds(exp, "null")):
                 out.append(_case("null", exp, [], {}, noise, 200 + s, "none"))
         for eff, (par, _, _) in OFF_TIER[exp].items():
-            for s in range(1, 1 + n["off_tier"]):
+            for s in range(1, 1 + seeds(exp, "off_tier")):
                 noise = NOISE[exp][s % 2]
                 out.append(_case("off_tier", exp, [eff], {eff: dict(par)}, noise, 300 + s, eff))
         for field, *sizes in PARAMETER_ERRORS[exp]:
             name = f"parameter:{field}"
             for level, par in enumerate(sizes):
-                for s in range(1, 1 + n["parameter"]):
-                    noise = NOISE[exp][s % 2]
+                for s in range(1, 1 + seeds(exp, "parameter")):
+                    noise = NOISE[exp][(s + level) % 2]
                     seed = 500 + s + 10 * level
                     tag = f"{field}-m{level}"
                     out.append(_case("parameter", exp, [name], {name: par}, noise, seed, tag))
     for a, b in PAIRS:
         exp = EXPERIMENT[a]
-        for s in range(1, 1 + n["pair"]):
+        for s in range(1, 1 + seeds(exp, "pair")):
             seed = 400 + s
             par = {a: _params(a, 1, seed), b: _params(b, 1, seed)}
             out.append(_case("pair", exp, [a, b], par, NOISE[exp][s % 2], seed, f"{a}+{b}"))
     for exp, (field, ppar), (eff, epar) in PARAMETER_PAIRS:
         name = f"parameter:{field}"
-        for s in range(1, 1 + n["ppair"]):
+        for s in range(1, 1 + seeds(exp, "ppair")):
             seed = 600 + s
             e_par = _gravity(epar, seed) if eff == "gravity" else dict(epar)
             par = {name: dict(ppar), eff: e_par}

@@ -49,7 +49,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from tethernet_gym.discrepancy import residuals as R
-from tethernet_gym.discrepancy.ensemble_fit import fit_ensemble
+from tethernet_gym.discrepancy.ensemble_fit import MAX_ITERATIONS, fit_ensemble
 from tethernet_gym.discrepancy.fitting import Fit, _layout, _with, free_parameters
 from tethernet_gym.discrepancy.noise import noise_floor
 from tethernet_gym.discrepancy.spec import ModelSpec
@@ -306,8 +306,8 @@ class DeploymentProblem:
             raise ValueError("deployment residuals exist only for a base model's ensemble")
         return self.whiten(base.mean[:, N_RAW:], base)
 
-    def fit_model(self, spec: ModelSpec, base: Base) -> Fit:
-        return fit_ensemble(self, spec, base)
+    def fit_model(self, spec: ModelSpec, base: Base, screen: bool = False) -> Fit:
+        return fit_ensemble(self, spec, base, iterations=1 if screen else MAX_ITERATIONS)
 
     def raw(
         self, spec: ModelSpec, base: Base, prediction: np.ndarray | None = None

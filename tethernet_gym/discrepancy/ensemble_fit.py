@@ -63,7 +63,9 @@ def _basis_grad(z: np.ndarray, quadratic: bool) -> np.ndarray:
     return np.concatenate(g, axis=0)
 
 
-def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
+def fit_ensemble(problem, spec: ModelSpec, base, *, iterations: int = MAX_ITERATIONS) -> Fit:
+    """Fit ``spec``'s parameters; ``iterations=1`` is a screen: one ensemble, one surrogate
+    minimised within twice its box."""
     slots, lo, hi, theta = _layout(problem, spec)
     p = len(slots)
     probe = np.array(
@@ -90,7 +92,7 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
     last = len(spec.terms) - 1
     old = np.array([k for k, (i, _) in enumerate(slots) if i != last], dtype=int)
     reference = None
-    for it in range(MAX_ITERATIONS):
+    for it in range(iterations):
         near = [k for k, th in enumerate(pool_theta) if np.all(np.abs(th - theta) <= 2 * delta)]
         m = members_for(p, len(near) >= 8)
         thetas = _mirror(theta + delta * design(p, m), lo, hi)
@@ -168,7 +170,7 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         fine = np.all(delta <= probe * (1.0 + 1e-9))
         if inside and np.all(np.abs(step) <= 0.25 * probe) and fine:
             break
-        if it == MAX_ITERATIONS - 1:
+        if it == iterations - 1:
             break
         if inside:  # shrink around the minimum
             delta = np.maximum(0.5 * probe, np.minimum(0.5 * delta, 4.0 * np.abs(step)))

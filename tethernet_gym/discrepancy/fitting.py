@@ -90,10 +90,12 @@ def _with(spec: ModelSpec, slots, x) -> ModelSpec:
     return ModelSpec(tuple(Term(t.effect, values[i], t.state) for i, t in enumerate(spec.terms)))
 
 
-def fit(problem, spec: ModelSpec, base, *, max_rounds: int = 4) -> Fit:
-    """Fit every term of ``spec`` (its values are the starting point) against ``base``."""
+def fit(problem, spec: ModelSpec, base, *, max_rounds: int = 4, screen: bool = False) -> Fit:
+    """Fit every term of ``spec`` (its values are the starting point) against ``base``;
+    ``screen``: a cheaper first look where the problem has one (the deployment's single
+    ensemble), the full fit elsewhere."""
     if hasattr(problem, "fit_model"):
-        return problem.fit_model(spec, base)
+        return problem.fit_model(spec, base, screen=screen)
     slots, lo, hi, x = _layout(problem, spec)
     has_state = any(not t.effect.fitted for t in spec.terms)
     opts = dict(LSQ_OPTIONS[problem.experiment])

@@ -175,11 +175,14 @@ def _touches(problem, eff) -> set:
     return set(eff.config_overrides(eff.defaults()))
 
 
-def _stepwise(problem, pool, spec, base, say, *, first=None, max_rounds=None, screen=False):
+def _stepwise(
+    problem, pool, spec, base, say, *, first=None, max_rounds=None, screen=False, quick=False
+):
     """Add candidates of ``pool`` one at a time while one lowers the BIC by more than its
     tier's threshold. ``first``: candidates already fitted at ``spec`` (by name), reused in
     the first round. ``screen``: after the first round only candidates that improved alone
-    are tried again. Returns (spec, evaluation, base, steps, groups)."""
+    are tried again; ``quick``: screening fits (:func:`fitting.fit`). Returns (spec,
+    evaluation, base, steps, groups)."""
     current = evaluate(problem, spec, base)
     steps: list[list[Candidate]] = []
     groups: dict = {}
@@ -195,7 +198,7 @@ def _stepwise(problem, pool, spec, base, say, *, first=None, max_rounds=None, sc
                 trials.append(first[eff.name])
                 continue
             term = Term(eff, {p.name: p.initial for p in eff.parameters})
-            f = fit(problem, spec.with_term(term), base)
+            f = fit(problem, spec.with_term(term), base, screen=quick)
             # a candidate refits the effects already added; it must beat the base refitted
             # the same way (the deployment's surrogate gives that for free)
             ref = current.bic
@@ -239,6 +242,27 @@ def threshold_for(problem, cand: Candidate) -> float:
     return table[problem.experiment]
 
 
+def _parameter_screen(problem, spec, base, say) -> list[Candidate]:
+    """Every parameter candidate at the nominal model: a screening fit each (one ensemble,
+    for the deployment), then a full fit of the ``SCREEN_KEEP`` that improved most; the
+    others keep their screening fit (marked ``message == "screen"``)."""
+    say("  the nominal model's parameters at the nominal model (screen):")
+    pool = _parameter_pool(problem)
+    quick = problem.experiment == "deployment"
+    _, _, _, steps, _ = _stepwise(problem, pool, spec, base, say, max_rounds=1, quick=quick)
+    cands = sorted(steps[0] if steps else [], key=lambda c: c.delta_bic)
+    if not quick:
+        return cands
+    for c in cands:
+        c.fit.message = "screen"
+    top = {c.effect for c in cands[:SCREEN_KEEP]}
+    say("  full fits of the strongest:")
+    _, _, _, full, _ = _stepwise(
+        problem, [e for e in pool if e.name in top], spec, base, say, max_rounds=1
+    )
+    return sorted((full[0] if full else []) + cands[SCREEN_KEEP:], key=lambda c: c.delta_bic)
+
+
 def _parameter_pool(problem) -> tuple:
     return P.candidates(problem.experiment, problem.context, getattr(problem, "design", None))
 
@@ -258,16 +282,14 @@ def select(problem, progress=None, *, parameter_tier=True, screen_parameters=Fal
     lib = Selection(spec1, cur1, base1, base, steps1, before, after1)
     first = {c.effect: c for c in steps1[0]} if steps1 else {}
     if screen_parameters or (parameter_tier and not after1.passed):
-        say("  the nominal model's parameters at the nominal model:")
-        _, _, _, screen, _ = _stepwise(
-            problem, _parameter_pool(problem), spec, base, say, max_rounds=1
-        )
-        lib.parameter_screen = screen[0] if screen else []
-        first |= {c.effect: c for c in lib.parameter_screen}
+        lib.parameter_screen = _parameter_screen(problem, spec, base, say)
+        first |= {c.effect: c for c in lib.parameter_screen if c.fit.message != "screen"}
     if after1.passed or not parameter_tier:
         return lib
     say("no library effect explains the data: the effects and the nominal parameters together")
-    pool = library + list(_parameter_pool(problem))
+    # the parameters the screen ranked highest, with the library's effects
+    keep = {c.effect for c in lib.parameter_screen if c.fit.message != "screen"}
+    pool = library + [e for e in _parameter_pool(problem) if e.name in keep]
     spec2, cur2, base2, steps2, groups = _stepwise(
         problem, pool, spec, base, say, first=first, max_rounds=MAX_ROUNDS_PARAMETER, screen=True
     )
