@@ -55,8 +55,19 @@ def run_discrepancy(args) -> int:
     print(f"named_effect    {payload['named_effect']}")
     print(f"effects         {', '.join(payload['effects']) or '(none)'}")
     for eff, pars in payload["parameters"].items():
+        if eff.startswith("parameter:"):
+            for field in eff.split(":", 1)[1].split("+"):
+                change = 100 * pars[f"{field}_relative_change"]
+                print(
+                    f"  {field} = {pars[field]:.5g} +- {pars[f'{field}_stderr']:.2g} (nominal "
+                    f"{pars[f'{field}_nominal']:.5g}, {change:+.2f} %)"
+                )
+            continue
         for k, v in pars.items():
             print(f"  {eff}.{k} = {v:.5g}")
+    for g in payload["identifiability"]:
+        corr = ", ".join(f"{v:+.3f}" for v in g["correlation"][0][1:])
+        print(f"  not told apart: {', '.join(g['fields'])} (correlation {corr})")
     print(f"rms_before      {payload['rms_before']:.4g} {unit}")
     print(f"rms_after       {payload['rms_after']:.4g} {unit}")
     print(
@@ -71,6 +82,13 @@ def run_discrepancy(args) -> int:
         "candidates      "
         + ", ".join(f"{c['effect']} ({c['delta_bic']:.1f})" for c in payload["candidates"])
     )
+    u = payload["unexplained"]
+    if u is not None:
+        size = ", ".join(f"{k} {v:.4g}" for k, v in u["size"].items()) or "-"
+        print(
+            f"unexplained     {', '.join(u['channels'])}, {u['window']['start']:.4g}-"
+            f"{u['window']['end']:.4g} s, shape {u['shape']} ({size})"
+        )
     return 0
 
 

@@ -126,14 +126,16 @@ def write_report(result, out: Path, figures: list[Path]) -> Path:
         f"| wall time | {js['wall_time_s']:.1f} s |",
         "",
     ]
-    if js["parameters"]:
+    if any(not k.startswith("parameter:") for k in js["parameters"]):
         lines += [
-            "## Fitted parameters",
+            "## Fitted effect parameters",
             "",
             "| effect | parameter | value | std. error |",
             "|---|---|---|---|",
         ]
         for eff, pars in js["parameters"].items():
+            if eff.startswith("parameter:"):
+                continue  # in "Corrected parameters"
             se = js["parameter_stderr"].get(eff, {})
             for k, v in pars.items():
                 lines.append(f"| {eff} | {k} | {v:.5g} | {_fmt(se.get(k, '-'))} |")

@@ -180,14 +180,13 @@ def profile_figure(result, out: Path) -> list[Path]:
         return []
     fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
     for ax, (name, prof) in zip(axes[0], panels, strict=True):
-        low = min(
-            prof["alone"].min(), np.inf if prof["profiled"] is None else prof["profiled"].min()
-        )
-        ax.plot(prof["grid"], prof["alone"] - low, color="tab:blue", label="others at nominal")
+        # each curve against its own minimum: the width of its valley is what it shows
+        alone = prof["alone"] - prof["alone"].min()
+        ax.plot(prof["grid"], alone, color="tab:blue", label="others at nominal")
         if prof["profiled"] is not None:
             ax.plot(
                 prof["grid"],
-                prof["profiled"] - low,
+                prof["profiled"] - prof["profiled"].min(),
                 color="tab:orange",
                 ls="--",
                 label=f"re-optimised: {', '.join(prof['over'])} (linearised)",
@@ -195,6 +194,8 @@ def profile_figure(result, out: Path) -> list[Path]:
         ax.axvline(prof["nominal"], color=COLORS["nominal"], lw=0.8, label="nominal")
         ax.axvline(prof["fitted"], color="k", lw=0.8, ls=":", label="fitted")
         ax.set_yscale("symlog", linthresh=1.0)
+        ax.set_ylim(bottom=0.0)
+        ax.axhline(1.0, color="0.5", lw=0.6, ls=":")  # delta chi^2 = 1: one standard error
         ax.set_xlabel(prof["parameter"])
         ax.set_ylabel("chi^2 - min")
         ax.set_title(name, fontsize=9)
