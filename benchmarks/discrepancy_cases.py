@@ -17,11 +17,12 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 NOISE = {"tensile": (0.05, 0.2), "deployment": (0.005, 0.02)}
-MAGNITUDES = {
+MAGNITUDES: dict[str, Any] = {
     "stitch_friction": ({"friction_N": 0.5}, {"friction_N": 2.0}),
     "stiffness_hardening": ({"hardening": 0.1}, {"hardening": 0.4}),
     "stitch_strength_scatter": ({"break_scatter": 0.03}, {"break_scatter": 0.1}),
@@ -44,7 +45,7 @@ EXPERIMENT = {
 #: the record's end. A load-cell gain error and a stitch stiffness error are no longer here:
 #: to a one-speed tensile test they are a Ks error (parameter tier), as pilot mass and launch
 #: angle errors are parameter errors of the deployment.
-OFF_TIER = {
+OFF_TIER: dict[str, Any] = {
     "tensile": {
         "load_cell_offset": ({"offset_N": 0.3}, ("force_N",), (0.0, None)),
         "load_cell_jump": ({"jump_N": 0.5, "at_s": 12.0}, ("force_N",), (12.0, None)),
@@ -60,7 +61,7 @@ OFF_TIER = {
 }
 #: Parameter errors: (field, true/nominal factors or true values) by experiment. Cs_Ns_per_m
 #: is left out: at the test's 5 mm/s, Cs v is 5 mN per stitch, below any noise tested.
-PARAMETER_ERRORS = {
+PARAMETER_ERRORS: dict[str, Any] = {
     "tensile": (
         ("Ks_N_per_m", {"factor": 0.9}, {"factor": 1.15}),
         ("a", {"factor": 0.8}, {"factor": 1.2}),
@@ -75,7 +76,7 @@ PARAMETER_ERRORS = {
     ),
 }
 #: A parameter error and a library effect at once.
-PARAMETER_PAIRS = (
+PARAMETER_PAIRS: tuple[Any, ...] = (
     ("tensile", ("Ks_N_per_m", {"factor": 1.15}), ("stitch_friction", {"friction_N": 1.0})),
     ("deployment", ("pilot_mass", {"factor": 0.8}), ("gravity", 9.81)),
 )
@@ -107,7 +108,7 @@ def _params(effect: str, level: int, seed: int) -> dict:
 #: affords: the deployment's library and null cells (the first tier's code, unchanged by the
 #: parameter tier, which runs only when it fails) get one seed at the lower noise.
 _FULL = {"library": 5, "null": 20, "parameter": 5, "off_tier": 5, "pair": 10, "ppair": 10}
-SEEDS = {
+SEEDS: dict[str, Any] = {
     "full": {"tensile": _FULL, "deployment": _FULL},
     "reduced": {
         "tensile": {"library": 1, "null": 3, "parameter": 2, "off_tier": 2, "pair": 1, "ppair": 2},
@@ -202,11 +203,11 @@ def cases(size: str = "full") -> list[dict]:
 
 
 # -- one case ----------------------------------------------------------------------------------
-def _relative_error(fit: dict, truth: dict) -> float:
+def _relative_error(fit: dict[str, Any], truth: dict[str, Any]) -> float:
     keys = sorted(truth)
     t = np.array([truth[k] for k in keys])
     f = np.array([fit.get(k, np.nan) for k in keys])
-    return float(np.linalg.norm(f - t) / max(np.linalg.norm(t), 1e-300))
+    return float(np.linalg.norm(f - t)) / max(float(np.linalg.norm(t)), 1e-300)
 
 
 def _parameter_result(js: dict, name: str, truth_value: float, nominal: float) -> dict:
@@ -255,7 +256,7 @@ def run_case(case: dict, workdir: str, *, screen_parameters: bool = False) -> di
     path = Path(workdir) / f"{case['id'].replace(':', '_')}.csv"
     truth = synthesize(spec, path)
     tic = time.perf_counter()
-    result = analyse(path, screen_parameters=screen_parameters)
+    result: Any = analyse(path, screen_parameters=screen_parameters)
     js = result.summary()
     wall = time.perf_counter() - tic
     end = float(result.data.time_s[-1])

@@ -29,6 +29,7 @@ import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
@@ -132,7 +133,7 @@ def main(argv=None) -> int:
     # the record adds up the invocations of one evaluation (a killed run resumed); with no case
     # done yet it is a new evaluation, and an older record must not count towards it
     started = (out / "cases").is_dir() and any((out / "cases").glob("*.json"))
-    meta = (
+    meta: dict[str, Any] = (
         json.loads(meta_path.read_text())
         if meta_path.exists() and started
         else {"wall_time_s": 0.0}

@@ -7,6 +7,7 @@ import math
 import os
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -34,7 +35,7 @@ def _load_rows(out: Path) -> pd.DataFrame:
 
 
 def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
-    lines = []
+    lines: list[str] = []
     groups = []
     df = df.copy()
     df["small_rms"] = df["rms_after"] <= 1.3 * df["noise_floor"]
@@ -324,7 +325,7 @@ def _loads(meta: dict) -> str:
 
 def calibration_table(out: Path) -> dict:
     df = _load_rows(out)
-    info = {"cases": len(df)}
+    info: dict[str, Any] = {"cases": len(df)}
     for exp, g in df.groupby("experiment"):
         info[exp] = {
             "cases": len(g),
@@ -352,8 +353,9 @@ def calibration_table(out: Path) -> dict:
         }
     # the rule, fixed before any case with a hidden effect was run (docs/discrepancy.md)
     info["thresholds"] = {
-        "rule": "ADD_THRESHOLD = max(10, ceil(-(most negative null delta_bic) + 5)); "
-        "FIT_ALPHA = 0.001 while the largest null z stays below 3.09",
+        "rule": "ADD_THRESHOLD = max(10, ceil(-(most negative null delta_bic) + 5)), and "
+        "PARAMETER_THRESHOLD the same over the parameter candidates fitted at the nominal "
+        "model; FIT_ALPHA = 0.001 while the largest null z stays below 3.09",
         "add_threshold": {
             exp: float(max(10, math.ceil(-info[exp]["min_delta_bic"]["min"] + 5)))
             for exp in ("tensile", "deployment")
