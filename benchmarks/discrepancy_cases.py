@@ -15,6 +15,7 @@ per cell: evidence on a busy machine) or "quick" (one case per cell, a smoke tes
 from __future__ import annotations
 
 import math
+import resource
 import time
 from pathlib import Path
 from typing import Any
@@ -255,10 +256,10 @@ def run_case(case: dict, workdir: str, *, screen_parameters: bool = False) -> di
     spec = SynthSpec(exp, hidden, case["noise"], case["seed"], hide_noise=case["hide_noise"])
     path = Path(workdir) / f"{case['id'].replace(':', '_')}.csv"
     truth = synthesize(spec, path)
-    tic = time.perf_counter()
+    tic, cpu = time.perf_counter(), _cpu()
     result: Any = analyse(path, screen_parameters=screen_parameters)
     js = result.summary()
-    wall = time.perf_counter() - tic
+    wall, cpu = time.perf_counter() - tic, _cpu() - cpu
     end = float(result.data.time_s[-1])
     for suffix in (".csv", ".json", ".truth.json"):
         path.with_suffix(suffix).unlink(missing_ok=True)
@@ -289,6 +290,7 @@ def run_case(case: dict, workdir: str, *, screen_parameters: bool = False) -> di
         "loc_end": math.nan if u is None else u["window"]["end"],
         "loc_shape": "" if u is None else u["shape"],
         "wall_time_s": wall,
+        "cpu_time_s": cpu,
         "truth_parameters": truth["parameters"],
         "fitted_parameters": js["parameters"],
     }
@@ -309,6 +311,13 @@ def run_case(case: dict, workdir: str, *, screen_parameters: bool = False) -> di
     if case["group"] == "off_tier":
         row["localised"] = _localisation_right(u, exp, case["effects"][0], end)
     return row
+
+
+def _cpu() -> float:
+    """CPU seconds of this process, every thread (the machine is shared: wall time says
+    more about the load than about the workflow)."""
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    return ru.ru_utime + ru.ru_stime
 
 
 def _nominal(experiment: str, field: str, truth: dict) -> float:

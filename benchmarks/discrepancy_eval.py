@@ -35,17 +35,16 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from benchmarks.discrepancy_calibration import calibration_table, check_thresholds  # noqa: E402
 from benchmarks.discrepancy_cases import calibration_cases, cases, run_case  # noqa: E402
-from benchmarks.discrepancy_tables import (  # noqa: E402
-    calibration_table,
-    check_thresholds,
-    write_tables,
-)
+from benchmarks.discrepancy_tables import write_tables  # noqa: E402
 from tethernet_gym.io import write_json_atomic  # noqa: E402
 
 
 def _worker(case: dict, out_dir: str, workdir: str, calibrate: bool = False) -> str:
     target = Path(out_dir) / "cases" / f"{case['id']}.json"
+    if target.exists():  # another invocation on the same directory did it meanwhile
+        return case["id"]
     try:
         row = run_case(case, workdir, screen_parameters=calibrate)
     except Exception as exc:  # noqa: BLE001 - one failing case is a result, not a crash
@@ -118,6 +117,13 @@ def main(argv=None) -> int:
         help="full (the committed evaluation), reduced (a few seeds per cell) or quick",
     )
     ap.add_argument("--quick", action="store_true", help="the same as --size quick")
+    ap.add_argument(
+        "--experiment",
+        choices=("tensile", "deployment"),
+        default=None,
+        help="only this experiment's cases (two invocations may share one --out)",
+    )
+    ap.add_argument("--no-single-call", action="store_true", help="skip the timed single CLI calls")
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
     size = "quick" if args.quick else args.size
@@ -126,7 +132,12 @@ def main(argv=None) -> int:
         out = out / size
     (out / "cases").mkdir(parents=True, exist_ok=True)
     every = calibration_cases(size) if args.calibrate else cases(size)
-    todo = [c for c in every if not (out / "cases" / f"{c['id']}.json").exists()]
+    todo = [
+        c
+        for c in every
+        if not (out / "cases" / f"{c['id']}.json").exists()
+        and args.experiment in (None, c["experiment"])
+    ]
     print(f"{len(todo)} cases to run into {out} ({args.workers} workers)", file=sys.stderr)
     tic = time.perf_counter()
     meta_path = out / "meta.json"
@@ -160,7 +171,7 @@ def main(argv=None) -> int:
             + (" --calibrate" if args.calibrate else "")
             + (f" --size {size}" if size != "full" else "")
         )
-        if not args.calibrate and ("single_calls" not in meta or todo):
+        if not args.calibrate and not args.no_single_call and ("single_calls" not in meta or todo):
             meta["single_calls"] = [single_call(work, case) for case in SINGLE_CALLS]
     write_json_atomic(meta_path, meta)
     if args.calibrate:

@@ -7,12 +7,11 @@ import math
 import os
 import time
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from tethernet_gym.io import write_json_atomic, write_text_atomic
+from tethernet_gym.io import write_text_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -32,6 +31,10 @@ def markdown_table(df: pd.DataFrame) -> str:
 def _load_rows(out: Path) -> pd.DataFrame:
     rows = [json.loads(p.read_text()) for p in sorted((out / "cases").glob("*.json"))]
     return pd.DataFrame(rows)
+
+
+def _median(g: pd.DataFrame, col: str) -> float:
+    return float(g[col].median()) if col in g.columns else math.nan
 
 
 def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
@@ -62,6 +65,7 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
                 "median_parameter_error": g.max_parameter_error.median(),
                 "median_rms_before_over_floor": (g.rms_before / g.noise_floor).median(),
                 "median_wall_s": g.wall_time_s.median(),
+                "median_cpu_s": _median(g, "cpu_time_s"),
             }
         )
     for exp, g in df[df.group == "null"].groupby("experiment"):
@@ -73,6 +77,7 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
                 "cases": len(g),
                 "named_none": (g.named_effect == "none").mean(),
                 "median_wall_s": g.wall_time_s.median(),
+                "median_cpu_s": _median(g, "cpu_time_s"),
             }
         )
     off = df[df.group == "off_tier"]
@@ -91,6 +96,7 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
                 "localised": g.localised.astype(bool).mean(),
                 "median_rms_before_over_floor": (g.rms_before / g.noise_floor).median(),
                 "median_wall_s": g.wall_time_s.median(),
+                "median_cpu_s": _median(g, "cpu_time_s"),
             }
         )
     for exp, g in off.groupby("experiment"):
@@ -124,6 +130,7 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
                 "named": ", ".join(sorted(set(g.named_effect))),
                 "median_rms_before_over_floor": (g.rms_before / g.noise_floor).median(),
                 "median_wall_s": g.wall_time_s.median(),
+                "median_cpu_s": _median(g, "cpu_time_s"),
             }
         )
     for exp, g in par.groupby("experiment"):
@@ -152,6 +159,7 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
                 "median_value_error": g.value_error.median(),
                 "median_parameter_error": g.max_parameter_error.median(),
                 "median_wall_s": g.wall_time_s.median(),
+                "median_cpu_s": _median(g, "cpu_time_s"),
             }
         )
     for pair, g in df[df.group == "pair"].groupby("hidden"):
@@ -166,6 +174,7 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
                 "both_named": (both & (g.named_effect != "unexplained")).mean(),
                 "median_parameter_error": g.max_parameter_error.median(),
                 "median_wall_s": g.wall_time_s.median(),
+                "median_cpu_s": _median(g, "cpu_time_s"),
             }
         )
     table = pd.DataFrame(groups)
@@ -232,9 +241,10 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
                 "median_parameter_error",
                 "median_rms_before_over_floor",
                 "median_wall_s",
+                "median_cpu_s",
             ],
         ),
-        ("null", ["experiment", "cases", "named_none", "median_wall_s"]),
+        ("null", ["experiment", "cases", "named_none", "median_wall_s", "median_cpu_s"]),
         (
             "parameter",
             [
@@ -249,6 +259,7 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
                 "named",
                 "median_rms_before_over_floor",
                 "median_wall_s",
+                "median_cpu_s",
             ],
         ),
         ("parameter_all", ["experiment", "cases", "named_right", "value_within_10pct"]),
@@ -263,6 +274,7 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
                 "median_value_error",
                 "median_parameter_error",
                 "median_wall_s",
+                "median_cpu_s",
             ],
         ),
         (
@@ -278,6 +290,7 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
                 "localised",
                 "median_rms_before_over_floor",
                 "median_wall_s",
+                "median_cpu_s",
             ],
         ),
         (
@@ -293,6 +306,7 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
                 "both_named",
                 "median_parameter_error",
                 "median_wall_s",
+                "median_cpu_s",
             ],
         ),
     ):
@@ -321,76 +335,3 @@ def _loads(meta: dict) -> str:
     return "; ".join(
         f"{a.get('start', 0):.1f} at the start, {a.get('end', 0):.1f} at the end" for a in runs
     )
-
-
-def calibration_table(out: Path) -> dict:
-    df = _load_rows(out)
-    info: dict[str, Any] = {"cases": len(df)}
-    for exp, g in df.groupby("experiment"):
-        info[exp] = {
-            "cases": len(g),
-            "named_none": float((g.named_effect == "none").mean()),
-            "min_delta_bic": {
-                "min": float(g.min_delta_bic.min()),
-                "q01": float(g.min_delta_bic.quantile(0.01)),
-                "median": float(g.min_delta_bic.median()),
-            },
-            "z_after": {
-                "max": float(g.z_after.max()),
-                "q99": float(g.z_after.quantile(0.99)),
-                "mean": float(g.z_after.mean()),
-                "sd": float(g.z_after.std()),
-            },
-            "windows_after_nonzero": float((g.windows_after > 0).mean()),
-            "min_delta_bic_parameter": float(g.min_delta_bic_parameter.min()),
-            "z_holdout_max": float(g.z_holdout.max()) if g.z_holdout.notna().any() else None,
-            "windows_holdout_nonzero": float((g.windows_holdout > 0).mean()),
-            "sigma_ratio_estimated": float(
-                (
-                    g.sigma[g.sigma_source == "estimated"] / g.noise[g.sigma_source == "estimated"]
-                ).mean()
-            ),
-        }
-    # the rule, fixed before any case with a hidden effect was run (docs/discrepancy.md)
-    info["thresholds"] = {
-        "rule": "ADD_THRESHOLD = max(10, ceil(-(most negative null delta_bic) + 5)), and "
-        "PARAMETER_THRESHOLD the same over the parameter candidates fitted at the nominal "
-        "model; FIT_ALPHA = 0.001 while the largest null z stays below 3.09",
-        "add_threshold": {
-            exp: float(max(10, math.ceil(-info[exp]["min_delta_bic"]["min"] + 5)))
-            for exp in ("tensile", "deployment")
-            if exp in info
-        },
-        "parameter_threshold": {
-            exp: float(max(10, math.ceil(-info[exp]["min_delta_bic_parameter"] + 5)))
-            for exp in ("tensile", "deployment")
-            if exp in info
-        },
-        "fit_alpha_ok": all(
-            info[e]["z_after"]["max"] < 3.09 and (info[e]["z_holdout_max"] or 0.0) < 3.09
-            for e in ("tensile", "deployment")
-            if e in info
-        ),
-    }
-    write_json_atomic(out / "calibration.json", info)
-    return info
-
-
-def check_thresholds(root: Path, size: str = "full") -> str:
-    """Whether the thresholds in the code are those the calibration's rule gives."""
-    from tethernet_gym.discrepancy import selection  # noqa: PLC0415
-
-    path = root / "calibration" / ("" if size == "full" else size) / "calibration.json"
-    if not path.exists():
-        return "no calibration.json: run --calibrate first"
-    rec = json.loads(path.read_text())["thresholds"]
-    want = {"effects": rec["add_threshold"], "parameters": rec.get("parameter_threshold", {})}
-    have = {"effects": selection.ADD_THRESHOLD, "parameters": selection.PARAMETER_THRESHOLD}
-    for tier, table in want.items():
-        if not table or any(abs(have[tier][k] - v) > 1e-9 for k, v in table.items()):
-            return f"thresholds in the code {have} differ from the calibration's {want}"
-    try:
-        shown = path.relative_to(ROOT)
-    except ValueError:
-        shown = path
-    return f"thresholds {have} = the calibration's rule applied to {shown}"
