@@ -44,6 +44,13 @@ class Fit:
     prediction: object = None  # the deployment's predicted outputs, when not recomputable
     reference_chi2: float | None = None  # the base refitted on the candidate's own surrogate
     covariance: tuple | None = None  # (slots, cov) of the fitted parameters, deployment
+    #: for profiles and identifiability: whitened residual sensitivities at the optimum
+    #: (n, slots), the residuals as a function of the slots' values (the model itself or the
+    #: deployment's surrogate), the optimum and the box in which that function holds
+    jacobian: np.ndarray | None = None
+    surrogate: object = None
+    theta: np.ndarray | None = None
+    box: tuple | None = None
 
     @property
     def bic(self) -> float:
@@ -83,16 +90,20 @@ def _with(spec: ModelSpec, slots, x) -> ModelSpec:
     return ModelSpec(tuple(Term(t.effect, values[i], t.state) for i, t in enumerate(spec.terms)))
 
 
-def fit(problem, spec: ModelSpec, base, *, max_rounds: int = 4) -> Fit:
-    """Fit every term of ``spec`` (its values are the starting point) against ``base``."""
+def fit(problem, spec: ModelSpec, base, *, max_rounds: int = 4, screen: bool = False) -> Fit:
+    """Fit every term of ``spec`` (its values are the starting point) against ``base``;
+    ``screen``: a cheaper first look where the problem has one (the deployment's single
+    ensemble), the full fit elsewhere."""
     if hasattr(problem, "fit_model"):
-        return problem.fit_model(spec, base)
+        return problem.fit_model(spec, base, screen=screen)
     slots, lo, hi, x = _layout(problem, spec)
     has_state = any(not t.effect.fitted for t in spec.terms)
     opts = dict(LSQ_OPTIONS[problem.experiment])
     nfev = 0
     message = ""
     jac = None
+    if slots and spec.terms[-1].effect.tier == "parameter":
+        x = _grid_start(problem, spec, base, slots, lo, hi, x)
     current = _with(spec, slots, x) if slots else spec
     chi2_prev = math.inf
     for _ in range(max_rounds):
@@ -123,7 +134,31 @@ def fit(problem, spec: ModelSpec, base, *, max_rounds: int = 4) -> Fit:
     out.nfev, out.message = nfev, message
     if jac is not None:
         out.stderr = _stderr(slots, jac)
+        frozen = current
+        out.jacobian, out.theta, out.box = jac, np.asarray(x, dtype=float), (lo, hi)
+        out.surrogate = lambda v: problem.fit_residuals(_with(frozen, slots, v), base)
     return out
+
+
+#: Points of the 1-D scan a parameter candidate starts from.
+GRID_POINTS = 61
+
+
+def _grid_start(problem, spec, base, slots, lo, hi, x) -> np.ndarray:
+    """The best start for a nominal parameter on a grid over its bounds (the new, last
+    slot; the others held). A band's lengths and lag move whole force drops: chi^2 is then
+    a staircase in the parameter whose gradient a local method cannot follow from the
+    nominal value, while the model costs a millisecond."""
+    best, x = math.inf, np.array(x, dtype=float)
+    start = x.copy()
+    for v in np.linspace(lo[-1], hi[-1], GRID_POINTS):
+        trial = start.copy()
+        trial[-1] = v
+        r = problem.fit_residuals(_with(spec, slots, trial), base)
+        chi2 = float(r @ r)
+        if chi2 < best:
+            best, x = chi2, trial
+    return x
 
 
 def _stderr(slots, jac: np.ndarray) -> dict:
