@@ -1,10 +1,12 @@
 """``tethernet-bench``: run a benchmark, report on it, export it (``python -m benchmarks``).
 
     tethernet-bench run --problems P1,P2 --optimizers O1,O2 --budgets 50,100,200 --seeds N
-                        --out DIR [--workers K | --dask-scheduler ADDRESS] [--json]
+                        --out DIR [--workers K | --dask-scheduler ADDRESS]
+                        [--batch-sizes 1,4] [--plugin MODULE ...] [--json]
     tethernet-bench report DIR [--json]
     tethernet-bench export DIR [--format coco|iohprofiler|all] [--to PATH] [--json]
-    tethernet-bench problems [--json]
+    tethernet-bench repair DIR [--json]
+    tethernet-bench problems [--plugin MODULE ...] [--json]
 
 Exit status: 0 success; 2 bad usage or bad input (one line naming the field or value, no
 traceback); 1 any other failure (e.g. runs that still failed after their retries: the others
@@ -71,12 +73,14 @@ def _parse_options(items: list[str] | None) -> dict[str, dict[str, Any]]:
 # -- commands ---------------------------------------------------------------------------------
 def _cmd_run(args: argparse.Namespace) -> int:
     from benchmarks import analysis, report
-    from benchmarks.runner import BenchmarkConfig, run_benchmark
+    from benchmarks.runner import BenchmarkConfig, check_out, run_benchmark
 
+    check_out(args.out)
     config = BenchmarkConfig.create(
         problems=args.problems, optimizers=args.optimizers, budgets=args.budgets,
         seeds=args.seeds, master_seed=args.master_seed, batch_size=args.batch_size,
-        options=_parse_options(args.option))
+        batch_sizes=args.batch_sizes, options=_parse_options(args.option),
+        heldout_k=args.heldout_k, plugins=args.plugin or ())
     outcome = run_benchmark(config, args.out, workers=args.workers,
                             dask_scheduler=args.dask_scheduler, retries=args.retries,
                             progress=not args.no_progress)
@@ -91,7 +95,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             "runs_done": outcome.runs_done, "runs_failed": len(outcome.failures),
             "failures": outcome.failures, "evaluations": outcome.evaluations,
             "cache_hits": outcome.cache_hits, "wall_seconds": round(outcome.wall_seconds, 3),
-            "files": files,
+            "files": files, "notes": outcome.notes,
             "budget_table": table.to_dict("records") if table is not None else [],
         })
     else:
@@ -149,23 +153,51 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_repair(args: argparse.Namespace) -> int:
+    from benchmarks.runner import check_out
+    from benchmarks.store import Store
+
+    path = check_out(args.dir)
+    store = Store(path)
+    if store.read_config() is None:
+        raise ValueError(f"dir: {path} holds no benchmark (no config.json)")
+    with store.lock():
+        done = store.repair()
+        store.consolidate()
+        rows = len(store.evaluations())
+    message = done or f"{store.parquet_path}: sound, nothing to repair"
+    if args.json:
+        _print_json({"out": str(path), "repaired": done is not None, "message": message,
+                     "evaluations": rows})
+    else:
+        print(f"{message}; {rows} evaluations")
+    return EXIT_OK
+
+
 def _cmd_problems(args: argparse.Namespace) -> int:
     import optimizers
-    import tethernet_gym
-    from benchmarks.functions import FUNCTIONS
-    from benchmarks.problems import TETHERNET_ROBUST, TETHERNET_V0
+    from benchmarks import plugins
+    from benchmarks.functions import FUNCTIONS, MAX_DIM
+    from benchmarks.problems import listing
 
-    payload = {"problems": [TETHERNET_V0, TETHERNET_ROBUST]
-               + [f"tethernet-{p}" for p in tethernet_gym.PRESETS if p != "chen2019"],
-               "test_functions": [f"{f}-dD" for f in FUNCTIONS],
-               "optimizers": list(optimizers.available())}
+    plugins.load(args.plugin or ())
+    problems = listing()
+    payload = {"problems": problems,
+               "test_functions": [f"{f}-dD" for f in FUNCTIONS]
+               + [f"noisy-{f}-dD" for f in FUNCTIONS],
+               "max_dim": MAX_DIM, "optimizers": list(optimizers.available())}
     if args.json:
         _print_json(payload)
-    else:
-        print("problems: " + ", ".join(payload["problems"]))
-        print("test functions (any dimension d, e.g. ellipsoid-10d): "
-              + ", ".join(payload["test_functions"]))
-        print("optimizers: " + ", ".join(payload["optimizers"]))
+        return EXIT_OK
+    width = max(len(p["name"]) for p in problems)
+    print(f"{'name':<{width}}  {'dim':>4}  cost of one evaluation; held-out score")
+    for p in problems:
+        print(f"{p['name']:<{width}}  {p['dim']:>4}  {p['cost']}; {p['heldout']}")
+    print(f"\ntest functions, any dimension d from 1 to {MAX_DIM} (e.g. ellipsoid-10d): "
+          + ", ".join(payload["test_functions"]))
+    print("TetherNet instances: FAMILY-PRESET-iN (e.g. tethernet-v0-i3: a launch drawn from "
+          "seed 3)")
+    print("optimizers: " + ", ".join(payload["optimizers"]))
     return EXIT_OK
 
 
@@ -189,11 +221,22 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--budgets", required=True,
                      help="comma-separated evaluation budgets, increasing, e.g. 50,100,200")
     run.add_argument("--seeds", type=int, default=10, help="seeds per optimizer (default 10)")
-    run.add_argument("--out", required=True, help="benchmark directory (created if missing)")
+    run.add_argument("--out", required=True,
+                     help="benchmark directory (created if missing; an existing benchmark "
+                          "there is resumed or extended)")
     run.add_argument("--master-seed", type=int, default=0,
                      help="the one seed all run seeds derive from (default 0)")
-    run.add_argument("--batch-size", type=int, default=None,
-                     help="points per ask for every optimizer (default: each optimizer's own)")
+    batch = run.add_mutually_exclusive_group()
+    batch.add_argument("--batch-size", type=int, default=None,
+                       help="points per ask for every optimizer (default: each optimizer's own)")
+    batch.add_argument("--batch-sizes", default=None, metavar="Q1,Q2",
+                       help="batch tracks: every optimizer runs at each q (e.g. 1,4; 0 = each "
+                            "optimizer's own); results are keyed by batch_size")
+    run.add_argument("--plugin", action="append", metavar="MODULE",
+                     help="module that registers optimizers/problems, imported here and in "
+                          "every worker (repeatable)")
+    run.add_argument("--heldout-k", type=int, default=32, metavar="K",
+                     help="held-out scenarios scoring each recommendation (default 32)")
     where = run.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=1,
                        help="local processes running runs in parallel (default 1: here)")
@@ -209,9 +252,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_cmd_run)
 
     rep = sub.add_parser("report", help="tables, figures and DIR/index.html", description=(
-        "Median and IQR per budget, fixed-target tables and ECDFs, normalised scores, "
-        "pairwise Mann-Whitney U with Holm correction and A12, convergence plots, data "
-        "profiles; written into DIR (tables/, figures/, report.md, index.html)."))
+        "Median and IQR of the held-out score per budget and batch track, fixed-target tables "
+        "and ECDFs, normalised scores, pairwise Mann-Whitney U with Holm correction, A12 and "
+        "the difference detectable at 80 % power, convergence plots, data profiles; written "
+        "into DIR (tables/, figures/, report.md, index.html)."))
     rep.add_argument("dir", metavar="DIR", help="benchmark directory")
     rep.add_argument("--alpha", type=float, default=0.05,
                      help="significance level of the tests (default 0.05)")
@@ -232,7 +276,16 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     exp.set_defaults(func=_cmd_export)
 
-    prob = sub.add_parser("problems", help="list problem and optimizer names")
+    fix = sub.add_parser("repair", help="rebuild a damaged evaluations.parquet from the "
+                                        "run journals")
+    fix.add_argument("dir", metavar="DIR", help="benchmark directory")
+    fix.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    fix.set_defaults(func=_cmd_repair)
+
+    prob = sub.add_parser("problems", help="list problems (dimension, cost of one "
+                                           "evaluation, held-out score) and optimizers")
+    prob.add_argument("--plugin", action="append", metavar="MODULE",
+                      help="also list what MODULE registers (repeatable)")
     prob.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     prob.set_defaults(func=_cmd_problems)
     return parser

@@ -12,11 +12,23 @@ Domains are those of the surrogate-assisted optimisation literature (e.g. GPEME,
 | griewank | 1 + sum x^2 / 4000 - prod cos(x_i / sqrt(i)) | [-600, 600] | 0 at 0 |
 | rastrigin | 10 d + sum x^2 - 10 cos(2 pi x) | [-5.12, 5.12] | 0 at 0 |
 | sphere | sum x^2 | [-100, 100] | 0 at 0 (JADE's f1) |
+
+The noisy track ``noisy-NAME-dD`` (``noisy-ellipsoid-10d``) returns
+``f_opt + (f(x) - f_opt) (1 + NOISE_SIGMA z(x))``, ``z(x)`` a standard normal drawn from a hash
+of the point's float64 bytes: multiplicative Gaussian noise, so the scatter is largest far from
+the optimum and can carry a bad point below the optimum, as start noise carries some poor
+TetherNet designs to an outlying de. The same point always gets the same value (a frozen noise
+realisation, like TetherNet's fixed start-noise seed), so the evaluation cache stays valid and
+runs are deterministic. Its held-out score is the noise-free ``f(x)``.
+
+Dimensions are limited to ``MAX_DIM`` (the optimisers keep n x d arrays and RBF and GP models
+n x n ones; a larger d is refused before anything is allocated).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import re
 
 import numpy as np
@@ -76,7 +88,11 @@ _FUNCTIONS = {
 #: Names of the test-function families (``get_function`` takes ``FAMILY-dD``).
 FUNCTIONS: tuple[str, ...] = tuple(_FUNCTIONS)
 
-_NAME = re.compile(r"^([a-z]+)-(\d+)d$")
+_NAME = re.compile(r"^(noisy-)?([a-z]+)-(\d+)d$")
+#: Largest dimension of ``NAME-dD``.
+MAX_DIM = 1000
+#: sigma of the noisy track's multiplicative noise.
+NOISE_SIGMA = 1.0
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -89,6 +105,30 @@ class TestFunction(Problem):
     x_opt: np.ndarray | None = None
 
 
+class NoisyObjective:
+    """``f_opt + (f(x) - f_opt)(1 + sigma z(x))``, ``z(x)`` standard normal seeded by the
+    point's bytes (module docstring); picklable."""
+
+    def __init__(self, fun, f_opt: float, sigma: float) -> None:  # noqa: ANN001
+        self.fun = fun
+        self.f_opt = float(f_opt)
+        self.sigma = float(sigma)
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        X = _rows(X)
+        f = self.fun(X)
+        return self.f_opt + (f - self.f_opt) * (1.0 + self.sigma * point_normals(X))
+
+
+def point_normals(X: np.ndarray) -> np.ndarray:
+    """One standard normal per row of ``X``, a pure function of the row's float64 bytes."""
+    out = np.empty(len(X))
+    for i, row in enumerate(np.ascontiguousarray(X, dtype=np.float64)):
+        digest = hashlib.blake2b(row.tobytes(), digest_size=8).digest()
+        out[i] = np.random.default_rng(int.from_bytes(digest, "little")).standard_normal()
+    return out
+
+
 def get_function(name: str) -> TestFunction:
     """The test function ``NAME-dD`` (e.g. ``"ackley-20d"``), as a picklable ``Problem``.
 
@@ -96,16 +136,33 @@ def get_function(name: str) -> TestFunction:
     >>> f.dim, float(f(f.x_opt)[0])
     (3, 0.0)
     """
-    match = _NAME.match(str(name).strip().lower()) if isinstance(name, str) else None
-    if not match or match.group(1) not in _FUNCTIONS:
-        raise ValueError(
-            f"problem: unknown test function {name!r}; expected NAME-dD with NAME one of "
-            f"{', '.join(FUNCTIONS)} (e.g. 'ellipsoid-10d')"
-        )
-    family, d = match.group(1), int(match.group(2))
-    d_min = 2 if family == "rosenbrock" else 1
-    if d < d_min:
-        raise ValueError(f"problem: {name!r}: dimension must be >= {d_min}")
+    noisy, family, d = parse_function_name(name)
     fun, half, loc = _FUNCTIONS[family]
-    return TestFunction(fun=fun, bounds=(np.full(d, -half), np.full(d, half)),
-                        name=f"{family}-{d}d", f_opt=0.0, x_opt=np.full(d, loc))
+    objective = NoisyObjective(fun, 0.0, NOISE_SIGMA) if noisy else fun
+    return TestFunction(fun=objective, bounds=(np.full(d, -half), np.full(d, half)),
+                        name=f"{'noisy-' if noisy else ''}{family}-{d}d", f_opt=0.0,
+                        x_opt=np.full(d, loc))
+
+
+def looks_like_function(name: str) -> bool:
+    """Whether ``name`` is ``[noisy-]FAMILY-dD`` for a known family (any digits)."""
+    match = _NAME.match(str(name).strip().lower()) if len(str(name)) < 64 else None
+    return bool(match) and match.group(2) in _FUNCTIONS
+
+
+def parse_function_name(name: str) -> tuple[bool, str, int]:
+    """(noisy, family, dimension) of ``[noisy-]NAME-dD``; ``ValueError`` naming the problem
+    for an unknown family or a dimension outside 1 (2 for rosenbrock) .. MAX_DIM."""
+    text = str(name).strip().lower() if isinstance(name, str) else ""
+    match = _NAME.match(text) if len(text) < 64 else None
+    if not match or match.group(2) not in _FUNCTIONS:
+        raise ValueError(
+            f"problem: unknown test function {name!r}; expected NAME-dD or noisy-NAME-dD with "
+            f"NAME one of {', '.join(FUNCTIONS)} (e.g. 'ellipsoid-10d')"
+        )
+    family, d = match.group(2), int(match.group(3))
+    d_min = 2 if family == "rosenbrock" else 1
+    if not d_min <= d <= MAX_DIM:
+        raise ValueError(f"problem: {name!r}: the dimension must be between {d_min} and "
+                         f"{MAX_DIM}, got {d}")
+    return bool(match.group(1)), family, d

@@ -1,151 +1,249 @@
-"""The benchmark's problems by name: ``tethernet-v0`` and the test functions ``NAME-dD``.
+"""The benchmark's problems as frozen specs, by name, and the registry users add to.
 
-- ``tethernet-v0``: the paper's design problem, minimise -de (eq. 14), preset ``chen2019``;
-  optimum unknown.
-- ``tethernet-PRESET``: the same on another ``tethernet_gym`` preset
-  (``tethernet-chen2019-coarse``); optimum unknown.
-- ``tethernetrobust-v0``: the same design problem judged on ``TetherNetRobust-v0``, minimise
-  the mean -de over ROBUST_LAUNCHES perturbed launches (speed, angle, stitch strength, start
-  noise). The launches are drawn once from ROBUST_RESET_SEED and shared by every design
-  (common random numbers): a deterministic, smoother and eight times dearer objective whose
-  optima hold up under launch scatter; optimum unknown.
-- ``NAME-dD``: a test function of ``benchmarks.functions`` (``ellipsoid-10d``, ``ackley-5d``,
-  ...); optimum 0.
+A ``ProblemSpec`` says everything a run needs to rebuild its problem in any process: the
+factory (an importable ``"module:function"``), its keyword arguments, the dimension, the known
+optimum (``None`` when unknown), the instance id (COCO's word: the same function family under
+another fixed draw of its randomness), the held-out scorer and a JSON-able *configuration*
+that pins down every number behind the values (for TetherNet: the whole preset). The
+configuration enters the benchmark's fingerprint and the evaluation cache's key, so a
+recalibrated preset is a different problem and its results are never mixed with the old ones.
 
-``get_problem(name)`` builds the picklable ``optimizers.Problem``; ``describe(name)`` gives what
-the benchmark needs to know about it without evaluating anything: its dimension, its known
-optimum (``None`` when unknown) and its *configuration*, a JSON-able dict that pins down every
-number behind its values (for TetherNet: the whole preset). The configuration enters the
-benchmark's fingerprint and the evaluation cache's key, so a recalibrated preset is a different
-problem and its results are never mixed with the old ones.
+Names resolve in this order:
+
+- names registered with ``register_problem(name, factory)`` (``factory()`` returns an
+  ``optimizers.Problem``) or through the entry-point group ``tethernet_gym.problems``;
+- ``NAME-dD`` and ``noisy-NAME-dD``: the test functions of ``benchmarks.functions``
+  (optimum 0; the noisy track is held-out-scored on the noise-free value);
+- the TetherNet family of ``benchmarks.tethernet_problems`` (``tethernet-v0``,
+  ``tethernetrobust-v0``, ``tethernet25-v0``, ``tethernet-PRESET``, instances ``-iN``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
+import importlib
 import json
+from collections.abc import Callable, Mapping
 from typing import Any
 
-from benchmarks.functions import FUNCTIONS, get_function
+from benchmarks import functions
 
-TETHERNET_V0 = "tethernet-v0"
-TETHERNET_ROBUST = "tethernetrobust-v0"
-#: Launches per evaluation of ``tethernetrobust-v0`` and the reset seed they are drawn from.
-ROBUST_LAUNCHES = 8
-ROBUST_RESET_SEED = 0
-_TETHERNET_PREFIX = "tethernet-"
-_DEFAULT_PRESET = "chen2019"
+#: What each kind of problem holds out (``tethernet-bench problems`` and the docs say it).
+HELDOUT_KINDS = {
+    "test-function": "the value itself (deterministic)",
+    "noisy-test-function": "the noise-free value",
+    "plugin": "the problem's heldout_problem(k, seed) if it has one, else its value",
+}
 
 
 @dataclasses.dataclass(frozen=True)
-class ProblemInfo:
-    """What the runner and the analysis know about a problem before evaluating it.
+class ProblemSpec:
+    """A problem as data: ``build()`` makes the ``optimizers.Problem`` in any process.
 
-    ``f_opt`` is the known minimum (None when unknown, as for TetherNet); ``configuration``
-    pins down every number behind the problem's values; ``key`` is a short hash of it.
+    ``factory`` and ``heldout_factory`` are ``"module:function"`` strings (they pickle to
+    every worker and import there); ``args`` their keyword arguments (JSON values);
+    ``heldout_factory(**args, k=K, seed=S)`` builds the problem whose value at a point is the
+    held-out score (mean over the K held-out scenarios drawn from S); None means the problem's
+    own value. ``cost`` is a sentence on what one evaluation costs; ``sense`` is ``"-de"`` for
+    problems whose value is minus a distance in metres (tables show de, larger is better).
     """
 
     name: str
+    kind: str
+    factory: str
+    args: tuple[tuple[str, Any], ...]
     dim: int
     f_opt: float | None
-    configuration: dict[str, Any]
-    deterministic: bool = True
+    instance: int
+    configuration: Mapping[str, Any]
+    heldout_factory: str | None = None
+    heldout_args: tuple[tuple[str, Any], ...] = ()
+    heldout_note: str = ""
+    cost: str = ""
+    sense: str = "f"
 
     @property
     def key(self) -> str:
+        """A short hash of the configuration (the cache's problem key)."""
         text = json.dumps(self.configuration, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
+    @property
+    def deterministic(self) -> bool:
+        return True
 
-def _tethernet_preset(name: str) -> str | None:
-    """The preset behind a TetherNet problem name, or None if ``name`` is not one."""
-    if name == TETHERNET_V0:
-        return _DEFAULT_PRESET
-    if name.startswith(_TETHERNET_PREFIX):
-        import tethernet_gym
+    def build(self) -> Any:
+        return resolve(self.factory)(**dict(self.args))
 
-        preset = name[len(_TETHERNET_PREFIX):]
-        if preset in tethernet_gym.PRESETS:
-            return preset
-    return None
+    def heldout(self, k: int, seed: int) -> Any:
+        """The problem whose value is the held-out score of a point."""
+        if self.heldout_factory is None:
+            problem = self.build()
+            maker = getattr(problem, "heldout_problem", None)
+            return maker(k, seed) if callable(maker) else problem
+        return resolve(self.heldout_factory)(**dict(self.heldout_args), k=k, seed=seed)
+
+    def describe(self) -> dict[str, Any]:
+        return {"name": self.name, "kind": self.kind, "dim": self.dim, "f_opt": self.f_opt,
+                "instance": self.instance, "cost": self.cost, "heldout": self.heldout_note,
+                "value": ("-de (m): tables show de, larger is better" if self.sense == "-de"
+                          else "f, minimised")}
+
+
+# Kept for the callers of the first version (``describe(name)`` gave a ProblemInfo).
+ProblemInfo = ProblemSpec
+
+
+def resolve(path: str) -> Callable[..., Any]:
+    """The object named ``"module:attribute"`` (importing the module)."""
+    module, _, attr = str(path).partition(":")
+    obj: Any = importlib.import_module(module)
+    for part in attr.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+def qualified_name(factory: Callable[..., Any] | str) -> str:
+    """``factory`` as an importable ``"module:function"``; ``ValueError`` for a lambda or a
+    nested function, which a worker process could not import."""
+    if isinstance(factory, str):
+        if ":" not in factory:
+            raise ValueError(f"factory: expected 'module:function', got {factory!r}")
+        return factory
+    module = getattr(factory, "__module__", None)
+    qualname = getattr(factory, "__qualname__", None)
+    if not callable(factory) or not module or not qualname or "<" in qualname:
+        raise ValueError(f"factory: expected a module-level function (importable in every "
+                         f"worker), got {factory!r}")
+    if module == "__main__":
+        raise ValueError("factory: defined in __main__, which worker processes cannot import; "
+                         "put it in a module and pass --plugin MODULE")
+    return f"{module}:{qualname}"
+
+
+# -- the registry ----------------------------------------------------------------------------
+_REGISTERED: dict[str, str] = {}
+_ENTRY_POINTS_LOADED = False
+ENTRY_POINT_GROUP = "tethernet_gym.problems"
+
+
+def register_problem(name: str, factory: Callable[[], Any] | str) -> None:
+    """Add problem ``name``: ``factory()`` returns an ``optimizers.Problem``. ``factory`` is a
+    module-level function or a ``"module:function"`` string; register it in a module that
+    ``--plugin`` (or the entry-point group ``tethernet_gym.problems``) imports, so that every
+    worker registers it too. The problem may carry ``f_opt`` (known optimum) and a method
+    ``heldout_problem(k, seed)`` (its held-out scorer)."""
+    if not isinstance(name, str) or not name.strip() or "," in name:
+        raise ValueError(f"name: expected a non-empty problem name without commas, got "
+                         f"{name!r}")
+    _REGISTERED[name.strip().lower()] = qualified_name(factory)
+
+
+def load_entry_points() -> None:
+    """Register the problems of the entry-point group ``tethernet_gym.problems`` (once)."""
+    global _ENTRY_POINTS_LOADED
+    if _ENTRY_POINTS_LOADED:
+        return
+    _ENTRY_POINTS_LOADED = True
+    from importlib.metadata import entry_points
+
+    for entry in entry_points(group=ENTRY_POINT_GROUP):
+        _REGISTERED.setdefault(entry.name.strip().lower(), entry.value)
+
+
+def registered() -> tuple[str, ...]:
+    load_entry_points()
+    return tuple(_REGISTERED)
+
+
+def _plugin_spec(name: str, factory: str) -> ProblemSpec:
+    problem = resolve(factory)()
+    lower, upper = (list(map(float, b)) for b in problem.bounds)
+    f_opt = getattr(problem, "f_opt", None)
+    extra = getattr(problem, "configuration", None)
+    return ProblemSpec(
+        name=name, kind="plugin", factory=factory, args=(), dim=int(problem.dim),
+        f_opt=None if f_opt is None else float(f_opt), instance=0,
+        configuration={"kind": "plugin", "factory": factory, "bounds": [lower, upper],
+                       **({"problem": extra} if isinstance(extra, Mapping) else {})},
+        heldout_note=HELDOUT_KINDS["plugin"], cost="one call of the plugin's objective")
+
+
+def _function_spec(name: str) -> ProblemSpec:
+    noisy, family, d = functions.parse_function_name(name)
+    fun = functions.get_function(name)
+    kind = "noisy-test-function" if noisy else "test-function"
+    bounds = [list(map(float, fun.lower)), list(map(float, fun.upper))]
+    configuration: dict[str, Any] = {"kind": kind, "name": fun.name, "bounds": bounds}
+    if noisy:
+        configuration["noise"] = {"model": "multiplicative gaussian",
+                                  "sigma": functions.NOISE_SIGMA}
+    return ProblemSpec(
+        name=fun.name, kind=kind, factory="benchmarks.functions:get_function",
+        args=(("name", fun.name),), dim=d, f_opt=float(fun.f_opt), instance=0,
+        configuration=configuration,
+        heldout_factory="benchmarks.problems:noise_free" if noisy else None,
+        heldout_args=(("name", f"{family}-{d}d"),) if noisy else (),
+        heldout_note=HELDOUT_KINDS[kind], cost="analytic (microseconds)")
+
+
+def noise_free(name: str, k: int, seed: int) -> Any:
+    """Held-out scorer of ``noisy-NAME-dD``: the noise-free function (k, seed unused)."""
+    return functions.get_function(name)
 
 
 def _unknown(name: Any) -> ValueError:
-    return ValueError(
-        f"problem: unknown problem {name!r}; expected {TETHERNET_V0}, {TETHERNET_ROBUST}, "
-        "tethernet-PRESET or "
-        f"NAME-dD with NAME one of {', '.join(FUNCTIONS)} (e.g. ellipsoid-10d)"
-    )
+    from benchmarks.tethernet_problems import GRAMMAR
+
+    extra = f", a registered problem ({', '.join(_REGISTERED)})" if _REGISTERED else ""
+    return ValueError(f"problem: unknown problem {name!r}; expected {GRAMMAR}, NAME-dD or "
+                      f"noisy-NAME-dD with NAME one of {', '.join(functions.FUNCTIONS)} (e.g. "
+                      f"ellipsoid-10d){extra}")
+
+
+_SPECS: dict[str, ProblemSpec] = {}
+
+
+def get_spec(name: Any) -> ProblemSpec:
+    """The ``ProblemSpec`` called ``name`` (case and surrounding spaces ignored); a
+    ``ValueError`` naming it when it is unknown or its dimension is out of range."""
+    from benchmarks import tethernet_problems
+
+    if not isinstance(name, str) or not name.strip():
+        raise _unknown(name)
+    key = name.strip().lower()
+    if key in _SPECS:
+        return _SPECS[key]
+    load_entry_points()
+    if key in _REGISTERED:
+        spec = _plugin_spec(key, _REGISTERED[key])
+    elif functions.looks_like_function(key):
+        spec = _function_spec(key)
+    else:
+        found = tethernet_problems.spec(key)
+        if found is None:
+            raise _unknown(name)
+        spec = found
+    _SPECS[key] = spec
+    return spec
 
 
 def canonical_name(name: Any) -> str:
-    """``name`` stripped and lower-cased, checked; ``ValueError`` naming it if unknown."""
-    if not isinstance(name, str) or not name.strip():
-        raise _unknown(name)
-    name = name.strip().lower()
-    if name == TETHERNET_ROBUST or _tethernet_preset(name) is not None:
-        return name
-    try:
-        return get_function(name).name
-    except ValueError:
-        raise _unknown(name) from None
+    return get_spec(name).name
 
 
-def get_problem(name: str):
+def describe(name: Any) -> ProblemSpec:
+    """The spec of ``name`` (dimension, known optimum, configuration, ...)."""
+    return get_spec(name)
+
+
+def get_problem(name: Any) -> Any:
     """The ``optimizers.Problem`` called ``name`` (picklable; TetherNet simulates lazily)."""
-    name = canonical_name(name)
-    if name == TETHERNET_ROBUST:
-        import tethernet_gym  # noqa: F401 - registers the environments
-        from optimizers.problems import env_problem
-
-        return env_problem("TetherNetRobust-v0", name=name, reset_seed=ROBUST_RESET_SEED,
-                           exact_actions=True, preset=_DEFAULT_PRESET,
-                           n_launches=ROBUST_LAUNCHES, disable_env_checker=True)
-    preset = _tethernet_preset(name)
-    if preset is not None:
-        from optimizers.problems import tethernet_problem
-
-        problem = tethernet_problem(preset)
-        if problem.name != name:  # tethernet-chen2019 and tethernet-v0 are one problem
-            problem = dataclasses.replace(problem, name=name)
-        return problem
-    return get_function(name)
+    return get_spec(name).build()
 
 
-def describe(name: str) -> ProblemInfo:
-    """``ProblemInfo`` of ``name``: dimension, known optimum and configuration."""
-    name = canonical_name(name)
-    if name == TETHERNET_ROBUST:
-        import tethernet_gym
-
-        lower, upper = tethernet_gym.design_bounds(_DEFAULT_PRESET)
-        return ProblemInfo(
-            name=name, dim=int(len(lower)), f_opt=None,
-            configuration={"kind": "tethernet-robust", "preset": _DEFAULT_PRESET,
-                           "objective": "-mean de over the launches",
-                           "n_launches": ROBUST_LAUNCHES, "reset_seed": ROBUST_RESET_SEED,
-                           "bounds": [list(map(float, lower)), list(map(float, upper))],
-                           "config": tethernet_gym.get_preset(_DEFAULT_PRESET).to_dict()})
-    preset = _tethernet_preset(name)
-    if preset is not None:
-        import tethernet_gym
-
-        config = tethernet_gym.get_preset(preset).to_dict()
-        lower, upper = tethernet_gym.design_bounds(preset)
-        return ProblemInfo(
-            name=name, dim=int(len(lower)), f_opt=None,
-            configuration={"kind": "tethernet", "preset": preset, "objective": "-de",
-                           "bounds": [list(map(float, lower)), list(map(float, upper))],
-                           "config": config})
-    fun = get_function(name)
-    return ProblemInfo(
-        name=name, dim=fun.dim, f_opt=float(fun.f_opt),
-        configuration={"kind": "test-function", "name": name,
-                       "bounds": [list(map(float, fun.lower)), list(map(float, fun.upper))]})
-
-
-def parse_problems(value: str | list[str] | tuple[str, ...]) -> tuple[str, ...]:
+def parse_problems(value: str | list[Any] | tuple[Any, ...]) -> tuple[str, ...]:
     """A comma-separated list (or a sequence) of problem names, checked and de-duplicated
     into canonical form; ``ValueError`` for an empty list, an unknown name or a repeat."""
     items = value.split(",") if isinstance(value, str) else list(value)
@@ -156,3 +254,13 @@ def parse_problems(value: str | list[str] | tuple[str, ...]) -> tuple[str, ...]:
     if repeated:
         raise ValueError(f"problems: {', '.join(repeated)} given more than once")
     return tuple(names)
+
+
+def listing() -> list[dict[str, Any]]:
+    """The named problems (``tethernet-bench problems``): every TetherNet instance family,
+    the registered problems and the test-function families at 10-D as examples."""
+    from benchmarks.tethernet_problems import examples
+
+    names = [*examples(), *registered(), *(f"{f}-10d" for f in functions.FUNCTIONS),
+             "noisy-ellipsoid-10d"]
+    return [get_spec(n).describe() for n in names]

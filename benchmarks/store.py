@@ -2,102 +2,106 @@
 
 Layout of ``DIR``::
 
-    config.json               what was asked for (problems with their configuration,
-                              optimisers, budgets, seeds, ...) and its fingerprint
-    evaluations.parquet       one row per evaluation of every consolidated run (EVALUATION_COLUMNS)
-    runs.csv                  one row per consolidated run (RUN_COLUMNS)
-    runs/RUN_ID.json          marker of a finished run not yet consolidated (written atomically)
-    segments/RUN_ID.jsonl     the rows of a run in progress, one JSON line per evaluation,
-                              appended and fsync'ed after every batch
-    cache/PROBLEM/RUN_ID.jsonl  every evaluation of a run, appended and fsync'ed as soon as the
-                              objective returns (the evaluation cache, see below)
+    config.json                 what was asked for (problems with their configuration,
+                                optimisers, budgets, seeds, batch sizes, ...) and its
+                                fingerprint; extended when the benchmark grows
+    runs/RUN_ID.json            marker of a finished run (sealed with a checksum); kept
+    segments/RUN_ID.jsonl       the run's journal: one line per evaluation, appended and
+                                fsync'ed after every batch; kept once the run is finished, it
+                                is what ``evaluations.parquet`` is rebuilt from
+    cache/PROBLEM/RUN_ID.jsonl  every evaluation of a run in progress, appended and fsync'ed
+                                as soon as the objective returns (the evaluation cache)
+    heldout/*.jsonl             held-out scores of points (``benchmarks.heldout``)
+    evaluations.parquet         every row of every consolidated run (EVALUATION_COLUMNS), with
+                                parquet page checksums verified on every read: a fast index,
+                                rebuilt from the journals whenever it is missing or damaged
+    runs.csv                    one row per finished run (RUN_COLUMNS), an export of the markers
 
-Crash safety. Nothing is ever rewritten in place: lines are appended and fsync'ed, whole files
-are written to a temporary file, fsync'ed and renamed over (``tethernet_gym.io``). A run is
-finished only when its marker exists. A process killed mid-write leaves at most a torn last
-line, which readers of a run in progress ignore and writers cut off before appending.
+Crash safety. Nothing is rewritten in place: lines are appended and fsync'ed
+(``benchmarks.journal``, a CRC-32 on every line), whole files are written to a temporary file,
+fsync'ed and renamed over (``tethernet_gym.io``). A run is finished only when its marker exists.
 
-Resuming. A finished run (a marker or a row of ``runs.csv``) is never run again. An unfinished
-run restarts from scratch: its segment is truncated and refilled; the optimisers are
-deterministic given their seed, so it asks the same points again, and the cache answers the
-points that were already paid for without calling the simulator. That is how a killed run
-loses at most the evaluations in flight and still ends with each evaluation exactly once.
+Resuming. A finished run is never run again. An unfinished run restarts from scratch: its
+journal is emptied and refilled; the optimisers are deterministic given their seed, so it asks
+the same points again, and the cache answers those already paid for without calling the
+objective. A killed run loses at most the evaluations in flight.
 
-Cache. Keyed on (problem, configuration, point): the configuration is fixed per directory by
+Cache. Keyed on (problem, configuration, point): the configuration is fixed per problem name by
 the fingerprint, a problem's evaluations live under its name, a point is the exact bytes of its
-float64 coordinates. A repeated point, in any run of the directory, skips the objective.
+float64 coordinates.
 
-Consolidation (``consolidate``) folds finished runs into ``evaluations.parquet`` and
-``runs.csv`` (new file written first, then renamed over the old) and only then deletes their
-segments, cache journals and markers; a crash at any point leaves either the old or the new
-consolidated files plus the pieces they do not yet hold, never a loss or a duplicate.
-
-Every problem with a file (unreadable config, parquet, marker or a corrupt line inside a
-finished segment) raises ``StoreError`` (a ``ValueError``) naming the file; nothing is deleted or
-overwritten when that happens.
+Damage. Every file is checked as it is read (JSON, the journals' line checksums, the markers'
+seals, the parquet's page checksums); a damaged file raises ``StoreError`` naming it and
+nothing is deleted. A damaged ``evaluations.parquet`` is recovered by ``repair`` (which
+``tethernet-bench run`` calls itself and ``tethernet-bench repair DIR`` runs): the damaged file
+is kept as ``evaluations.parquet.damaged`` and a new one built from the journals.
 """
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
+import io
 import json
 import os
 import re
+import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from benchmarks.journal import (
+    RunWriter,
+    StoreError,
+    check_seal,
+    open_for_append,
+    read_jsonl,
+)
 from tethernet_gym.io import (
-    fsync_dir,
-    json_default,
     write_bytes_atomic,
     write_csv_atomic,
     write_json_atomic,
-    write_parquet_atomic,
     write_text_atomic,
 )
 
-FORMAT = "tethernet-bench/1"
+FORMAT = "tethernet-bench/2"
 
 #: Columns of ``evaluations.parquet``, in order.
-#: ``run_id`` problem__optimizer__seedNNN; ``seed`` the seed index 0..N-1 and ``optimizer_seed``
-#: the seed passed to the optimiser (derived from the master seed); ``eval_index`` and
-#: ``batch_index`` (the batch round: 0.. over the optimiser's ``ask`` calls) as in
+#: ``run_id`` problem__optimizer[__qQ]__seedNNN; ``seed`` the seed index 0..N-1 and
+#: ``optimizer_seed`` the seed passed to the optimiser (derived from the master seed);
+#: ``track_batch_size`` the batch track (points per ask asked of every optimiser; 0 = each
+#: optimiser's own default); ``eval_index`` and ``batch_index`` (the ask/tell round) as in
 #: ``optimizers.HISTORY_COLUMNS``; ``batch_size`` the points in that round; ``x`` the point;
-#: ``f`` the value minimised; ``failed`` f not finite; ``eval_seconds`` the evaluation's wall
-#: time where it ran (for a cache hit: the time it took when it was paid for);
-#: ``optimizer_seconds`` the optimiser's time for the round split over its rows; ``origin`` as
-#: in the history; ``cached`` True when the value came from the cache; ``started_at``,
-#: ``finished_at`` (UTC) when the evaluation ran, ``written_at`` when its row was stored;
-#: ``package_version`` the tethernet-gym version that wrote the row.
+#: ``f`` the value minimised; ``failed`` f not finite; ``recommended_x`` the optimiser's
+#: ``recommend()`` after the row's round was told; ``eval_seconds`` the evaluation's wall time
+#: where it ran (a cache hit: the time it took when it was paid for); ``optimizer_seconds`` the
+#: optimiser's time for the round split over its rows; ``origin`` as in the history; ``cached``
+#: True when the value came from the cache; ``started_at``, ``finished_at`` (UTC) when the
+#: evaluation ran, ``written_at`` when its row was stored; ``package_version`` of the writer.
 EVALUATION_COLUMNS: tuple[str, ...] = (
-    "run_id", "problem", "optimizer", "seed", "optimizer_seed", "eval_index", "batch_index",
-    "batch_size", "x", "f", "failed", "eval_seconds", "optimizer_seconds", "origin", "cached",
-    "started_at", "finished_at", "written_at", "package_version",
+    "run_id", "problem", "optimizer", "seed", "optimizer_seed", "track_batch_size",
+    "eval_index", "batch_index", "batch_size", "x", "f", "failed", "recommended_x",
+    "eval_seconds", "optimizer_seconds", "origin", "cached", "started_at", "finished_at",
+    "written_at", "package_version",
 )
 
 #: Columns of ``runs.csv`` (and keys of a run's marker).
 RUN_COLUMNS: tuple[str, ...] = (
-    "run_id", "problem", "optimizer", "seed", "optimizer_seed", "budget", "n_evals", "n_failed",
-    "best_f", "best_x", "recommended_x", "recommended_f", "cache_hits", "eval_seconds",
-    "optimizer_seconds", "wall_seconds", "message", "finished_at", "host", "package_version",
-    "code_hash",
+    "run_id", "problem", "optimizer", "seed", "optimizer_seed", "track_batch_size", "budget",
+    "n_evals", "n_failed", "best_f", "best_x", "recommended_x", "recommended_f", "cache_hits",
+    "eval_seconds", "optimizer_seconds", "compile_seconds", "heldout_seconds", "wall_seconds",
+    "message", "finished_at", "host", "package_version", "code_hash",
 )
 
 _TIME_COLUMNS = ("started_at", "finished_at", "written_at")
-
-
-class StoreError(ValueError):
-    """A benchmark directory that cannot be used as asked: a different configuration, a file
-    that cannot be read, or another run in progress. Nothing has been changed when it is
-    raised."""
+_DEFAULTS = {"track_batch_size": 0, "recommended_x": None}
 
 
 class _Vanished(StoreError):
-    """A finished run's segment is gone: consolidated by another process meanwhile, or lost."""
+    """A finished run's journal is gone."""
 
 
 def fingerprint(payload: dict[str, Any]) -> str:
@@ -116,11 +120,10 @@ def point_key(x: Any) -> bytes:
     return np.asarray(x, dtype=np.float64).tobytes()
 
 
-# -- files ----------------------------------------------------------------------------------------
-# The atomic writers are the project's own (tethernet_gym.io); re-exported for the runner's
-# modules, which import them from here.
-__all__ = ["write_bytes_atomic", "write_csv_atomic", "write_json_atomic", "write_parquet_atomic",
+__all__ = ["EVALUATION_COLUMNS", "RUN_COLUMNS", "Store", "StoreError", "load_finished",
+           "read_jsonl", "write_bytes_atomic", "write_csv_atomic", "write_json_atomic",
            "write_text_atomic"]
+_open_for_append = open_for_append  # the tests' name for it
 
 
 def load_finished(out: str | os.PathLike) -> tuple[Store, dict, pd.DataFrame]:
@@ -136,93 +139,15 @@ def load_finished(out: str | os.PathLike) -> tuple[Store, dict, pd.DataFrame]:
     return store, config, evaluations
 
 
-def read_jsonl(path: Path, *, torn_tail_ok: bool) -> list[dict[str, Any]]:
-    """The records of a JSON-lines file. A last line without its newline is a write cut short
-    by a crash: dropped when ``torn_tail_ok``, an error otherwise; any other bad line is an
-    error (``StoreError`` naming the file and line)."""
-    data = path.read_bytes()
-    lines = data.split(b"\n")
-    tail = lines.pop()  # b"" when the file ends with a newline
-    if tail and not torn_tail_ok:
-        raise StoreError(f"{path}: the last line is incomplete (file cut short); "
-                         "the file was left untouched")
-    records = []
-    for number, line in enumerate(lines, start=1):
-        try:
-            record = json.loads(line)
-            if not isinstance(record, dict):
-                raise ValueError("not an object")
-        except ValueError as exc:
-            raise StoreError(f"{path}: line {number} is corrupt ({exc}); "
-                             "the file was left untouched") from None
-        records.append(record)
-    return records
+def write_parquet_checked(frame: pd.DataFrame, path: Path) -> Path:
+    """``frame`` as parquet with page checksums (verified by ``read_parquet_checked``)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
-
-def _open_for_append(path: Path):
-    """Open ``path`` for appending, first cutting off a torn last line left by a crash."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    created = not path.exists()
-    fh = open(path, "a+b")  # noqa: SIM115 - kept open for the run's duration
-    fh.seek(0, os.SEEK_END)
-    size = fh.tell()
-    if size:
-        fh.seek(max(0, size - 1))
-        if fh.read(1) != b"\n":
-            fh.seek(0)
-            data = fh.read()
-            fh.truncate(data.rfind(b"\n") + 1)
-            fh.flush()
-            os.fsync(fh.fileno())
-    fh.seek(0, os.SEEK_END)
-    if created:
-        fsync_dir(path.parent)
-    return fh
-
-
-def _append(fh, records: list[dict[str, Any]]) -> None:
-    data = "".join(json.dumps(r, default=json_default) + "\n" for r in records).encode()
-    fh.write(data)
-    fh.flush()
-    os.fsync(fh.fileno())
-
-
-# -- the store ------------------------------------------------------------------------------------
-class RunWriter:
-    """Appends one run's evaluations (cache journal) and rows (segment); ``finish`` marks it.
-
-    Opening it starts a fresh attempt: the segment is emptied (its rows will be written again,
-    identical, by the deterministic re-run), the cache journal is kept and appended to.
-    """
-
-    def __init__(self, store: Store, run_id: str, problem: str) -> None:
-        self.store = store
-        self.run_id = run_id
-        self.segment_path = store.segment_path(run_id)
-        self.journal_path = store.journal_path(problem, run_id)
-        self.segment_path.parent.mkdir(parents=True, exist_ok=True)
-        self._segment = open(self.segment_path, "wb")  # noqa: SIM115 - closed by finish/close
-        fsync_dir(self.segment_path.parent)
-        self._journal = _open_for_append(self.journal_path)
-
-    def record_evaluations(self, entries: list[dict[str, Any]]) -> None:
-        """Append freshly paid-for evaluations (x, f, eval_seconds, started_at, finished_at)."""
-        if entries:
-            _append(self._journal, entries)
-
-    def record_rows(self, rows: list[dict[str, Any]]) -> None:
-        """Append the store rows of one batch (EVALUATION_COLUMNS)."""
-        if rows:
-            _append(self._segment, rows)
-
-    def finish(self, marker: dict[str, Any]) -> None:
-        self.close()
-        write_json_atomic(self.store.marker_path(self.run_id), marker)
-
-    def close(self) -> None:
-        for fh in (self._segment, self._journal):
-            if not fh.closed:
-                fh.close()
+    buffer = io.BytesIO()
+    pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), buffer,
+                   write_page_checksum=True)
+    return write_bytes_atomic(path, buffer.getvalue())
 
 
 class Store:
@@ -266,44 +191,51 @@ class Store:
                              "restore it or choose another --out") from None
         return config
 
-    def initialize(self, payload: dict[str, Any], package_version: str, **info: Any) -> str:
-        """Create ``config.json`` for ``payload``, or check that the one there matches.
+    def write_config(self, payload: dict[str, Any], package_version: str,
+                     **info: Any) -> str:
+        digest = fingerprint(payload)
+        stored = self.read_config() or {}
+        write_json_atomic(self.config_path, {
+            "format": FORMAT, "fingerprint": digest, "config": payload,
+            "package_version": package_version, **info,
+            "created_at": stored.get("created_at", pd.Timestamp.now(tz="UTC").isoformat())})
+        return digest
 
-        A directory that holds results of another configuration, or any files without a
-        ``config.json``, is refused (``StoreError`` naming the first difference).
-        """
+    def initialize(self, payload: dict[str, Any], package_version: str, **info: Any) -> str:
+        """Create ``config.json`` for ``payload``, or check that the one there matches
+        exactly (``StoreError`` naming the first difference). ``benchmarks.growth`` extends a
+        stored configuration instead."""
         digest = fingerprint(payload)
         stored = self.read_config()
         if stored is None:
             if self.out.exists() and any(self._store_files()):
                 raise StoreError(f"out: {self.out} holds benchmark files but no config.json; "
                                  "nothing was changed; choose another --out")
-            write_json_atomic(self.config_path, {
-                "format": FORMAT, "fingerprint": digest, "config": payload,
-                "package_version": package_version, **info,
-                "created_at": pd.Timestamp.now(tz="UTC").isoformat()})
-            return digest
+            return self.write_config(payload, package_version, **info)
         if stored.get("fingerprint") != digest:
             raise StoreError(f"out: {self.out} holds results of a different configuration "
                              f"({describe_difference(stored.get('config', {}), payload)}); "
                              "nothing was changed; choose another --out")
         return digest
 
-    def _store_files(self):
+    def _store_files(self) -> Iterator[Path]:
         for name in ("evaluations.parquet", "runs.csv", "runs", "segments", "cache",
-                     "summary.csv"):
+                     "summary.csv", "heldout"):
             path = self.out / name
             if path.exists():
                 yield path
 
     @contextlib.contextmanager
-    def lock(self):
+    def lock(self) -> Iterator[str]:
         """Hold ``DIR/.lock`` while running: a second ``run`` on the same directory is refused
-        (the lock goes with the process, also when it is killed)."""
+        (the lock goes with the process, also when it is killed; a clean exit removes the
+        file). Yields the text written into it, which names this runner uniquely."""
         import fcntl
 
         self.out.mkdir(parents=True, exist_ok=True)
-        fh = open(self.out / ".lock", "a+")  # noqa: SIM115 - held for the context
+        path = self.out / ".lock"
+        fh = open(path, "a+")  # noqa: SIM115 - held for the context
+        held = False
         try:
             try:
                 fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -312,17 +244,23 @@ class Store:
                 owner = fh.read().strip() or "another process"
                 raise StoreError(f"out: {self.out} is in use by another tethernet-bench run "
                                  f"({owner}); wait for it or choose another --out") from None
+            held = True
+            token = f"pid {os.getpid()} since {time.time():.6f}"
             fh.seek(0)
             fh.truncate()
-            fh.write(f"pid {os.getpid()}")
+            fh.write(token)
             fh.flush()
-            yield
+            os.fsync(fh.fileno())
+            yield token
         finally:
+            if held:  # removed while still held: no other process can be holding it
+                with contextlib.suppress(FileNotFoundError):
+                    path.unlink()
             fh.close()
 
     # -- runs ---------------------------------------------------------------------------------
     def markers(self) -> dict[str, dict[str, Any]]:
-        """Markers of finished runs not yet consolidated, by run id."""
+        """Markers of every finished run, by run id (each checked against its seal)."""
         out: dict[str, dict[str, Any]] = {}
         folder = self.out / "runs"
         if not folder.is_dir():
@@ -333,14 +271,15 @@ class Store:
                 if not isinstance(marker, dict) or marker.get("run_id") != path.stem:
                     raise ValueError("not the marker of this run")
             except FileNotFoundError:
-                continue  # consolidated meanwhile
+                continue
             except (ValueError, UnicodeDecodeError) as exc:
                 raise StoreError(f"{path}: corrupt run marker ({exc}); nothing was changed; "
                                  "delete it to run that run again") from None
-            out[path.stem] = marker
+            out[path.stem] = check_seal(marker, path)
         return out
 
-    def consolidated_runs(self) -> pd.DataFrame:
+    def legacy_runs(self) -> pd.DataFrame:
+        """Rows of ``runs.csv`` (the only record of runs consolidated by the first format)."""
         if not self.runs_path.exists():
             return pd.DataFrame(columns=list(RUN_COLUMNS))
         try:
@@ -349,30 +288,30 @@ class Store:
             if missing:
                 raise ValueError(f"missing columns {missing}")
         except (ValueError, pd.errors.ParserError, UnicodeDecodeError) as exc:
-            raise StoreError(f"{self.runs_path}: corrupt ({exc}); nothing was changed") from None
+            raise StoreError(f"{self.runs_path}: corrupt ({exc}); nothing was changed; run "
+                             f"`tethernet-bench repair {self.out}` (or rerun the same `run` "
+                             "command) to rebuild it from the run markers") from None
         return frame
 
     def finished_run_ids(self) -> set[str]:
-        return set(self.consolidated_runs()["run_id"].astype(str)) | set(self.markers())
+        return set(self.legacy_runs()["run_id"].astype(str)) | set(self.markers())
 
     def runs(self) -> pd.DataFrame:
-        """One row per finished run (consolidated or not), RUN_COLUMNS."""
-        frames = [self.consolidated_runs()]
-        pending = [m for run_id, m in self.markers().items()
-                   if run_id not in set(frames[0]["run_id"].astype(str))]
-        if pending:
-            frames.append(pd.DataFrame(pending))
-        frame = pd.concat([f for f in frames if len(f)], ignore_index=True) if any(
-            len(f) for f in frames) else frames[0]
-        return frame.reindex(columns=list(RUN_COLUMNS)).sort_values("run_id",
-                                                                     ignore_index=True)
+        """One row per finished run, RUN_COLUMNS."""
+        markers = self.markers()
+        legacy = self.legacy_runs()
+        legacy = legacy[~legacy["run_id"].astype(str).isin(set(markers))]
+        frames = [f for f in (legacy, pd.DataFrame(list(markers.values()))) if len(f)]
+        frame = pd.concat(frames, ignore_index=True) if frames else legacy
+        frame = frame.reindex(columns=list(RUN_COLUMNS))
+        return frame.sort_values("run_id", ignore_index=True)
 
     def begin_run(self, run_id: str, problem: str) -> RunWriter:
-        return RunWriter(self, run_id, problem)
+        return RunWriter(self.segment_path(run_id), self.journal_path(problem, run_id),
+                         self.marker_path(run_id))
 
     def running_rows(self, run_ids: list[str], since: float = 0.0) -> int:
-        """Rows written so far by the segments of ``run_ids`` modified after ``since`` (unix
-        time; older segments are leftovers of a killed run, about to be rewritten)."""
+        """Rows written so far by the journals of ``run_ids`` modified after ``since``."""
         total = 0
         for run_id in run_ids:
             path = self.segment_path(run_id)
@@ -382,16 +321,34 @@ class Store:
         return total
 
     # -- evaluations --------------------------------------------------------------------------
-    def _read_parquet(self, **kwargs: Any) -> pd.DataFrame:
+    def _read_parquet(self, columns: list[str] | None = None) -> pd.DataFrame:
+        import pyarrow.parquet as pq
+
         if not self.parquet_path.exists():
             return pd.DataFrame(columns=list(EVALUATION_COLUMNS))
         try:
-            return pd.read_parquet(self.parquet_path, **kwargs)
+            table = pq.read_table(self.parquet_path, page_checksum_verification=True)
+            frame = table.to_pandas()
         except Exception as exc:  # noqa: BLE001 - pyarrow raises many kinds for a bad file
-            raise StoreError(f"{self.parquet_path}: cannot be read ({type(exc).__name__}: "
+            raise StoreError(f"{self.parquet_path}: damaged ({type(exc).__name__}: "
                              f"{str(exc).splitlines()[0] if str(exc) else ''}); it was left "
-                             "untouched; move it away and rerun to recompute the runs it "
-                             "held") from None
+                             f"untouched; {self._repair_advice()}") from None
+        for column, default in _DEFAULTS.items():
+            if column not in frame.columns:
+                frame[column] = [default] * len(frame)
+        return frame[columns] if columns else frame
+
+    def _repair_advice(self) -> str:
+        if self.legacy_only_runs():
+            return ("this directory was written by the first store format, which kept no "
+                    "journal of consolidated runs: restore the file from a backup")
+        return (f"run `tethernet-bench repair {self.out}` (or rerun the same `run` command) "
+                "to rebuild it from the run journals in segments/")
+
+    def legacy_only_runs(self) -> set[str]:
+        """Finished runs with neither a marker nor a journal (first-format consolidation)."""
+        legacy = set(self.legacy_runs()["run_id"].astype(str))
+        return {r for r in legacy - set(self.markers()) if not self.segment_path(r).exists()}
 
     def _segment_frame(self, run_id: str, marker: dict[str, Any]) -> pd.DataFrame:
         path = self.segment_path(run_id)
@@ -409,28 +366,8 @@ class Store:
         return rows_frame(rows)
 
     def evaluations(self) -> pd.DataFrame:
-        """Every evaluation of every finished run (consolidated or not), EVALUATION_COLUMNS.
-
-        Safe to call while a benchmark runs in the directory: a segment consolidated away
-        between reading the parquet and reading the segment is read again from the parquet.
-        """
-        for _ in range(5):
-            stamp = self._parquet_stamp()
-            try:
-                return self._evaluations_once()
-            except _Vanished:
-                if self._parquet_stamp() == stamp:
-                    raise
-        return self._evaluations_once()
-
-    def _parquet_stamp(self) -> tuple[int, int] | None:
-        try:
-            stat = self.parquet_path.stat()
-        except FileNotFoundError:
-            return None
-        return stat.st_ino, stat.st_mtime_ns
-
-    def _evaluations_once(self) -> pd.DataFrame:
+        """Every evaluation of every finished run, EVALUATION_COLUMNS, sorted by run and
+        evaluation. ``StoreError`` naming a damaged file."""
         base = _with_list_points(self._read_parquet())
         have = set(base["run_id"].astype(str)) if len(base) else set()
         frames = [base] if len(base) else []
@@ -443,10 +380,10 @@ class Store:
         return frame.sort_values(["run_id", "eval_index"], ignore_index=True)
 
     def consolidate(self) -> int:
-        """Fold finished runs into ``evaluations.parquet`` and ``runs.csv``; then delete their
-        pieces. Returns the number of runs folded in. Safe to interrupt at any point."""
+        """Fold finished runs into ``evaluations.parquet`` and ``runs.csv``; delete their
+        cache journals (their rows are in the run journals, which stay). Returns the number
+        of runs folded in. Safe to interrupt at any point."""
         base = _with_list_points(self._read_parquet())
-        runs = self.consolidated_runs()
         markers = self.markers()
         have = set(base["run_id"].astype(str)) if len(base) else set()
         new = [self._segment_frame(run_id, m) for run_id, m in markers.items()
@@ -454,31 +391,62 @@ class Store:
         if new:
             frame = pd.concat(([base] if len(base) else []) + new, ignore_index=True)
             frame = frame.sort_values(["run_id", "eval_index"], ignore_index=True)
-            write_parquet_atomic(frame.reindex(columns=list(EVALUATION_COLUMNS)),
-                                 self.parquet_path)
+            write_parquet_checked(frame.reindex(columns=list(EVALUATION_COLUMNS)),
+                                  self.parquet_path)
             have |= set(frame["run_id"].astype(str))
-        listed = set(runs["run_id"].astype(str))
-        pending = [m for run_id, m in markers.items() if run_id not in listed]
-        if pending:
-            runs = pd.concat(([runs] if len(runs) else []) + [pd.DataFrame(pending)],
-                             ignore_index=True)
-            runs = runs.reindex(columns=list(RUN_COLUMNS)).sort_values("run_id",
-                                                                       ignore_index=True)
+        runs = self.runs()
+        listed = set(self.legacy_runs()["run_id"].astype(str))
+        if set(markers) - listed:
             write_csv_atomic(runs, self.runs_path)
-            listed |= {m["run_id"] for m in pending}
-        # Only pieces now held by both consolidated files go.
         for run_id, marker in markers.items():
-            if run_id in have and run_id in listed:
-                for path in (self.segment_path(run_id),
-                             self.journal_path(marker["problem"], run_id),
-                             self.marker_path(run_id)):
-                    with contextlib.suppress(FileNotFoundError):
-                        path.unlink()
-        for folder in (self.out / "segments", self.out / "runs", *self._cache_folders(),
-                       self.out / "cache"):
+            if run_id in have:
+                with contextlib.suppress(FileNotFoundError):
+                    self.journal_path(marker["problem"], run_id).unlink()
+        for folder in (*self._cache_folders(), self.out / "cache"):
             with contextlib.suppress(OSError):
                 folder.rmdir()  # only when empty
         return len(new)
+
+    def repair(self) -> str | None:
+        """Rebuild a damaged ``runs.csv`` from the markers and a missing or damaged
+        ``evaluations.parquet`` from the run journals (each damaged file is kept with the
+        suffix ``.damaged``). Returns what was done, or None when the files were sound.
+        ``StoreError`` when the journals cannot rebuild them (first-format runs)."""
+        notes = []
+        try:
+            self.legacy_runs()
+        except StoreError:
+            markers = self.markers()
+            try:
+                held = set(self._read_parquet(["run_id"])["run_id"].astype(str))
+            except StoreError:
+                held = set()
+            if held - set(markers) or not markers:
+                raise StoreError(f"{self.runs_path}: damaged, and runs it lists have no marker "
+                                 "(first store format); restore the file from a backup; "
+                                 "nothing was changed") from None
+            os.replace(self.runs_path, self._damaged(self.runs_path))
+            notes.append(f"{self.runs_path.name} was damaged (kept as "
+                         f"{self.runs_path.name}.damaged); rebuilt from the run markers")
+        try:
+            self._read_parquet(["run_id"])
+        except StoreError:
+            lost = self.legacy_only_runs()
+            if lost:
+                raise StoreError(f"{self.parquet_path}: damaged, and {len(lost)} of its runs "
+                                 "have no journal (first store format); restore the file from "
+                                 "a backup; nothing was changed") from None
+            os.replace(self.parquet_path, self._damaged(self.parquet_path))
+            notes.append(f"{self.parquet_path.name} was damaged (kept as "
+                         f"{self.parquet_path.name}.damaged); rebuilt from the run journals")
+        if not notes:
+            return None
+        self.consolidate()
+        return "; ".join(notes)
+
+    @staticmethod
+    def _damaged(path: Path) -> Path:
+        return path.with_name(path.name + ".damaged")
 
     def _cache_folders(self) -> list[Path]:
         cache = self.out / "cache"
@@ -502,8 +470,8 @@ class Store:
     def load_cache(self, problem: str) -> dict[bytes, dict[str, Any]]:
         """Every stored evaluation of ``problem`` by point: {key: {f, eval_seconds, ...}}."""
         cache: dict[bytes, dict[str, Any]] = {}
-        base = self._read_parquet(columns=["problem", "x", "f", "eval_seconds", "started_at",
-                                           "finished_at"])
+        base = self._read_parquet(["problem", "x", "f", "eval_seconds", "started_at",
+                                   "finished_at"])
         if len(base):
             base = base[base["problem"] == problem]
             for x, f, sec, t0, t1 in zip(base["x"], base["f"], base["eval_seconds"],
@@ -526,7 +494,10 @@ def _with_list_points(frame: pd.DataFrame) -> pd.DataFrame:
     """Parquet gives points back as arrays; the store's rows hold lists of floats."""
     if len(frame):
         frame = frame.copy()
-        frame["x"] = [list(map(float, x)) for x in frame["x"]]
+        for column in ("x", "recommended_x"):
+            if column in frame.columns:
+                frame[column] = [None if x is None else list(map(float, x))
+                                 for x in frame[column]]
     return frame
 
 
@@ -545,12 +516,16 @@ def _span(indices: list[Any]) -> str:
 def rows_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
     """Store rows (dicts with EVALUATION_COLUMNS) as a typed DataFrame."""
     frame = pd.DataFrame(rows).reindex(columns=list(EVALUATION_COLUMNS))
+    for column, default in _DEFAULTS.items():
+        if rows and frame[column].isna().all():
+            frame[column] = [default] * len(frame)
     for column in _TIME_COLUMNS:
         frame[column] = pd.to_datetime(frame[column].astype(float), unit="s", utc=True)
     return frame.astype({
-        "seed": "int64", "optimizer_seed": "int64", "eval_index": "int64",
-        "batch_index": "int64", "batch_size": "int64", "f": "float64", "failed": "bool",
-        "eval_seconds": "float64", "optimizer_seconds": "float64", "cached": "bool",
+        "seed": "int64", "optimizer_seed": "int64", "track_batch_size": "int64",
+        "eval_index": "int64", "batch_index": "int64", "batch_size": "int64", "f": "float64",
+        "failed": "bool", "eval_seconds": "float64", "optimizer_seconds": "float64",
+        "cached": "bool",
     })
 
 
@@ -560,8 +535,8 @@ def describe_difference(stored: dict[str, Any], requested: dict[str, Any]) -> st
         return json.dumps(a, sort_keys=True, default=str) == json.dumps(b, sort_keys=True,
                                                                         default=str)
 
-    order = ["problems", "optimizers", "budgets", "seeds", "master_seed", "batch_size",
-             "options"]
+    order = ["problems", "optimizers", "budgets", "seeds", "master_seed", "batch_sizes",
+             "options", "heldout"]
     keys = order + sorted((set(stored) | set(requested)) - set(order))
     parts = []
     for key in keys:

@@ -86,12 +86,15 @@ def test_pairwise_tests_find_a_clear_difference_and_name_the_better():
                     "also_good": rng.normal(0, 1, 10)})
     t = analysis.pairwise_tests(s)
     assert len(t) == 3 and (t["p_holm"] >= t["p_value"]).all()
-    row = t[(t["optimizer_a"] == "bad") & (t["optimizer_b"] == "good")].iloc[0]
-    assert row["significant"] and row["better"] == "good" and row["a12"] == 0.0
+    # pairs are ordered better median first, A12 = P(optimizer_a ends better)
+    row = t[(t["optimizer_a"] == "good") & (t["optimizer_b"] == "bad")].iloc[0]
+    assert row["significant"] and row["better"] == "good" and row["a12"] == 1.0
+    assert (t["a12"] >= 0.5).all()
     expected = stats.mannwhitneyu(s[s.optimizer == "bad"].best_f,
                                   s[s.optimizer == "good"].best_f).pvalue
     assert row["p_value"] == pytest.approx(expected)
-    tie = t[(t["optimizer_a"] == "also_good") & (t["optimizer_b"] == "good")].iloc[0]
+    tie = t[t["optimizer_a"].isin(["also_good", "good"])
+            & t["optimizer_b"].isin(["also_good", "good"])].iloc[0]
     assert not tie["significant"] and tie["better"] == ""
     w = analysis.winners(s, t).iloc[0]
     assert w["best"] in ("good", "also_good") and w["beats"] == "bad"
@@ -139,7 +142,7 @@ def test_targets_span_from_a_random_point_to_the_reference():
 
 def test_normalized_score_is_zero_at_random_median_and_hundred_at_reference():
     s = summary_of({"random": [10, 20, 30], "good": [0.0, 5, 10]}, problem="p")
-    sc = analysis.normalized_scores(s, f_opt={"p": 0.0})
+    sc = analysis.normalized_scores(s, known_optima={"p": 0.0})
     rnd = sc[sc.optimizer == "random"]["score"].tolist()
     assert rnd == pytest.approx([50.0, 0.0, -50.0])
     assert sc[sc.optimizer == "good"]["score"].iloc[0] == pytest.approx(100.0)

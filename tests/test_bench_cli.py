@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from benchmarks.cli import main
+from benchmarks.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ["run", "--problems", "sphere-2d,rosenbrock-3d", "--optimizers", "random,lhs,cmaes",
@@ -74,33 +75,56 @@ def test_missing_required_flag_is_one_line(capsys):
     one_line_error(capsys, exc.value.code, "required")
 
 
-def test_a_different_configuration_in_the_same_dir_is_refused(bench_dir, capsys):
+@pytest.mark.parametrize("flag, value, fragments", [
+    ("--budgets", "6,24", ("cannot be extended", "the stored runs end at 12 evaluations")),
+    ("--master-seed", "5", ("cannot be extended", "master_seed: stored 0, requested 5")),
+])
+def test_an_incompatible_extension_is_refused_with_the_reason(bench_dir, capsys, flag, value,
+                                                              fragments):
+    """Fails if a request that cannot reuse the stored runs changes any file."""
     before = {p: p.read_bytes() for p in bench_dir.rglob("*") if p.is_file()}
-    args = [*RUN, "--out", str(bench_dir)]
-    args[args.index("--seeds") + 1] = "4"
-    line = one_line_error(capsys, main(args), "different configuration", "seeds: stored 3")
-    assert "requested 4" in line
+    args = [*RUN, "--out", str(bench_dir), flag, value]
+    if flag in args[:-2]:
+        i = args.index(flag)
+        args[i + 1] = value
+        args = args[:-2]
+    one_line_error(capsys, main(args), *fragments)
     assert {p: p.read_bytes() for p in bench_dir.rglob("*") if p.is_file()} == before
 
 
 @pytest.mark.parametrize("victim, garbage, fragment", [
-    ("config.json", b"{broken", "config.json: corrupt"),
-    ("evaluations.parquet", b"not a parquet file", "evaluations.parquet: cannot be read"),
-    ("runs.csv", b"\x00\x01\x02", "runs.csv"),
+    ("evaluations.parquet", b"not a parquet file", "evaluations.parquet: damaged"),
+    ("runs.csv", b"\x00\x01\x02", "runs.csv: corrupt"),
 ])
-def test_a_corrupt_store_file_is_a_clear_error_and_nothing_is_lost(tmp_path, capsys, victim,
-                                                                   garbage, fragment):
+def test_a_damaged_index_is_named_then_rebuilt_from_the_journals(tmp_path, capsys, victim,
+                                                                 garbage, fragment):
+    """The advice of the error (repair, or rerun) keeps every row; fails if the rebuilt files
+    lack any evaluation or the rerun recomputes a run."""
     out = tmp_path / "bench"
     assert main([*RUN, "--out", str(out)]) == 0
     capsys.readouterr()
+    rows = Store(out).evaluations()
     path = out / victim
-    original = path.read_bytes()
     path.write_bytes(garbage)
+    line = one_line_error(capsys, main(["report", str(out)]), fragment)
+    assert "tethernet-bench repair" in line
+    assert main([*RUN, "--out", str(out), "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["runs_skipped"] == 18 and payload["evaluations"] == 18 * 12
+    assert "rebuilt" in payload["notes"][0]
+    assert (out / f"{victim}.damaged").read_bytes() == garbage
+    pd.testing.assert_frame_equal(Store(out).evaluations(), rows)
+
+
+def test_a_corrupt_config_is_a_clear_error_and_nothing_is_lost(tmp_path, capsys):
+    out = tmp_path / "bench"
+    assert main([*RUN, "--out", str(out)]) == 0
+    capsys.readouterr()
+    path = out / "config.json"
+    original = path.read_bytes()
+    path.write_bytes(b"{broken")
     others = {p: p.read_bytes() for p in out.rglob("*") if p.is_file() and p != path}
-    one_line_error(capsys, main([*RUN, "--out", str(out)]), fragment)
-    if victim == "evaluations.parquet":
-        one_line_error(capsys, main(["report", str(out)]), fragment)
-    assert path.read_bytes() == garbage
+    one_line_error(capsys, main([*RUN, "--out", str(out)]), "config.json: corrupt")
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file() and p != path} == others
     path.write_bytes(original)  # put back, and everything is there again
     assert main([*RUN, "--out", str(out), "--json"]) == 0
@@ -136,6 +160,9 @@ def test_report_writes_tables_figures_and_a_self_contained_page(bench_dir, capsy
     pngs = sorted((bench_dir / "figures").glob("*.png"))
     assert {p.name for p in pngs} >= {"convergence_sphere-2d.png", "ecdf_rosenbrock-3d.png",
                                       "final_sphere-2d.png", "data_profile.png", "scores.png"}
+    # 3 seeds, 3 pairs: no difference is detectable at all (infinite, null in JSON)
+    assert len(facts["power"]) == 12 and all(r["detectable_difference"] is None
+                                             for r in facts["power"])
     page = (bench_dir / "index.html").read_text()
     images = re.findall(r"src='data:image/png;base64,([A-Za-z0-9+/=]+)'", page)
     assert len(images) == len(pngs)
@@ -143,7 +170,7 @@ def test_report_writes_tables_figures_and_a_self_contained_page(bench_dir, capsy
     assert "http://" not in page and "https://" not in page and "<script" not in page
     assert main(["report", str(bench_dir), "--no-figures"]) == 0
     text = capsys.readouterr().out
-    assert "| optimizer | 6 evals | 12 evals |" in text and "lowest median" in text
+    assert "| optimizer | 6 evals | 12 evals |" in text and "held-out f" in text
 
 
 def test_export_writes_coco_and_iohprofiler_files(bench_dir, capsys):

@@ -41,7 +41,7 @@ def test_robust_problem_is_the_robust_env_on_common_launches():
     import gymnasium as gym
 
     import tethernet_gym  # noqa: F401 - registers the environments
-    from benchmarks.problems import ROBUST_LAUNCHES, ROBUST_RESET_SEED
+    from benchmarks.tethernet_problems import ROBUST_LAUNCHES, ROBUST_RESET_SEED
 
     info = describe("TetherNetRobust-v0")
     assert info.dim == 5 and info.f_opt is None

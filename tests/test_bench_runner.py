@@ -11,9 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from benchmarks import runner
+from benchmarks.problems import ProblemSpec
 from benchmarks.runner import BenchmarkConfig, derive_seed, execute_run, run_benchmark
-from benchmarks.store import Store
+from benchmarks.store import Store, read_jsonl
 
 ROOT = Path(__file__).resolve().parents[1]
 # Cheap test functions; rbfbs makes a run take a noticeable fraction of a second.
@@ -104,48 +104,46 @@ def test_rerun_skips_finished_runs_and_duplicates_nothing(tmp_path):
     assert list(first.summary["budget"].unique()) == [5, 10]
 
 
-def test_a_restarted_run_gets_its_paid_evaluations_from_the_cache(tmp_path):
+def test_a_restarted_run_gets_its_paid_evaluations_from_the_cache(tmp_path, monkeypatch):
     config = BenchmarkConfig.create("rastrigin-3d", "rbfbs", "30", 1)
     store = Store(tmp_path)
     spec = config.runs(store.initialize(config.payload(), "test"))[0]
     first = execute_run(spec, tmp_path)
-    rows = pd.read_json(store.segment_path(spec.run_id), lines=True)
+    rows = pd.DataFrame(read_jsonl(store.segment_path(spec.run_id), torn_tail_ok=False))
     store.marker_path(spec.run_id).unlink()  # as if killed just before the marker
     calls = []
 
     class Counting:  # counts what reaches the objective
         def __init__(self, problem):
             self.problem, self.bounds = problem, problem.bounds
+            self.lower, self.upper = problem.lower, problem.upper
 
         def __call__(self, X):
             calls.append(len(X))
             return self.problem(X)
 
-    real = runner.problem_registry.get_problem
-    runner.problem_registry.get_problem = lambda name: Counting(real(name))
-    try:
-        second = execute_run(spec, tmp_path)
-    finally:
-        runner.problem_registry.get_problem = real
+    real = ProblemSpec.build
+    monkeypatch.setattr(ProblemSpec, "build", lambda self: Counting(real(self)))
+    second = execute_run(spec, tmp_path)
     assert calls == [] and second["cache_hits"] == 30
     assert second["best_f"] == first["best_f"]
-    again = pd.read_json(store.segment_path(spec.run_id), lines=True)
+    again = pd.DataFrame(read_jsonl(store.segment_path(spec.run_id), torn_tail_ok=False))
     assert again["f"].tolist() == rows["f"].tolist() and again["cached"].all()
     assert np.allclose(again["eval_seconds"], rows["eval_seconds"])  # the price once paid
 
 
 def test_a_failing_run_is_retried_then_reported_and_the_others_kept(tmp_path, monkeypatch):
-    real = runner.problem_registry.get_problem
+    real = ProblemSpec.build
 
-    def get_problem(name):
-        problem = real(name)
-        if name == "rastrigin-3d":
+    def build(self):
+        problem = real(self)
+        if self.name == "rastrigin-3d":
             def broken(X):
                 raise RuntimeError("simulator exploded")
-            return type(problem)(fun=broken, bounds=problem.bounds, name=name)
+            return type(problem)(fun=broken, bounds=problem.bounds, name=self.name)
         return problem
 
-    monkeypatch.setattr(runner.problem_registry, "get_problem", get_problem)
+    monkeypatch.setattr(ProblemSpec, "build", build)
     outcome = run_benchmark(BenchmarkConfig.create(**{**CONFIG, "optimizers": "random"}),
                             tmp_path, progress=False, retries=1)
     assert sorted(outcome.failures) == [f"rastrigin-3d__random__seed00{i}" for i in range(2)]
@@ -184,7 +182,7 @@ def test_sigkill_midway_then_rerun_gives_every_evaluation_once(tmp_path, referen
     rows = same_results(out, reference)
     # The killed run restarted and got what it had paid for from the cache.
     assert rows[rows["run_id"] == killed_in]["cached"].sum() >= 2
-    assert not (out / "segments").exists() and not (out / "cache").exists()
+    assert not (out / "cache").exists() and not (out / ".lock").exists()
 
 
 def test_dask_local_cluster_with_two_workers_matches_one_worker(tmp_path, reference):

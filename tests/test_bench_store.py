@@ -91,8 +91,10 @@ def test_consolidate_folds_runs_once_and_cleans_up(tmp_path):
     frame = pd.read_parquet(store.parquet_path)
     assert list(frame.columns) == list(EVALUATION_COLUMNS)
     assert frame["f"].tolist() == [r["f"] for r in rows]
-    assert not store.segment_path("r1").exists() and not store.marker_path("r1").exists()
-    assert store.finished_run_ids() == {"r1"}  # now from runs.csv
+    # the run's journal and marker stay: they are what the parquet is rebuilt from
+    assert store.segment_path("r1").exists() and store.marker_path("r1").exists()
+    assert not store.journal_path("sphere-2d", "r1").exists()  # the cache journal goes
+    assert store.finished_run_ids() == {"r1"}
     assert store.consolidate() == 0
     _finished_run(store, "r2")
     store.consolidate()
@@ -120,10 +122,15 @@ def test_corrupt_parquet_is_a_clear_error_and_nothing_is_lost(tmp_path):
     _finished_run(store, "r2")  # not consolidated: its segment must survive the error
     store.parquet_path.write_bytes(b"PAR1 this is not parquet")
     for action in (store.evaluations, store.consolidate):
-        with pytest.raises(StoreError, match="evaluations.parquet: cannot be read"):
+        with pytest.raises(StoreError, match="evaluations.parquet: damaged.*tethernet-bench "
+                                             "repair"):
             action()
     assert store.parquet_path.read_bytes() == b"PAR1 this is not parquet"
     assert len(read_jsonl(store.segment_path("r2"), torn_tail_ok=False)) == 3
+    # the advised repair rebuilds it from the journals, keeping the damaged file
+    assert "rebuilt" in store.repair()
+    assert len(store.evaluations()) == 6
+    assert (tmp_path / "evaluations.parquet.damaged").read_bytes() == b"PAR1 this is not parquet"
 
 
 def test_finished_run_with_incomplete_segment_is_an_error(tmp_path):
