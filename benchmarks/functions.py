@@ -92,7 +92,7 @@ _NAME = re.compile(r"^(noisy-)?([a-z]+)-(\d+)d$")
 #: Largest dimension of ``NAME-dD``.
 MAX_DIM = 1000
 #: sigma of the noisy track's multiplicative noise.
-NOISE_SIGMA = 1.0
+NOISE_SIGMA = 0.5
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
