@@ -15,6 +15,7 @@ Layout of ``DIR``::
     evaluations.parquet         every row of every consolidated run (EVALUATION_COLUMNS), with
                                 parquet page checksums verified on every read: a fast index,
                                 rebuilt from the journals whenever it is missing or damaged
+    evaluations.parquet.sha256  the SHA-256 of the whole parquet file (footer included)
     runs.csv                    one row per finished run (RUN_COLUMNS), an export of the markers
 
 Crash safety. Nothing is rewritten in place: lines are appended and fsync'ed
@@ -139,15 +140,37 @@ def load_finished(out: str | os.PathLike) -> tuple[Store, dict, pd.DataFrame]:
     return store, config, evaluations
 
 
+def _digest_path(path: Path) -> Path:
+    return path.with_name(path.name + ".sha256")
+
+
 def write_parquet_checked(frame: pd.DataFrame, path: Path) -> Path:
-    """``frame`` as parquet with page checksums (verified by ``read_parquet_checked``)."""
+    """``frame`` as parquet with page checksums, and the SHA-256 of the whole file in
+    ``PATH.sha256`` (which covers the footer: column names, types, offsets). The digest file
+    first accepts the old and the new file, then only the new one, so that a crash between
+    the two renames leaves a pair that still verifies."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     buffer = io.BytesIO()
     pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), buffer,
                    write_page_checksum=True)
-    return write_bytes_atomic(path, buffer.getvalue())
+    data = buffer.getvalue()
+    new = hashlib.sha256(data).hexdigest()
+    old = hashlib.sha256(path.read_bytes()).hexdigest() if path.exists() else ""
+    write_text_atomic(_digest_path(path), f"{new}\n{old}\n" if old else f"{new}\n")
+    write_bytes_atomic(path, data)
+    return write_text_atomic(_digest_path(path), f"{new}\n")
+
+
+def verify_digest(path: Path) -> None:
+    """``ValueError`` when ``path`` does not match its ``.sha256`` file (if it has one)."""
+    digest = _digest_path(path)
+    if not digest.exists():
+        return
+    accepted = set(digest.read_text().split())
+    if hashlib.sha256(path.read_bytes()).hexdigest() not in accepted:
+        raise ValueError(f"its SHA-256 differs from {digest.name}")
 
 
 class Store:
@@ -327,6 +350,7 @@ class Store:
         if not self.parquet_path.exists():
             return pd.DataFrame(columns=list(EVALUATION_COLUMNS))
         try:
+            verify_digest(self.parquet_path)
             table = pq.read_table(self.parquet_path, page_checksum_verification=True)
             frame = table.to_pandas()
         except Exception as exc:  # noqa: BLE001 - pyarrow raises many kinds for a bad file
@@ -437,6 +461,8 @@ class Store:
                                  "have no journal (first store format); restore the file from "
                                  "a backup; nothing was changed") from None
             os.replace(self.parquet_path, self._damaged(self.parquet_path))
+            with contextlib.suppress(FileNotFoundError):
+                _digest_path(self.parquet_path).unlink()
             notes.append(f"{self.parquet_path.name} was damaged (kept as "
                          f"{self.parquet_path.name}.damaged); rebuilt from the run journals")
         if not notes:

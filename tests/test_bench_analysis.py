@@ -169,3 +169,53 @@ def test_data_profile_fractions():
     final = p.groupby("optimizer")["fraction"].max()
     assert final["a"] == pytest.approx(0.25) and final["b"] == pytest.approx(0.25)
     assert p.groupby("optimizer")["fraction"].apply(lambda f: np.all(np.diff(f) >= 0)).all()
+
+
+def test_holm_matches_the_textbook_example():
+    """Holm (1979): sorted p 0.01, 0.03, 0.04 times 3, 2, 1, then the running maximum."""
+    assert analysis.holm([0.04, 0.01, 0.03]).tolist() == pytest.approx([0.06, 0.03, 0.06])
+
+
+def test_detectable_difference_has_eighty_percent_power_by_simulation():
+    """The normal approximation against a Monte Carlo of the Mann-Whitney test itself: normal
+    samples of 20 seeds shifted by the detectable difference are found (p < 0.05) about 80 %
+    of the time. Fails if the formula is off by more than the simulation's error."""
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(0, 2, 20), rng.normal(0, 2, 20)
+    delta, a12_min = analysis.detectable_difference(a, b, alpha=0.05, m=1)
+    pooled = np.sqrt((a.var(ddof=1) + b.var(ddof=1)) / 2)
+    hits = sum(stats.mannwhitneyu(rng.normal(0, pooled, 20),
+                                  rng.normal(delta, pooled, 20)).pvalue < 0.05
+               for _ in range(600))
+    assert 0.74 <= hits / 600 <= 0.86
+    assert 0.5 < a12_min < 1
+    # more pairs (Holm's strictest threshold) or fewer seeds: a larger detectable difference
+    assert analysis.detectable_difference(a, b, alpha=0.05, m=10)[0] > delta
+    assert analysis.detectable_difference(a[:5], b[:5], alpha=0.05)[0] > delta
+    assert analysis.detectable_difference(a[:3], b[:3], alpha=0.05, m=3)[0] == np.inf
+
+
+def test_a12_is_stated_in_one_direction_in_table_and_verdict():
+    """The first version's verdict said A12 = 0.75 where its table said 0.25 for the pair.
+    Fails if the sentence quotes another number than the table's row."""
+    rng = np.random.default_rng(3)
+    s = summary_of({"a": rng.normal(0, 1, 12), "b": rng.normal(3, 1, 12),
+                    "c": rng.normal(0.3, 1, 12)})
+    t = analysis.pairwise_tests(s)
+    w = analysis.winners(s, t).iloc[0]
+    for row in t[t["optimizer_a"] == w["best"]].itertuples():
+        assert f"{row.optimizer_b} (p = {row.p_holm:.2g}, A12 = {row.a12:.2f})" in w["sentence"]
+        assert row.a12 >= 0.5
+
+
+def test_tethernet_tables_show_de_in_metres_larger_is_better():
+    """-de minimised becomes de shown: the median flips sign, the best rank goes to the
+    largest de, and the column says so."""
+    s = summary_of({"near": [-40.0, -41.0, -42.0], "far": [-50.0, -51.0, -52.0]},
+                   problem="tethernet-v0")
+    table = analysis.budget_table(s).set_index("optimizer")
+    assert table.loc["far", "median"] == 51.0 and table.loc["far", "rank"] == 1
+    assert table.loc["far", "q25"] < table.loc["far", "q75"]
+    assert table.loc["near", "quantity"] == "best-seen de (m), larger is better"
+    w = analysis.winners(s).iloc[0]
+    assert w["best"] == "far" and "de 51 m" in w["sentence"]
