@@ -81,31 +81,63 @@ def budget_table(summary: pd.DataFrame, value: str | None = None) -> pd.DataFram
         v = flip * group[value].to_numpy(dtype=float)
         seen = flip * group["best_f"].to_numpy(dtype=float)
         q25, q75 = np.quantile(v, [0.25, 0.75]) if len(v) else (np.nan, np.nan)
-        rows.append({**dict(zip(keys, key, strict=True)), "quantity": quantity(key[0], value),
-                     "runs": len(v), "median": float(np.median(v)), "q25": float(q25),
-                     "q75": float(q75), "iqr": float(q75 - q25), "mean": float(np.mean(v)),
-                     "sd": float(np.std(v, ddof=1)) if len(v) > 1 else float("nan"),
-                     "min": float(np.min(v)), "max": float(np.max(v)),
-                     "best_seen_median": float(np.median(seen)),
-                     "median_eval_seconds": float(group["eval_seconds"].median()),
-                     "median_optimizer_seconds": float(group["optimizer_seconds"].median()),
-                     "sign": flip})
+        rows.append(
+            {
+                **dict(zip(keys, key, strict=True)),
+                "quantity": quantity(key[0], value),
+                "runs": len(v),
+                "median": float(np.median(v)),
+                "q25": float(q25),
+                "q75": float(q75),
+                "iqr": float(q75 - q25),
+                "mean": float(np.mean(v)),
+                "sd": float(np.std(v, ddof=1)) if len(v) > 1 else float("nan"),
+                "min": float(np.min(v)),
+                "max": float(np.max(v)),
+                "best_seen_median": float(np.median(seen)),
+                "median_eval_seconds": float(group["eval_seconds"].median()),
+                "median_optimizer_seconds": float(group["optimizer_seconds"].median()),
+                "sign": flip,
+            }
+        )
     table = pd.DataFrame(rows)
     if table.empty:
         return table
     # rank in the minimised sense: de tables rank the largest de first
-    table["rank"] = ((table["median"] * table["sign"])
-                     .groupby([table["problem"], table["batch_size"], table["budget"]])
-                     .rank(method="min").astype(int))
-    return table[[*keys, "quantity", "runs", "median", "q25", "q75", "iqr", "mean", "sd",
-                  "min", "max", "rank", "best_seen_median", "median_eval_seconds",
-                  "median_optimizer_seconds"]]
+    table["rank"] = (
+        (table["median"] * table["sign"])
+        .groupby([table["problem"], table["batch_size"], table["budget"]])
+        .rank(method="min")
+        .astype(int)
+    )
+    return table[
+        [
+            *keys,
+            "quantity",
+            "runs",
+            "median",
+            "q25",
+            "q75",
+            "iqr",
+            "mean",
+            "sd",
+            "min",
+            "max",
+            "rank",
+            "best_seen_median",
+            "median_eval_seconds",
+            "median_optimizer_seconds",
+        ]
+    ]
 
 
 # -- normalised score ------------------------------------------------------------------------
-def normalized_scores(summary: pd.DataFrame, baseline: str = "random",
-                      known_optima: dict[str, float | None] | None = None,
-                      value: str | None = None) -> pd.DataFrame:
+def normalized_scores(
+    summary: pd.DataFrame,
+    baseline: str = "random",
+    known_optima: dict[str, float | None] | None = None,
+    value: str | None = None,
+) -> pd.DataFrame:
     """Bayesmark-style score of every (problem, optimiser, batch track, budget, seed):
     ``100 * (f_base - f) / (f_base - f_ref)`` of the score ``value`` (held-out by default),
     ``f_base`` the median score of ``baseline`` in that cell, ``f_ref`` the known optimum or
@@ -116,14 +148,19 @@ def normalized_scores(summary: pd.DataFrame, baseline: str = "random",
     columns = ["problem", "optimizer", "batch_size", "budget", "seed", value, "score"]
     if baseline not in set(summary["optimizer"]):
         return pd.DataFrame(columns=columns)
-    base = (summary[summary["optimizer"] == baseline]
-            .groupby(["problem", "batch_size", "budget"])[value].median().rename("f_base"))
+    base = (
+        summary[summary["optimizer"] == baseline]
+        .groupby(["problem", "batch_size", "budget"])[value]
+        .median()
+        .rename("f_base")
+    )
     finite = summary[np.isfinite(summary[value])]
     ref = finite.groupby("problem")[value].min().rename("f_ref")
     frame = summary.join(base, on=["problem", "batch_size", "budget"]).join(ref, on="problem")
     for problem in frame["problem"].unique():
-        known = (known_optima[problem] if known_optima and problem in known_optima
-                 else f_opt(problem))
+        known = (
+            known_optima[problem] if known_optima and problem in known_optima else f_opt(problem)
+        )
         if known is not None:
             frame.loc[frame["problem"] == problem, "f_ref"] = known
     gap = frame["f_base"] - frame["f_ref"]
@@ -138,13 +175,31 @@ def score_table(scores: pd.DataFrame) -> pd.DataFrame:
     """Mean and median normalised score per optimiser and budget, over problems and seeds
     (each problem weighted equally), and per problem."""
     if scores.empty:
-        return pd.DataFrame(columns=["problem", "optimizer", "batch_size", "budget",
-                                     "mean_score", "median_score", "runs"])
-    per_problem = (scores.groupby(["problem", "optimizer", "batch_size", "budget"])["score"]
-                   .agg(mean_score="mean", median_score="median", runs="size").reset_index())
-    overall = (per_problem.groupby(["optimizer", "batch_size", "budget"])
-               .agg(mean_score=("mean_score", "mean"), median_score=("median_score", "median"),
-                    runs=("runs", "sum")).reset_index())
+        return pd.DataFrame(
+            columns=[
+                "problem",
+                "optimizer",
+                "batch_size",
+                "budget",
+                "mean_score",
+                "median_score",
+                "runs",
+            ]
+        )
+    per_problem = (
+        scores.groupby(["problem", "optimizer", "batch_size", "budget"])["score"]
+        .agg(mean_score="mean", median_score="median", runs="size")
+        .reset_index()
+    )
+    overall = (
+        per_problem.groupby(["optimizer", "batch_size", "budget"])
+        .agg(
+            mean_score=("mean_score", "mean"),
+            median_score=("median_score", "median"),
+            runs=("runs", "sum"),
+        )
+        .reset_index()
+    )
     overall.insert(0, "problem", "all problems")
     return pd.concat([overall, per_problem], ignore_index=True)
 
@@ -162,24 +217,41 @@ def convergence(evaluations: pd.DataFrame, by: str = "evaluations") -> pd.DataFr
     if by == "evaluations":
         frame["step"] = frame["eval_index"] + 1
     else:
-        frame = (frame.groupby(["problem", "optimizer", "run_id", "batch_index"], sort=True)
-                 ["best_so_far"].min().reset_index())
+        frame = (
+            frame.groupby(["problem", "optimizer", "run_id", "batch_index"], sort=True)[
+                "best_so_far"
+            ]
+            .min()
+            .reset_index()
+        )
         frame["step"] = frame["batch_index"] + 1
-    wide = frame.pivot_table(index=["problem", "optimizer", "step"], columns="run_id",
-                             values="best_so_far", aggfunc="min")
+    wide = frame.pivot_table(
+        index=["problem", "optimizer", "step"],
+        columns="run_id",
+        values="best_so_far",
+        aggfunc="min",
+    )
     out = []
     for (problem, optimizer), block in wide.groupby(level=[0, 1], sort=True):
         block = block.droplevel([0, 1]).dropna(axis=1, how="all").ffill()
         values = block.to_numpy(dtype=float)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            out.append(pd.DataFrame({
-                "problem": problem, "optimizer": optimizer, "step": block.index.to_numpy(),
-                "median": np.nanmedian(values, axis=1),
-                "q25": np.nanquantile(values, 0.25, axis=1),
-                "q75": np.nanquantile(values, 0.75, axis=1),
-                "runs": np.isfinite(values).sum(axis=1)}))
+            out.append(
+                pd.DataFrame(
+                    {
+                        "problem": problem,
+                        "optimizer": optimizer,
+                        "step": block.index.to_numpy(),
+                        "median": np.nanmedian(values, axis=1),
+                        "q25": np.nanquantile(values, 0.25, axis=1),
+                        "q75": np.nanquantile(values, 0.75, axis=1),
+                        "runs": np.isfinite(values).sum(axis=1),
+                    }
+                )
+            )
     if not out:
-        return pd.DataFrame(columns=["problem", "optimizer", "step", "median", "q25", "q75",
-                                     "runs"])
+        return pd.DataFrame(
+            columns=["problem", "optimizer", "step", "median", "q25", "q75", "runs"]
+        )
     return pd.concat(out, ignore_index=True)

@@ -42,8 +42,10 @@ def parse_optimizers(value: str | list[str] | tuple[str, ...]) -> tuple[str, ...
     known = optimizers.available()
     for name in names:
         if name not in known:
-            raise ValueError(f"optimizers: unknown optimizer {name!r}; available: "
-                             f"{', '.join(known)} (a plugin's optimizer needs --plugin MODULE)")
+            raise ValueError(
+                f"optimizers: unknown optimizer {name!r}; available: "
+                f"{', '.join(known)} (a plugin's optimizer needs --plugin MODULE)"
+            )
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise ValueError(f"optimizers: {', '.join(repeated)} given more than once")
@@ -56,8 +58,7 @@ def parse_int_list(value: Any, field: str, *, minimum: int, example: str) -> tup
     items = [item.strip() if isinstance(item, str) else item for item in items]
     items = [item for item in items if item != ""]
     if not items:
-        raise ValueError(f"{field}: expected a list of integers such as {example}, "
-                         f"got {value!r}")
+        raise ValueError(f"{field}: expected a list of integers such as {example}, got {value!r}")
     numbers = []
     for item in items:
         try:
@@ -71,8 +72,10 @@ def parse_int_list(value: Any, field: str, *, minimum: int, example: str) -> tup
         numbers.append(number)
     for a, b in zip(numbers, numbers[1:], strict=False):
         if b <= a:
-            raise ValueError(f"{field}: must be strictly increasing, got {a} before {b} "
-                             f"(in {','.join(map(str, numbers))})")
+            raise ValueError(
+                f"{field}: must be strictly increasing, got {a} before {b} "
+                f"(in {','.join(map(str, numbers))})"
+            )
     return tuple(numbers)
 
 
@@ -102,7 +105,8 @@ def _name_hash(name: str) -> int:
 def derive_seed(master_seed: int, problem: str, optimizer: str, seed_index: int) -> int:
     """The optimiser seed of run (problem, optimizer, seed_index) under ``master_seed``."""
     sequence = np.random.SeedSequence(
-        int(master_seed), spawn_key=(_name_hash(problem), _name_hash(optimizer), int(seed_index)))
+        int(master_seed), spawn_key=(_name_hash(problem), _name_hash(optimizer), int(seed_index))
+    )
     return int(sequence.generate_state(1, dtype=np.uint32)[0])
 
 
@@ -153,11 +157,20 @@ class BenchmarkConfig:
     plugins: tuple[str, ...] = ()
 
     @classmethod
-    def create(cls, problems: Any, optimizers: Any, budgets: Any, seeds: Any,
-               master_seed: Any = 0, batch_size: Any = None, batch_sizes: Any = None,
-               options: Mapping[str, Mapping[str, Any]] | None = None,
-               heldout_k: Any = HELDOUT_K, plugins: Any = (), check: bool = True,
-               ) -> BenchmarkConfig:
+    def create(
+        cls,
+        problems: Any,
+        optimizers: Any,
+        budgets: Any,
+        seeds: Any,
+        master_seed: Any = 0,
+        batch_size: Any = None,
+        batch_sizes: Any = None,
+        options: Mapping[str, Mapping[str, Any]] | None = None,
+        heldout_k: Any = HELDOUT_K,
+        plugins: Any = (),
+        check: bool = True,
+    ) -> BenchmarkConfig:
         """A checked configuration; ``ValueError`` naming the field for any bad value.
 
         With ``check`` every optimiser is also built once for every problem and track at the
@@ -180,11 +193,14 @@ class BenchmarkConfig:
         opts = {str(k): dict(v) for k, v in (options or {}).items()}
         for name in opts:
             if name not in opt_names:
-                raise ValueError(f"options: options given for {name!r}, which is not among the "
-                                 f"optimizers ({', '.join(opt_names)})")
+                raise ValueError(
+                    f"options: options given for {name!r}, which is not among the "
+                    f"optimizers ({', '.join(opt_names)})"
+                )
         k = positive_int(heldout_k, "heldout_k")
-        config = cls(names, opt_names, budget_list, n_seeds, master, tracks, opts, k,
-                     HELDOUT_SEED, modules)
+        config = cls(
+            names, opt_names, budget_list, n_seeds, master, tracks, opts, k, HELDOUT_SEED, modules
+        )
         if check:
             config.check_optimizers()
         return config
@@ -203,8 +219,7 @@ class BenchmarkConfig:
 
         seen: set[tuple[str, int, tuple[Any, ...]]] = set()
         for problem in self.problems:
-            bounds = tuple(map(tuple, problem_registry.describe(problem)
-                               .configuration["bounds"]))
+            bounds = tuple(map(tuple, problem_registry.describe(problem).configuration["bounds"]))
             for name in self.optimizers:
                 for q in self.batch_sizes:
                     key = (name, q, bounds)
@@ -212,8 +227,14 @@ class BenchmarkConfig:
                         continue
                     seen.add(key)
                     try:
-                        optimizers.get(name, bounds=bounds, seed=0, batch_size=q or None,
-                                       budget=self.max_budget, **self.options.get(name, {}))
+                        optimizers.get(
+                            name,
+                            bounds=bounds,
+                            seed=0,
+                            batch_size=q or None,
+                            budget=self.max_budget,
+                            **self.options.get(name, {}),
+                        )
                     except ValueError as exc:
                         raise ValueError(f"{exc} (optimizer {name} on {problem})") from None
 
@@ -230,7 +251,8 @@ class BenchmarkConfig:
             "heldout": {"k": self.heldout_k, "seed": self.heldout_seed},
             "plugins": list(self.plugins),
             "problem_configurations": {
-                p: dict(problem_registry.describe(p).configuration) for p in self.problems},
+                p: dict(problem_registry.describe(p).configuration) for p in self.problems
+            },
         }
 
     @classmethod
@@ -240,20 +262,41 @@ class BenchmarkConfig:
         if tracks is None:  # the first format
             tracks = [payload.get("batch_size") or 0]
         heldout = payload.get("heldout") or {}
-        return cls(tuple(payload["problems"]), tuple(payload["optimizers"]),
-                   tuple(int(b) for b in payload["budgets"]), int(payload["seeds"]),
-                   int(payload.get("master_seed", 0)), tuple(int(q) for q in tracks),
-                   {k: dict(v) for k, v in (payload.get("options") or {}).items()},
-                   int(heldout.get("k", HELDOUT_K)), int(heldout.get("seed", 0)),
-                   tuple(payload.get("plugins") or ()))
+        return cls(
+            tuple(payload["problems"]),
+            tuple(payload["optimizers"]),
+            tuple(int(b) for b in payload["budgets"]),
+            int(payload["seeds"]),
+            int(payload.get("master_seed", 0)),
+            tuple(int(q) for q in tracks),
+            {k: dict(v) for k, v in (payload.get("options") or {}).items()},
+            int(heldout.get("k", HELDOUT_K)),
+            int(heldout.get("seed", 0)),
+            tuple(payload.get("plugins") or ()),
+        )
 
     def runs(self, fingerprint: str = "") -> list[RunSpec]:
-        return [RunSpec(run_id(p, o, s, q), problem_registry.describe(p), o, s,
-                        derive_seed(self.master_seed, p, o, s), self.max_budget, q,
-                        dict(self.options.get(o, {})), self.budgets, self.heldout_k,
-                        self.heldout_seed, self.plugins, fingerprint)
-                for p in self.problems for o in self.optimizers for q in self.batch_sizes
-                for s in range(self.seeds)]
+        return [
+            RunSpec(
+                run_id(p, o, s, q),
+                problem_registry.describe(p),
+                o,
+                s,
+                derive_seed(self.master_seed, p, o, s),
+                self.max_budget,
+                q,
+                dict(self.options.get(o, {})),
+                self.budgets,
+                self.heldout_k,
+                self.heldout_seed,
+                self.plugins,
+                fingerprint,
+            )
+            for p in self.problems
+            for o in self.optimizers
+            for q in self.batch_sizes
+            for s in range(self.seeds)
+        ]
 
 
 def plugin_list(value: Any) -> tuple[str, ...]:

@@ -72,9 +72,16 @@ class CachedObjective:
             finished = time.time()
             if values.shape != (len(rows),):
                 raise ValueError(f"fun: returned {values.size} values for {len(rows)} points")
-            entries = [{"x": X[i].tolist(), "f": float(v), "eval_seconds": seconds,
-                        "started_at": started, "finished_at": finished}
-                       for i, v in zip(rows, values, strict=True)]
+            entries = [
+                {
+                    "x": X[i].tolist(),
+                    "f": float(v),
+                    "eval_seconds": seconds,
+                    "started_at": started,
+                    "finished_at": finished,
+                }
+                for i, v in zip(rows, values, strict=True)
+            ]
             self.writer.record_evaluations(entries)
             for key, entry in zip(fresh, entries, strict=True):
                 self.cache[key] = entry
@@ -96,13 +103,18 @@ def _check_lock(store: Store, token: str) -> None:
     except OSError:
         holder = ""
     if holder != token:
-        raise RunnerGone(f"the runner that started this run is gone (lock {holder or 'none'}); "
-                         "stopping without writing more")
+        raise RunnerGone(
+            f"the runner that started this run is gone (lock {holder or 'none'}); "
+            "stopping without writing more"
+        )
 
 
-def execute_run(spec: RunSpec, out: str | os.PathLike,
-                progress: Callable[[int], None] | None = None,
-                lock_token: str = "") -> dict[str, Any]:
+def execute_run(
+    spec: RunSpec,
+    out: str | os.PathLike,
+    progress: Callable[[int], None] | None = None,
+    lock_token: str = "",
+) -> dict[str, Any]:
     """Run ``spec``, writing every evaluation to the store in ``out``; return its marker.
 
     ``progress(n)`` is called after every batch with the number of evaluations it added;
@@ -114,17 +126,24 @@ def execute_run(spec: RunSpec, out: str | os.PathLike,
     store = Store(out)
     stored = store.read_config()
     if stored is None or (spec.fingerprint and stored["fingerprint"] != spec.fingerprint):
-        raise RuntimeError(f"out: {out} has no matching config.json where this run executes "
-                           f"(host {socket.gethostname()}); the output directory must be on a "
-                           "filesystem shared with every worker")
+        raise RuntimeError(
+            f"out: {out} has no matching config.json where this run executes "
+            f"(host {socket.gethostname()}); the output directory must be on a "
+            "filesystem shared with every worker"
+        )
     problem = spec.problem.build()
     compile_seconds = warm_up(spec.problem.key, problem)
     version = package_version()
     writer = store.begin_run(spec.run_id, spec.problem.name)
     objective = CachedObjective(problem, store.load_cache(spec.problem.name), writer)
-    opt = optimizers.get(spec.optimizer, bounds=problem.bounds, seed=spec.optimizer_seed,
-                         batch_size=spec.batch_size or None, budget=spec.budget,
-                         **dict(spec.options))
+    opt = optimizers.get(
+        spec.optimizer,
+        bounds=problem.bounds,
+        seed=spec.optimizer_seed,
+        batch_size=spec.batch_size or None,
+        budget=spec.budget,
+        **dict(spec.options),
+    )
     eval_seconds = 0.0
     records: list[dict[str, Any]] = []
 
@@ -138,55 +157,88 @@ def execute_run(spec: RunSpec, out: str | os.PathLike,
         batch = []
         for row, (cached, entry) in zip(rows.to_dict("records"), info, strict=True):
             eval_seconds += entry["eval_seconds"]
-            batch.append({
-                "run_id": spec.run_id, "problem": spec.problem.name,
-                "optimizer": spec.optimizer, "seed": spec.seed,
-                "optimizer_seed": spec.optimizer_seed, "track_batch_size": spec.batch_size,
-                "eval_index": int(row["eval_index"]), "batch_index": int(row["batch_index"]),
-                "batch_size": q, "x": [float(v) for v in row["x"]], "f": float(row["f"]),
-                "failed": bool(row["failed"]), "recommended_x": recommended,
-                "eval_seconds": float(entry["eval_seconds"]),
-                "optimizer_seconds": float(row["optimizer_seconds"]),
-                "origin": str(row["origin"]), "cached": bool(cached),
-                "started_at": float(entry["started_at"]),
-                "finished_at": float(entry["finished_at"]), "written_at": now,
-                "package_version": version,
-            })
+            batch.append(
+                {
+                    "run_id": spec.run_id,
+                    "problem": spec.problem.name,
+                    "optimizer": spec.optimizer,
+                    "seed": spec.seed,
+                    "optimizer_seed": spec.optimizer_seed,
+                    "track_batch_size": spec.batch_size,
+                    "eval_index": int(row["eval_index"]),
+                    "batch_index": int(row["batch_index"]),
+                    "batch_size": q,
+                    "x": [float(v) for v in row["x"]],
+                    "f": float(row["f"]),
+                    "failed": bool(row["failed"]),
+                    "recommended_x": recommended,
+                    "eval_seconds": float(entry["eval_seconds"]),
+                    "optimizer_seconds": float(row["optimizer_seconds"]),
+                    "origin": str(row["origin"]),
+                    "cached": bool(cached),
+                    "started_at": float(entry["started_at"]),
+                    "finished_at": float(entry["finished_at"]),
+                    "written_at": now,
+                    "package_version": version,
+                }
+            )
         writer.record_rows(batch)
         records.extend(batch)
         if progress is not None:
             progress(q)
 
     try:
-        result = optimizers.minimize(objective, problem.bounds, spec.budget, optimizer=opt,
-                                     callback=callback)
+        result = optimizers.minimize(
+            objective, problem.bounds, spec.budget, optimizer=opt, callback=callback
+        )
         if int(result.nfev) != spec.budget:
-            raise RuntimeError(f"run {spec.run_id}: ended after {result.nfev} of "
-                               f"{spec.budget} evaluations ({result.message})")
+            raise RuntimeError(
+                f"run {spec.run_id}: ended after {result.nfev} of "
+                f"{spec.budget} evaluations ({result.message})"
+            )
         cache = heldout.HeldoutCache(store)
-        points = [p for c in heldout.checkpoints(pd.DataFrame(records), spec.budgets)
-                  for p in (c["recommended_x"], c["best_seen_x"])]
-        heldout_seconds = cache.score(spec.problem, spec.heldout_k, spec.heldout_seed, points,
-                                      cache.folder / f"{spec.run_id}.jsonl")
+        points = [
+            p
+            for c in heldout.checkpoints(pd.DataFrame(records), spec.budgets)
+            for p in (c["recommended_x"], c["best_seen_x"])
+        ]
+        heldout_seconds = cache.score(
+            spec.problem,
+            spec.heldout_k,
+            spec.heldout_seed,
+            points,
+            cache.folder / f"{spec.run_id}.jsonl",
+        )
     except BaseException:
         writer.close()
         raise
     history = result.history
     recommended = result.recommendation
     marker = {
-        "run_id": spec.run_id, "problem": spec.problem.name, "optimizer": spec.optimizer,
-        "seed": spec.seed, "optimizer_seed": spec.optimizer_seed,
-        "track_batch_size": spec.batch_size, "budget": spec.budget,
-        "n_evals": int(result.nfev), "n_failed": int(history["failed"].sum()),
-        "best_f": float(result.fun), "best_x": json.dumps([float(v) for v in result.x]),
+        "run_id": spec.run_id,
+        "problem": spec.problem.name,
+        "optimizer": spec.optimizer,
+        "seed": spec.seed,
+        "optimizer_seed": spec.optimizer_seed,
+        "track_batch_size": spec.batch_size,
+        "budget": spec.budget,
+        "n_evals": int(result.nfev),
+        "n_failed": int(history["failed"].sum()),
+        "best_f": float(result.fun),
+        "best_x": json.dumps([float(v) for v in result.x]),
         "recommended_x": json.dumps([float(v) for v in np.asarray(recommended.x, float)]),
-        "recommended_f": float(recommended.f), "cache_hits": int(objective.hits),
+        "recommended_f": float(recommended.f),
+        "cache_hits": int(objective.hits),
         "eval_seconds": float(eval_seconds),
         "optimizer_seconds": float(result.optimizer_seconds),
-        "compile_seconds": float(compile_seconds), "heldout_seconds": float(heldout_seconds),
-        "wall_seconds": float(result.wall_seconds), "message": str(result.message),
-        "finished_at": pd.Timestamp.now(tz="UTC").isoformat(), "host": socket.gethostname(),
-        "package_version": version, "code_hash": code_hash(),
+        "compile_seconds": float(compile_seconds),
+        "heldout_seconds": float(heldout_seconds),
+        "wall_seconds": float(result.wall_seconds),
+        "message": str(result.message),
+        "finished_at": pd.Timestamp.now(tz="UTC").isoformat(),
+        "host": socket.gethostname(),
+        "package_version": version,
+        "code_hash": code_hash(),
     }
     writer.finish(marker)
     return marker

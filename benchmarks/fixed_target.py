@@ -30,8 +30,11 @@ ECDF_LEVELS: tuple[float, ...] = tuple(np.round(np.linspace(0.02, 1.0, 50), 4))
 
 
 # -- fixed target ------------------------------------------------------------------------------
-def targets(evaluations: pd.DataFrame, levels: Iterable[float] = TABLE_LEVELS,
-            known_optima: dict[str, float | None] | None = None) -> pd.DataFrame:
+def targets(
+    evaluations: pd.DataFrame,
+    levels: Iterable[float] = TABLE_LEVELS,
+    known_optima: dict[str, float | None] | None = None,
+) -> pd.DataFrame:
     """Target values per problem and level (see the module docstring): columns problem,
     level, target, f_hi, f_ref, scale (``linear`` or ``log``)."""
     levels = [float(v) for v in levels]
@@ -44,22 +47,37 @@ def targets(evaluations: pd.DataFrame, levels: Iterable[float] = TABLE_LEVELS,
             continue
         f_hi = float(first.median()) if len(first) else float(finite.max())
         best = float(finite.min())
-        known = (known_optima[problem] if known_optima and problem in known_optima
-                 else f_opt(problem))
+        known = (
+            known_optima[problem] if known_optima and problem in known_optima else f_opt(problem)
+        )
         if known is not None and f_hi > known:
             hi = f_hi - known
             lo = max(best - known, 1e-8 * hi, 1e-300)
             lo = min(lo, hi)
             for level in levels:
-                rows.append({"problem": problem, "level": level,
-                             "target": known + hi * (lo / hi) ** level, "f_hi": f_hi,
-                             "f_ref": known, "scale": "log"})
+                rows.append(
+                    {
+                        "problem": problem,
+                        "level": level,
+                        "target": known + hi * (lo / hi) ** level,
+                        "f_hi": f_hi,
+                        "f_ref": known,
+                        "scale": "log",
+                    }
+                )
         else:
             ref = best if known is None else min(best, known)
             for level in levels:
-                rows.append({"problem": problem, "level": level,
-                             "target": f_hi + level * (ref - f_hi), "f_hi": f_hi,
-                             "f_ref": ref, "scale": "linear"})
+                rows.append(
+                    {
+                        "problem": problem,
+                        "level": level,
+                        "target": f_hi + level * (ref - f_hi),
+                        "f_hi": f_hi,
+                        "f_ref": ref,
+                        "scale": "linear",
+                    }
+                )
     return pd.DataFrame(rows, columns=["problem", "level", "target", "f_hi", "f_ref", "scale"])
 
 
@@ -77,44 +95,90 @@ def runtimes(evaluations: pd.DataFrame, target_table: pd.DataFrame) -> pd.DataFr
         b = run["best_so_far"].to_numpy()
         n = len(b)
         idx = np.searchsorted(-b, -table["target"].to_numpy(), side="left")
-        for (level, target), i in zip(table[["level", "target"]].itertuples(index=False),
-                                      idx, strict=True):
+        for (level, target), i in zip(
+            table[["level", "target"]].itertuples(index=False), idx, strict=True
+        ):
             solved = bool(i < n)
-            rows.append({"problem": head["problem"], "optimizer": head["optimizer"],
-                         "seed": int(head["seed"]), "run_id": run_id, "level": float(level),
-                         "target": float(target),
-                         "runtime": float(i + 1) if solved else float("nan"),
-                         "solved": solved, "budget": n})
-    return pd.DataFrame(rows, columns=["problem", "optimizer", "seed", "run_id", "level",
-                                       "target", "runtime", "solved", "budget"])
+            rows.append(
+                {
+                    "problem": head["problem"],
+                    "optimizer": head["optimizer"],
+                    "seed": int(head["seed"]),
+                    "run_id": run_id,
+                    "level": float(level),
+                    "target": float(target),
+                    "runtime": float(i + 1) if solved else float("nan"),
+                    "solved": solved,
+                    "budget": n,
+                }
+            )
+    return pd.DataFrame(
+        rows,
+        columns=[
+            "problem",
+            "optimizer",
+            "seed",
+            "run_id",
+            "level",
+            "target",
+            "runtime",
+            "solved",
+            "budget",
+        ],
+    )
 
 
 def fixed_target_table(runtime_frame: pd.DataFrame) -> pd.DataFrame:
     """Per problem, optimiser and target: runs, solved, success rate, aRT (COCO's average
     runtime: evaluations of all runs, censored ones at their length, over successes; inf when
     none succeeded) and the median runtime of the runs that succeeded."""
+
     def agg(group: pd.DataFrame) -> pd.Series:
         solved = group["solved"].to_numpy()
         spent = np.where(solved, group["runtime"].to_numpy(), group["budget"].to_numpy())
         n_solved = int(solved.sum())
-        return pd.Series({
-            "target": float(group["target"].iloc[0]), "runs": len(group), "solved": n_solved,
-            "success_rate": n_solved / len(group),
-            "aRT": float(spent.sum() / n_solved) if n_solved else float("inf"),
-            "median_runtime_solved": (float(np.median(group["runtime"][solved]))
-                                      if n_solved else float("nan")),
-        })
+        return pd.Series(
+            {
+                "target": float(group["target"].iloc[0]),
+                "runs": len(group),
+                "solved": n_solved,
+                "success_rate": n_solved / len(group),
+                "aRT": float(spent.sum() / n_solved) if n_solved else float("inf"),
+                "median_runtime_solved": (
+                    float(np.median(group["runtime"][solved])) if n_solved else float("nan")
+                ),
+            }
+        )
 
     if runtime_frame.empty:
-        return pd.DataFrame(columns=["problem", "optimizer", "level", "target", "runs",
-                                     "solved", "success_rate", "aRT", "median_runtime_solved"])
-    table = (runtime_frame.groupby(["problem", "optimizer", "level"], sort=True)
-             [["target", "runtime", "solved", "budget"]].apply(agg).reset_index())
+        return pd.DataFrame(
+            columns=[
+                "problem",
+                "optimizer",
+                "level",
+                "target",
+                "runs",
+                "solved",
+                "success_rate",
+                "aRT",
+                "median_runtime_solved",
+            ]
+        )
+    table = (
+        runtime_frame.groupby(["problem", "optimizer", "level"], sort=True)[
+            ["target", "runtime", "solved", "budget"]
+        ]
+        .apply(agg)
+        .reset_index()
+    )
     return table.astype({"runs": int, "solved": int})
 
 
-def runtime_ecdf(runtime_frame: pd.DataFrame, grid: Sequence[int] | None = None,
-                 by: Sequence[str] = ("problem", "optimizer")) -> pd.DataFrame:
+def runtime_ecdf(
+    runtime_frame: pd.DataFrame,
+    grid: Sequence[int] | None = None,
+    by: Sequence[str] = ("problem", "optimizer"),
+) -> pd.DataFrame:
     """Empirical CDF of runtimes over all (run, target) pairs: the fraction of pairs solved
     within ``evaluations`` evaluations (unsolved pairs never count). Columns ``by`` +
     evaluations, fraction."""
@@ -128,13 +192,19 @@ def runtime_ecdf(runtime_frame: pd.DataFrame, grid: Sequence[int] | None = None,
         key = key if isinstance(key, tuple) else (key,)
         rt = np.sort(group["runtime"].to_numpy()[group["solved"].to_numpy()])
         fraction = np.searchsorted(rt, grid, side="right") / len(group)
-        rows.append(pd.DataFrame({**dict(zip(by, key, strict=True)), "evaluations": grid,
-                                  "fraction": fraction}))
+        rows.append(
+            pd.DataFrame(
+                {**dict(zip(by, key, strict=True)), "evaluations": grid, "fraction": fraction}
+            )
+        )
     return pd.concat(rows, ignore_index=True)
 
 
-def data_profile(evaluations: pd.DataFrame, taus: Sequence[float] = (1e-1, 1e-3),
-                 dims: dict[str, int] | None = None) -> pd.DataFrame:
+def data_profile(
+    evaluations: pd.DataFrame,
+    taus: Sequence[float] = (1e-1, 1e-3),
+    dims: dict[str, int] | None = None,
+) -> pd.DataFrame:
     """Moré and Wild's data profiles across problems.
 
     A run passes the convergence test once its best value is within ``tau (f_hi - f_L)`` of
@@ -165,16 +235,23 @@ def data_profile(evaluations: pd.DataFrame, taus: Sequence[float] = (1e-1, 1e-3)
             for tau in taus:
                 threshold = f_low + tau * max(f_hi - f_low, 0.0)
                 i = int(np.searchsorted(-b, -threshold, side="left"))
-                rows.append({"tau": float(tau), "optimizer": optimizer, "problem": problem,
-                             "kappa": (i + 1) / (dims[problem] + 1) if i < len(b) else np.inf,
-                             "weight": 1.0 / n_runs[optimizer]})
+                rows.append(
+                    {
+                        "tau": float(tau),
+                        "optimizer": optimizer,
+                        "problem": problem,
+                        "kappa": (i + 1) / (dims[problem] + 1) if i < len(b) else np.inf,
+                        "weight": 1.0 / n_runs[optimizer],
+                    }
+                )
     if not rows:
         return pd.DataFrame(columns=["tau", "optimizer", "kappa", "fraction"])
     runs = pd.DataFrame(rows)
     n_problems = runs.groupby("optimizer")["problem"].nunique()
     kappa_max = max(lengths[p] / (dims[p] + 1) for p in lengths)
-    grid = np.unique(np.concatenate([np.linspace(0, kappa_max, 201),
-                                     runs["kappa"][np.isfinite(runs["kappa"])]]))
+    grid = np.unique(
+        np.concatenate([np.linspace(0, kappa_max, 201), runs["kappa"][np.isfinite(runs["kappa"])]])
+    )
     out = []
     for (tau, optimizer), group in runs.groupby(["tau", "optimizer"], sort=True):
         order = np.argsort(group["kappa"].to_numpy())
@@ -182,6 +259,7 @@ def data_profile(evaluations: pd.DataFrame, taus: Sequence[float] = (1e-1, 1e-3)
         w = np.cumsum(group["weight"].to_numpy()[order]) / n_problems[optimizer]
         idx = np.searchsorted(k, grid, side="right")
         fraction = np.where(idx > 0, w[np.maximum(idx - 1, 0)], 0.0)
-        out.append(pd.DataFrame({"tau": tau, "optimizer": optimizer, "kappa": grid,
-                                 "fraction": fraction}))
+        out.append(
+            pd.DataFrame({"tau": tau, "optimizer": optimizer, "kappa": grid, "fraction": fraction})
+        )
     return pd.concat(out, ignore_index=True)

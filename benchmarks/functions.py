@@ -139,9 +139,13 @@ def get_function(name: str) -> TestFunction:
     noisy, family, d = parse_function_name(name)
     fun, half, loc = _FUNCTIONS[family]
     objective = NoisyObjective(fun, 0.0, NOISE_SIGMA) if noisy else fun
-    return TestFunction(fun=objective, bounds=(np.full(d, -half), np.full(d, half)),
-                        name=f"{'noisy-' if noisy else ''}{family}-{d}d", f_opt=0.0,
-                        x_opt=np.full(d, loc))
+    return TestFunction(
+        fun=objective,
+        bounds=(np.full(d, -half), np.full(d, half)),
+        name=f"{'noisy-' if noisy else ''}{family}-{d}d",
+        f_opt=0.0,
+        x_opt=np.full(d, loc),
+    )
 
 
 def looks_like_function(name: str) -> bool:
@@ -163,6 +167,7 @@ def parse_function_name(name: str) -> tuple[bool, str, int]:
     family, d = match.group(2), int(match.group(3))
     d_min = 2 if family == "rosenbrock" else 1
     if not d_min <= d <= MAX_DIM:
-        raise ValueError(f"problem: {name!r}: the dimension must be between {d_min} and "
-                         f"{MAX_DIM}, got {d}")
+        raise ValueError(
+            f"problem: {name!r}: the dimension must be between {d_min} and {MAX_DIM}, got {d}"
+        )
     return bool(match.group(1)), family, d

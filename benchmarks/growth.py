@@ -33,39 +33,60 @@ def merge(stored: dict[str, Any], requested: BenchmarkConfig, out: Any) -> Bench
     old = BenchmarkConfig.from_payload(stored)
 
     def refuse(reason: str) -> StoreError:
-        return StoreError(f"out: {out} cannot be extended by this request: {reason}; nothing "
-                          "was changed; choose another --out")
+        return StoreError(
+            f"out: {out} cannot be extended by this request: {reason}; nothing "
+            "was changed; choose another --out"
+        )
 
     if old.master_seed != requested.master_seed:
-        raise refuse(f"master_seed: stored {old.master_seed}, requested "
-                     f"{requested.master_seed} (every run's seed derives from it)")
+        raise refuse(
+            f"master_seed: stored {old.master_seed}, requested "
+            f"{requested.master_seed} (every run's seed derives from it)"
+        )
     if (old.heldout_k, old.heldout_seed) != (requested.heldout_k, requested.heldout_seed):
-        raise refuse(f"held-out set: stored K = {old.heldout_k} from seed {old.heldout_seed}, "
-                     f"requested K = {requested.heldout_k} from seed {requested.heldout_seed}")
+        raise refuse(
+            f"held-out set: stored K = {old.heldout_k} from seed {old.heldout_seed}, "
+            f"requested K = {requested.heldout_k} from seed {requested.heldout_seed}"
+        )
     if requested.max_budget > old.max_budget:
-        raise refuse(f"budgets: the stored runs end at {old.max_budget} evaluations; a budget "
-                     f"of {requested.max_budget} needs longer runs")
+        raise refuse(
+            f"budgets: the stored runs end at {old.max_budget} evaluations; a budget "
+            f"of {requested.max_budget} needs longer runs"
+        )
     configurations = stored.get("problem_configurations") or {}
     current = requested.payload()["problem_configurations"]
-    changed = sorted(p for p in set(configurations) & set(current)
-                     if _canonical(configurations[p]) != _canonical(current[p]))
+    changed = sorted(
+        p
+        for p in set(configurations) & set(current)
+        if _canonical(configurations[p]) != _canonical(current[p])
+    )
     if changed:
-        raise refuse(f"the configuration of {', '.join(changed)} changed since its runs were "
-                     "made (e.g. a recalibrated preset)")
+        raise refuse(
+            f"the configuration of {', '.join(changed)} changed since its runs were "
+            "made (e.g. a recalibrated preset)"
+        )
     for name in set(old.optimizers) & set(requested.optimizers):
         if dict(old.options.get(name, {})) != dict(requested.options.get(name, {})):
-            raise refuse(f"options of {name}: stored {dict(old.options.get(name, {}))}, "
-                         f"requested {dict(requested.options.get(name, {}))}")
-    options = {**{k: dict(v) for k, v in old.options.items()},
-               **{k: dict(v) for k, v in requested.options.items()}}
+            raise refuse(
+                f"options of {name}: stored {dict(old.options.get(name, {}))}, "
+                f"requested {dict(requested.options.get(name, {}))}"
+            )
+    options = {
+        **{k: dict(v) for k, v in old.options.items()},
+        **{k: dict(v) for k, v in requested.options.items()},
+    }
     return BenchmarkConfig(
         problems=_union(old.problems, requested.problems),
         optimizers=_union(old.optimizers, requested.optimizers),
         budgets=tuple(sorted(set(old.budgets) | set(requested.budgets))),
-        seeds=max(old.seeds, requested.seeds), master_seed=old.master_seed,
+        seeds=max(old.seeds, requested.seeds),
+        master_seed=old.master_seed,
         batch_sizes=tuple(sorted(set(old.batch_sizes) | set(requested.batch_sizes))),
-        options=options, heldout_k=old.heldout_k, heldout_seed=old.heldout_seed,
-        plugins=_union(old.plugins, requested.plugins))
+        options=options,
+        heldout_k=old.heldout_k,
+        heldout_seed=old.heldout_seed,
+        plugins=_union(old.plugins, requested.plugins),
+    )
 
 
 def _canonical(value: Any) -> str:

@@ -48,9 +48,15 @@ def checkpoints(rows: pd.DataFrame, budgets: Any) -> list[dict[str, Any]]:
         best_x = list(map(float, xs[i])) if n and np.isfinite(best) else None
         end = _round_end(batch, n)
         rec = recommended[end] if end >= 0 else None
-        out.append({"budget": int(budget), "best_seen_f": best,
-                    "best_eval_index": i if best_x is not None else -1, "best_seen_x": best_x,
-                    "recommended_x": list(map(float, rec)) if rec is not None else best_x})
+        out.append(
+            {
+                "budget": int(budget),
+                "best_seen_f": best,
+                "best_eval_index": i if best_x is not None else -1,
+                "best_seen_x": best_x,
+                "recommended_x": list(map(float, rec)) if rec is not None else best_x,
+            }
+        )
     return out
 
 
@@ -80,16 +86,16 @@ class HeldoutCache:
         if self.folder.is_dir():
             for path in sorted(self.folder.glob("*.jsonl")):
                 for e in read_jsonl(path, torn_tail_ok=True):
-                    self.scores[(e["key"], int(e["k"]), int(e["seed"]), point_key(e["x"]))] = (
-                        float(e["f"]))
+                    self.scores[(e["key"], int(e["k"]), int(e["seed"]), point_key(e["x"]))] = float(
+                        e["f"]
+                    )
 
     def get(self, spec: ProblemSpec, k: int, seed: int, x: Any) -> float | None:
         if x is None:
             return None
         return self.scores.get((spec.key, k, seed, point_key(x)))
 
-    def score(self, spec: ProblemSpec, k: int, seed: int, points: list[Any],
-              path: Path) -> float:
+    def score(self, spec: ProblemSpec, k: int, seed: int, points: list[Any], path: Path) -> float:
         """Score every point not yet cached (one call of the scorer), append them to
         ``path``; returns the seconds spent."""
         fresh: dict[bytes, list[float]] = {}
@@ -102,17 +108,32 @@ class HeldoutCache:
         X = np.array(list(fresh.values()), dtype=float)
         values = np.asarray(_scorer(spec, k, seed)(X), dtype=float).reshape(-1)
         seconds = time.perf_counter() - tic
-        entries = [{"problem": spec.name, "key": spec.key, "k": k, "seed": seed, "x": x,
-                    "f": float(v), "seconds": seconds / len(X)}
-                   for x, v in zip(fresh.values(), values, strict=True)]
+        entries = [
+            {
+                "problem": spec.name,
+                "key": spec.key,
+                "k": k,
+                "seed": seed,
+                "x": x,
+                "f": float(v),
+                "seconds": seconds / len(X),
+            }
+            for x, v in zip(fresh.values(), values, strict=True)
+        ]
         append_to(path, entries)
         for key, entry in zip(fresh, entries, strict=True):
             self.scores[(spec.key, k, seed, key)] = entry["f"]
         return seconds
 
 
-def fill_missing(store: Store, evaluations: pd.DataFrame, specs: dict[str, ProblemSpec],
-                 budgets: Any, k: int, seed: int) -> float:
+def fill_missing(
+    store: Store,
+    evaluations: pd.DataFrame,
+    specs: dict[str, ProblemSpec],
+    budgets: Any,
+    k: int,
+    seed: int,
+) -> float:
     """Score, in this process, every checkpoint point of ``evaluations`` that has no cached
     score (budgets added to a grown benchmark); returns the seconds spent."""
     cache = HeldoutCache(store)

@@ -43,23 +43,27 @@ def read_jsonl(path: Path, *, torn_tail_ok: bool) -> list[dict[str, Any]]:
     lines = data.split(b"\n")
     tail = lines.pop()  # b"" when the file ends with a newline
     if tail and not torn_tail_ok:
-        raise StoreError(f"{path}: the last line is incomplete (file cut short); "
-                         "the file was left untouched")
+        raise StoreError(
+            f"{path}: the last line is incomplete (file cut short); the file was left untouched"
+        )
     records = []
     for number, line in enumerate(lines, start=1):
         text, tab, crc = line.rpartition(b"\t")
         if not tab:
             text = line
         elif _crc(text) != crc.decode(errors="replace"):
-            raise StoreError(f"{path}: line {number} fails its checksum (the file is damaged); "
-                             "the file was left untouched")
+            raise StoreError(
+                f"{path}: line {number} fails its checksum (the file is damaged); "
+                "the file was left untouched"
+            )
         try:
             record = json.loads(text)
             if not isinstance(record, dict):
                 raise ValueError("not an object")
         except ValueError as exc:
-            raise StoreError(f"{path}: line {number} is corrupt ({exc}); "
-                             "the file was left untouched") from None
+            raise StoreError(
+                f"{path}: line {number} is corrupt ({exc}); the file was left untouched"
+            ) from None
         records.append(record)
     return records
 
@@ -108,8 +112,10 @@ def seal(record: dict[str, Any]) -> dict[str, Any]:
 def check_seal(record: dict[str, Any], path: Path) -> dict[str, Any]:
     """``record`` if its checksum matches (or it has none: first format), else StoreError."""
     if "checksum" in record and seal(record)["checksum"] != record["checksum"]:
-        raise StoreError(f"{path}: fails its checksum (the file is damaged); nothing was "
-                         f"changed; delete it to run that run again")
+        raise StoreError(
+            f"{path}: fails its checksum (the file is damaged); nothing was "
+            f"changed; delete it to run that run again"
+        )
     return record
 
 

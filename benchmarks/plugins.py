@@ -48,12 +48,15 @@ def load(modules: Iterable[str]) -> None:
         try:
             importlib.import_module(name)
         except ImportError as exc:
-            raise ValueError(f"plugin: cannot import {name!r} ({exc}); the module must be "
-                             "importable in the runner and in every worker (PYTHONPATH or an "
-                             "installed package)") from None
+            raise ValueError(
+                f"plugin: cannot import {name!r} ({exc}); the module must be "
+                "importable in the runner and in every worker (PYTHONPATH or an "
+                "installed package)"
+            ) from None
         except Exception as exc:  # noqa: BLE001 - a plugin that fails on import is bad input
-            raise ValueError(f"plugin: importing {name!r} failed ({type(exc).__name__}: "
-                             f"{exc})") from None
+            raise ValueError(
+                f"plugin: importing {name!r} failed ({type(exc).__name__}: {exc})"
+            ) from None
         _LOADED.add(name)
 
 

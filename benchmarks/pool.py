@@ -16,8 +16,7 @@ import threading
 import time
 from typing import Any
 
-_THREAD_VARS = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-                "MKL_NUM_THREADS")
+_THREAD_VARS = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def _watch_parent(parent: int) -> None:
@@ -34,8 +33,9 @@ def worker_init(threads: int, parent: int) -> None:
         os.environ[var] = str(threads)
     if os.getppid() != parent:
         os._exit(1)
-    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
-                     name="tethernet-bench-parent-watch").start()
+    threading.Thread(
+        target=_watch_parent, args=(parent,), daemon=True, name="tethernet-bench-parent-watch"
+    ).start()
 
 
 def process_pool(workers: int) -> cf.ProcessPoolExecutor:
@@ -43,23 +43,28 @@ def process_pool(workers: int) -> cf.ProcessPoolExecutor:
     import multiprocessing
 
     threads = max(1, (os.cpu_count() or 1) // workers)
-    return cf.ProcessPoolExecutor(max_workers=workers,
-                                  mp_context=multiprocessing.get_context("spawn"),
-                                  initializer=worker_init, initargs=(threads, os.getpid()))
+    return cf.ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=worker_init,
+        initargs=(threads, os.getpid()),
+    )
 
 
 def dask_client(address: str) -> Any:
     try:
         from distributed import Client
     except ImportError:
-        raise ValueError("dask-scheduler: dask.distributed is not installed "
-                         "(pip install 'tethernet-gym[dask]')") from None
+        raise ValueError(
+            "dask-scheduler: dask.distributed is not installed (pip install 'tethernet-gym[dask]')"
+        ) from None
     try:
         return Client(address, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
         text = str(exc).splitlines()[0] if str(exc) else ""
-        raise ValueError(f"dask-scheduler: cannot connect to {address!r} "
-                         f"({type(exc).__name__}: {text})") from None
+        raise ValueError(
+            f"dask-scheduler: cannot connect to {address!r} ({type(exc).__name__}: {text})"
+        ) from None
 
 
 class DaskExecutor(cf.Executor):

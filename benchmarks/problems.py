@@ -85,10 +85,20 @@ class ProblemSpec:
         return resolve(self.heldout_factory)(**dict(self.heldout_args), k=k, seed=seed)
 
     def describe(self) -> dict[str, Any]:
-        return {"name": self.name, "kind": self.kind, "dim": self.dim, "f_opt": self.f_opt,
-                "instance": self.instance, "cost": self.cost, "heldout": self.heldout_note,
-                "value": ("-de (m): tables show de, larger is better" if self.sense == "-de"
-                          else "f, minimised")}
+        return {
+            "name": self.name,
+            "kind": self.kind,
+            "dim": self.dim,
+            "f_opt": self.f_opt,
+            "instance": self.instance,
+            "cost": self.cost,
+            "heldout": self.heldout_note,
+            "value": (
+                "-de (m): tables show de, larger is better"
+                if self.sense == "-de"
+                else "f, minimised"
+            ),
+        }
 
 
 # Kept for the callers of the first version (``describe(name)`` gave a ProblemInfo).
@@ -114,11 +124,15 @@ def qualified_name(factory: Callable[..., Any] | str) -> str:
     module = getattr(factory, "__module__", None)
     qualname = getattr(factory, "__qualname__", None)
     if not callable(factory) or not module or not qualname or "<" in qualname:
-        raise ValueError(f"factory: expected a module-level function (importable in every "
-                         f"worker), got {factory!r}")
+        raise ValueError(
+            f"factory: expected a module-level function (importable in every "
+            f"worker), got {factory!r}"
+        )
     if module == "__main__":
-        raise ValueError("factory: defined in __main__, which worker processes cannot import; "
-                         "put it in a module and pass --plugin MODULE")
+        raise ValueError(
+            "factory: defined in __main__, which worker processes cannot import; "
+            "put it in a module and pass --plugin MODULE"
+        )
     return f"{module}:{qualname}"
 
 
@@ -135,8 +149,7 @@ def register_problem(name: str, factory: Callable[[], Any] | str) -> None:
     worker registers it too. The problem may carry ``f_opt`` (known optimum) and a method
     ``heldout_problem(k, seed)`` (its held-out scorer)."""
     if not isinstance(name, str) or not name.strip() or "," in name:
-        raise ValueError(f"name: expected a non-empty problem name without commas, got "
-                         f"{name!r}")
+        raise ValueError(f"name: expected a non-empty problem name without commas, got {name!r}")
     _REGISTERED[name.strip().lower()] = qualified_name(factory)
 
 
@@ -163,11 +176,22 @@ def _plugin_spec(name: str, factory: str) -> ProblemSpec:
     f_opt = getattr(problem, "f_opt", None)
     extra = getattr(problem, "configuration", None)
     return ProblemSpec(
-        name=name, kind="plugin", factory=factory, args=(), dim=int(problem.dim),
-        f_opt=None if f_opt is None else float(f_opt), instance=0,
-        configuration={"kind": "plugin", "factory": factory, "bounds": [lower, upper],
-                       **({"problem": extra} if isinstance(extra, Mapping) else {})},
-        heldout_note=HELDOUT_KINDS["plugin"], cost="one call of the plugin's objective")
+        name=name,
+        kind="plugin",
+        factory=factory,
+        args=(),
+        dim=int(problem.dim),
+        f_opt=None if f_opt is None else float(f_opt),
+        instance=0,
+        configuration={
+            "kind": "plugin",
+            "factory": factory,
+            "bounds": [lower, upper],
+            **({"problem": extra} if isinstance(extra, Mapping) else {}),
+        },
+        heldout_note=HELDOUT_KINDS["plugin"],
+        cost="one call of the plugin's objective",
+    )
 
 
 def _function_spec(name: str) -> ProblemSpec:
@@ -177,15 +201,24 @@ def _function_spec(name: str) -> ProblemSpec:
     bounds = [list(map(float, fun.lower)), list(map(float, fun.upper))]
     configuration: dict[str, Any] = {"kind": kind, "name": fun.name, "bounds": bounds}
     if noisy:
-        configuration["noise"] = {"model": "multiplicative gaussian",
-                                  "sigma": functions.NOISE_SIGMA}
+        configuration["noise"] = {
+            "model": "multiplicative gaussian",
+            "sigma": functions.NOISE_SIGMA,
+        }
     return ProblemSpec(
-        name=fun.name, kind=kind, factory="benchmarks.functions:get_function",
-        args=(("name", fun.name),), dim=d, f_opt=float(fun.f_opt), instance=0,
+        name=fun.name,
+        kind=kind,
+        factory="benchmarks.functions:get_function",
+        args=(("name", fun.name),),
+        dim=d,
+        f_opt=float(fun.f_opt),
+        instance=0,
         configuration=configuration,
         heldout_factory="benchmarks.problems:noise_free" if noisy else None,
         heldout_args=(("name", f"{family}-{d}d"),) if noisy else (),
-        heldout_note=HELDOUT_KINDS[kind], cost="analytic (microseconds)")
+        heldout_note=HELDOUT_KINDS[kind],
+        cost="analytic (microseconds)",
+    )
 
 
 def noise_free(name: str, k: int, seed: int) -> Any:
@@ -197,9 +230,11 @@ def _unknown(name: Any) -> ValueError:
     from benchmarks.tethernet_problems import GRAMMAR
 
     extra = f", a registered problem ({', '.join(_REGISTERED)})" if _REGISTERED else ""
-    return ValueError(f"problem: unknown problem {name!r}; expected {GRAMMAR}, NAME-dD or "
-                      f"noisy-NAME-dD with NAME one of {', '.join(functions.FUNCTIONS)} (e.g. "
-                      f"ellipsoid-10d){extra}")
+    return ValueError(
+        f"problem: unknown problem {name!r}; expected {GRAMMAR}, NAME-dD or "
+        f"noisy-NAME-dD with NAME one of {', '.join(functions.FUNCTIONS)} (e.g. "
+        f"ellipsoid-10d){extra}"
+    )
 
 
 _SPECS: dict[str, ProblemSpec] = {}
@@ -261,6 +296,10 @@ def listing() -> list[dict[str, Any]]:
     the registered problems and the test-function families at 10-D as examples."""
     from benchmarks.tethernet_problems import examples
 
-    names = [*examples(), *registered(), *(f"{f}-10d" for f in functions.FUNCTIONS),
-             "noisy-ellipsoid-10d"]
+    names = [
+        *examples(),
+        *registered(),
+        *(f"{f}-10d" for f in functions.FUNCTIONS),
+        "noisy-ellipsoid-10d",
+    ]
     return [get_spec(n).describe() for n in names]

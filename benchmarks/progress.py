@@ -17,9 +17,17 @@ class Progress:
         self.done_runs = skipped
         self.base = skipped * budget
         self.started = time.perf_counter()
-        self.bar = tqdm(total=total_runs * budget, initial=self.base, unit="eval",
-                        file=sys.stderr, disable=not enabled, dynamic_ncols=True,
-                        desc="tethernet-bench", smoothing=0.05, mininterval=0.5)
+        self.bar = tqdm(
+            total=total_runs * budget,
+            initial=self.base,
+            unit="eval",
+            file=sys.stderr,
+            disable=not enabled,
+            dynamic_ncols=True,
+            desc="tethernet-bench",
+            smoothing=0.05,
+            mininterval=0.5,
+        )
         self._postfix()
 
     def _postfix(self) -> None:

@@ -8,8 +8,14 @@ from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parents[1]
 #: The benchmark modules whose code determines evaluations and scores.
-_BENCH_FILES = ("functions.py", "problems.py", "tethernet_problems.py", "execute.py",
-                "heldout.py", "config.py")
+_BENCH_FILES = (
+    "functions.py",
+    "problems.py",
+    "tethernet_problems.py",
+    "execute.py",
+    "heldout.py",
+    "config.py",
+)
 
 
 def package_version() -> str:
@@ -35,9 +41,13 @@ def code_hash() -> str:
     global _CODE_HASH
     if _CODE_HASH is None:
         digest = hashlib.sha256()
-        files = sorted([*(_ROOT / "tethernet_gym").rglob("*.py"),
-                        *(_ROOT / "optimizers").rglob("*.py"),
-                        *(_ROOT / "benchmarks" / n for n in _BENCH_FILES)])
+        files = sorted(
+            [
+                *(_ROOT / "tethernet_gym").rglob("*.py"),
+                *(_ROOT / "optimizers").rglob("*.py"),
+                *(_ROOT / "benchmarks" / n for n in _BENCH_FILES),
+            ]
+        )
         for path in files:
             digest.update(path.relative_to(_ROOT).as_posix().encode())
             digest.update(path.read_bytes())

@@ -73,45 +73,76 @@ def load_summary(out: Path) -> tuple[Any, dict[str, Any], pd.DataFrame, pd.DataF
             specs[name] = problems.describe(name)
         except ValueError:
             continue
-    summary = analysis.summarize(evaluations, with_plugins.budgets, store=store, specs=specs,
-                                 k=with_plugins.heldout_k, seed=with_plugins.heldout_seed)
+    summary = analysis.summarize(
+        evaluations,
+        with_plugins.budgets,
+        store=store,
+        specs=specs,
+        k=with_plugins.heldout_k,
+        seed=with_plugins.heldout_seed,
+    )
     return store, config, evaluations, summary
 
 
-def _figures(out: Path, evaluations: pd.DataFrame, summary: pd.DataFrame,
-             budgets: list[int], scores: pd.DataFrame) -> list[tuple[str, Path]]:
+def _figures(
+    out: Path,
+    evaluations: pd.DataFrame,
+    summary: pd.DataFrame,
+    budgets: list[int],
+    scores: pd.DataFrame,
+) -> list[tuple[str, Path]]:
     images: list[tuple[str, Path]] = []
     fig_dir = out / "figures"
     value = analysis.value_column(summary)
     for (problem, q), part in summary.groupby(["problem", "batch_size"], sort=True):
         name = f"{problem.replace('/', '_')}" + (f"_q{int(q)}" if q else "")
         label = f"{problem}, {track_name(int(q))}"
-        data = evaluations[(evaluations["problem"] == problem)
-                           & (evaluations["track_batch_size"] == q)]
-        images.append((f"{label}: convergence", plot_convergence(
-            data, problem, budgets, fig_dir / f"convergence_{name}.png")))
-        images.append((f"{label}: scores at each budget", plot_final(
-            part, problem, fig_dir / f"final_{name}.png", value)))
-        ecdf = analysis.runtime_ecdf(analysis.runtimes(
-            data, analysis.targets(data, analysis.ECDF_LEVELS)))
+        data = evaluations[
+            (evaluations["problem"] == problem) & (evaluations["track_batch_size"] == q)
+        ]
+        images.append(
+            (
+                f"{label}: convergence",
+                plot_convergence(data, problem, budgets, fig_dir / f"convergence_{name}.png"),
+            )
+        )
+        images.append(
+            (
+                f"{label}: scores at each budget",
+                plot_final(part, problem, fig_dir / f"final_{name}.png", value),
+            )
+        )
+        ecdf = analysis.runtime_ecdf(
+            analysis.runtimes(data, analysis.targets(data, analysis.ECDF_LEVELS))
+        )
         if not ecdf.empty:
-            images.append((f"{label}: runtime ECDF", plot_ecdf(
-                ecdf, problem, fig_dir / f"ecdf_{name}.png")))
+            images.append(
+                (f"{label}: runtime ECDF", plot_ecdf(ecdf, problem, fig_dir / f"ecdf_{name}.png"))
+            )
     for q, data in evaluations.groupby("track_batch_size", sort=True):
         suffix = f"_q{int(q)}" if q else ""
         profile = analysis.data_profile(data)
         if not profile.empty:
-            images.append((f"data profiles across problems, {track_name(int(q))}",
-                           plot_data_profile(profile, fig_dir / f"data_profile{suffix}.png")))
+            images.append(
+                (
+                    f"data profiles across problems, {track_name(int(q))}",
+                    plot_data_profile(profile, fig_dir / f"data_profile{suffix}.png"),
+                )
+            )
         part = scores[scores["batch_size"] == q] if len(scores) else scores
         if len(part):
-            images.append((f"normalised score, {track_name(int(q))}",
-                           plot_scores(part, fig_dir / f"scores{suffix}.png")))
+            images.append(
+                (
+                    f"normalised score, {track_name(int(q))}",
+                    plot_scores(part, fig_dir / f"scores{suffix}.png"),
+                )
+            )
     return images
 
 
-def write_report(out: str | os.PathLike, *, alpha: float = 0.05, baseline: str = "random",
-                 figures: bool = True) -> dict[str, Any]:
+def write_report(
+    out: str | os.PathLike, *, alpha: float = 0.05, baseline: str = "random", figures: bool = True
+) -> dict[str, Any]:
     """Write every table and figure and ``index.html`` into ``out``; return the facts."""
     if not (0 < alpha < 1):
         raise ValueError(f"alpha: expected a number in (0, 1), got {alpha!r}")
@@ -125,9 +156,15 @@ def write_report(out: str | os.PathLike, *, alpha: float = 0.05, baseline: str =
 
     frames = [(q, part) for q, part in evaluations.groupby("track_batch_size", sort=True)]
     target_table = analysis.targets(evaluations, analysis.TABLE_LEVELS)
-    runtime_table = pd.concat([analysis.fixed_target_table(analysis.runtimes(part, target_table))
-                               .assign(batch_size=int(q)) for q, part in frames],
-                              ignore_index=True)
+    runtime_table = pd.concat(
+        [
+            analysis.fixed_target_table(analysis.runtimes(part, target_table)).assign(
+                batch_size=int(q)
+            )
+            for q, part in frames
+        ],
+        ignore_index=True,
+    )
     tests = analysis.pairwise_tests(summary, alpha, value)
     tables = {
         "budget_table": analysis.budget_table(summary, value),
@@ -135,43 +172,59 @@ def write_report(out: str | os.PathLike, *, alpha: float = 0.05, baseline: str =
         "pairwise_tests": tests,
         "fixed_target": runtime_table,
         "targets": target_table,
-        "scores": analysis.score_table(analysis.normalized_scores(summary, baseline,
-                                                                  value=value)),
+        "scores": analysis.score_table(analysis.normalized_scores(summary, baseline, value=value)),
     }
     warnings_ = analysis.significance_warnings(summary, alpha)
     if value != "heldout_f":
-        warnings_.append("no held-out scores in this directory (first store format): tables "
-                         "and verdicts use the best value seen")
+        warnings_.append(
+            "no held-out scores in this directory (first store format): tables "
+            "and verdicts use the best value seen"
+        )
     codes = store.runs()["code_hash"].dropna().unique()
     if len(codes) > 1:
-        warnings_.append(f"the runs were made by {len(codes)} different versions of the code "
-                         f"(code_hash {', '.join(sorted(map(str, codes)))} in runs.csv): their "
-                         "results may not be comparable")
+        warnings_.append(
+            f"the runs were made by {len(codes)} different versions of the code "
+            f"(code_hash {', '.join(sorted(map(str, codes)))} in runs.csv): their "
+            "results may not be comparable"
+        )
     if tables["scores"].empty:
         warnings_.append(f"no normalised scores: the baseline {baseline!r} was not run")
     files: list[Path] = [out / "summary.csv"]
     for name, frame in tables.items():
         files.append(write_csv_atomic(frame, out / "tables" / f"{name}.csv"))
-        files.append(write_text_atomic(out / "tables" / f"{name}.md",
-                                       markdown_table(frame) + "\n"))
-    images = (_figures(out, evaluations, summary, budgets, tables["scores"])
-              if figures else [])
+        files.append(write_text_atomic(out / "tables" / f"{name}.md", markdown_table(frame) + "\n"))
+    images = _figures(out, evaluations, summary, budgets, tables["scores"]) if figures else []
     files += [p for _, p in images]
 
     verdicts = list(tables["winners"]["sentence"])
     md = _report_markdown(config, summary, tables, warnings_, verdicts, images, out)
     files.append(write_text_atomic(out / "report.md", md))
-    files.append(write_text_atomic(out / "index.html",
-                                   _report_html(config, summary, tables, warnings_, verdicts,
-                                                images)))
+    files.append(
+        write_text_atomic(
+            out / "index.html", _report_html(config, summary, tables, warnings_, verdicts, images)
+        )
+    )
     return {
-        "out": str(out), "fingerprint": config["fingerprint"],
-        "runs": int(summary["run_id"].nunique()), "evaluations": int(len(evaluations)),
-        "value": value, "warnings": warnings_, "verdicts": verdicts,
+        "out": str(out),
+        "fingerprint": config["fingerprint"],
+        "runs": int(summary["run_id"].nunique()),
+        "evaluations": int(len(evaluations)),
+        "value": value,
+        "warnings": warnings_,
+        "verdicts": verdicts,
         "budget_table": tables["budget_table"].to_dict("records"),
         "winners": tables["winners"].drop(columns="sentence").to_dict("records"),
-        "power": tests[["problem", "batch_size", "budget", "optimizer_a", "optimizer_b",
-                        "detectable_difference", "detectable_a12"]].to_dict("records"),
+        "power": tests[
+            [
+                "problem",
+                "batch_size",
+                "budget",
+                "optimizer_a",
+                "optimizer_b",
+                "detectable_difference",
+                "detectable_a12",
+            ]
+        ].to_dict("records"),
         "files": [str(p.relative_to(out)) for p in files],
         "text": budget_text(tables["budget_table"]),
     }
@@ -179,15 +232,21 @@ def write_report(out: str | os.PathLike, *, alpha: float = 0.05, baseline: str =
 
 def _header(config: dict[str, Any], summary: pd.DataFrame) -> list[tuple[str, str]]:
     c = config["config"]
-    return [("problems", ", ".join(c["problems"])), ("optimizers", ", ".join(c["optimizers"])),
-            ("budgets", ", ".join(map(str, c["budgets"]))), ("seeds", str(c["seeds"])),
-            ("master seed", str(c["master_seed"])),
-            ("batch tracks", ", ".join(track_name(int(q)) for q in
-                                       c.get("batch_sizes", [c.get("batch_size") or 0]))),
-            ("held-out set", _heldout_text(c)),
-            ("finished runs", str(summary["run_id"].nunique())),
-            ("fingerprint", config["fingerprint"][:16]),
-            ("package version", str(config.get("package_version", "")))]
+    return [
+        ("problems", ", ".join(c["problems"])),
+        ("optimizers", ", ".join(c["optimizers"])),
+        ("budgets", ", ".join(map(str, c["budgets"]))),
+        ("seeds", str(c["seeds"])),
+        ("master seed", str(c["master_seed"])),
+        (
+            "batch tracks",
+            ", ".join(track_name(int(q)) for q in c.get("batch_sizes", [c.get("batch_size") or 0])),
+        ),
+        ("held-out set", _heldout_text(c)),
+        ("finished runs", str(summary["run_id"].nunique())),
+        ("fingerprint", config["fingerprint"][:16]),
+        ("package version", str(config.get("package_version", ""))),
+    ]
 
 
 def _report_markdown(config, summary, tables, warnings_, verdicts, images, out: Path) -> str:
@@ -227,11 +286,13 @@ def _html_table(frame: pd.DataFrame) -> str:
 
 def _report_html(config, summary, tables, warnings_, verdicts, images) -> str:
     esc = html.escape
-    parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'>",
-             "<title>tethernet-bench report</title>", f"<style>{_CSS}</style></head><body>",
-             "<h1>Benchmark report</h1><table>"]
-    parts += [f"<tr><th>{esc(k)}</th><td>{esc(v)}</td></tr>"
-              for k, v in _header(config, summary)]
+    parts = [
+        "<!DOCTYPE html><html><head><meta charset='utf-8'>",
+        "<title>tethernet-bench report</title>",
+        f"<style>{_CSS}</style></head><body>",
+        "<h1>Benchmark report</h1><table>",
+    ]
+    parts += [f"<tr><th>{esc(k)}</th><td>{esc(v)}</td></tr>" for k, v in _header(config, summary)]
     parts.append("</table><h2>Verdict</h2><ul>")
     parts += [f"<li>{esc(v)}</li>" for v in verdicts]
     parts.append("</ul>")
@@ -242,24 +303,33 @@ def _report_html(config, summary, tables, warnings_, verdicts, images) -> str:
     parts.append("<h2>Held-out score at each budget</h2>")
     table = tables["budget_table"]
     for (problem, q), part in table.groupby(["problem", "batch_size"], sort=True):
-        parts.append(f"<h3>{esc(problem)}, {esc(track_name(int(q)))}</h3><p>"
-                     f"{esc(caption(problem, int(q), part['quantity'].iloc[0]))} over the "
-                     "seeds; * = best median</p>")
+        parts.append(
+            f"<h3>{esc(problem)}, {esc(track_name(int(q)))}</h3><p>"
+            f"{esc(caption(problem, int(q), part['quantity'].iloc[0]))} over the "
+            "seeds; * = best median</p>"
+        )
         parts.append(_html_table(budget_pivot(table, problem, int(q))))
     parts.append("<h2>Figures</h2>")
     for title, path in images:
         data = base64.b64encode(path.read_bytes()).decode()
-        parts.append(f"<figure><img alt='{esc(title)}' src='data:image/png;base64,{data}'>"
-                     f"<figcaption>{esc(title)}</figcaption></figure>")
-    for name, title in (("winners", "Winners"), ("scores", "Normalised score (Bayesmark)"),
-                        ("fixed_target", "Fixed-target: success rate and aRT"),
-                        ("targets", "Targets"),
-                        ("pairwise_tests", "Pairwise Mann-Whitney U, Holm, A12, power"),
-                        ("budget_table", "Budget table (all columns)")):
+        parts.append(
+            f"<figure><img alt='{esc(title)}' src='data:image/png;base64,{data}'>"
+            f"<figcaption>{esc(title)}</figcaption></figure>"
+        )
+    for name, title in (
+        ("winners", "Winners"),
+        ("scores", "Normalised score (Bayesmark)"),
+        ("fixed_target", "Fixed-target: success rate and aRT"),
+        ("targets", "Targets"),
+        ("pairwise_tests", "Pairwise Mann-Whitney U, Holm, A12, power"),
+        ("budget_table", "Budget table (all columns)"),
+    ):
         frame = tables[name]
         if name == "winners":
             frame = frame.drop(columns="sentence")
-        parts.append(f"<h2>{esc(title)}</h2><details open><summary>{len(frame)} rows"
-                     f"</summary>{_html_table(frame)}</details>")
+        parts.append(
+            f"<h2>{esc(title)}</h2><details open><summary>{len(frame)} rows"
+            f"</summary>{_html_table(frame)}</details>"
+        )
     parts.append("</body></html>")
     return "\n".join(parts)

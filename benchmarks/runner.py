@@ -34,8 +34,17 @@ from benchmarks.progress import Progress
 from benchmarks.provenance import code_hash, package_version
 from benchmarks.store import Store, StoreError, write_csv_atomic
 
-__all__ = ["BenchmarkConfig", "BenchmarkOutcome", "RunSpec", "check_out", "code_hash",
-           "derive_seed", "execute_run", "package_version", "run_benchmark"]
+__all__ = [
+    "BenchmarkConfig",
+    "BenchmarkOutcome",
+    "RunSpec",
+    "check_out",
+    "code_hash",
+    "derive_seed",
+    "execute_run",
+    "package_version",
+    "run_benchmark",
+]
 
 
 @dataclasses.dataclass
@@ -70,10 +79,17 @@ def check_out(out: Any) -> Path:
     return path
 
 
-def run_benchmark(config: BenchmarkConfig, out: str | os.PathLike, *, workers: int = 1,
-                  dask_scheduler: str | None = None, retries: int = 3, progress: bool = True,
-                  consolidate_every: float = 30.0,
-                  log: Callable[[str], None] | None = None) -> BenchmarkOutcome:
+def run_benchmark(
+    config: BenchmarkConfig,
+    out: str | os.PathLike,
+    *,
+    workers: int = 1,
+    dask_scheduler: str | None = None,
+    retries: int = 3,
+    progress: bool = True,
+    consolidate_every: float = 30.0,
+    log: Callable[[str], None] | None = None,
+) -> BenchmarkOutcome:
     """Run every run of ``config`` (grown by what ``out`` holds) not yet finished in ``out``;
     write the store and the summary.
 
@@ -90,8 +106,9 @@ def run_benchmark(config: BenchmarkConfig, out: str | os.PathLike, *, workers: i
     client = dask_client(dask_scheduler) if dask_scheduler is not None else None
     try:
         with Store(path).lock() as token:
-            return _run_benchmark(config, path, workers, client, retries, progress,
-                                  consolidate_every, tic, token, log)
+            return _run_benchmark(
+                config, path, workers, client, retries, progress, consolidate_every, tic, token, log
+            )
     finally:
         if client is not None:
             client.close()
@@ -100,8 +117,7 @@ def run_benchmark(config: BenchmarkConfig, out: str | os.PathLike, *, workers: i
 def _prepare(config: BenchmarkConfig, store: Store) -> tuple[BenchmarkConfig, str]:
     stored = store.read_config()
     if stored is None:
-        return config, store.initialize(config.payload(), package_version(),
-                                        code_hash=code_hash())
+        return config, store.initialize(config.payload(), package_version(), code_hash=code_hash())
     merged = growth.merge(stored.get("config", {}), config, store.out)
     payload = merged.payload()
     if payload == stored.get("config"):
@@ -109,9 +125,18 @@ def _prepare(config: BenchmarkConfig, store: Store) -> tuple[BenchmarkConfig, st
     return merged, store.write_config(payload, package_version(), code_hash=code_hash())
 
 
-def _run_benchmark(config: BenchmarkConfig, out: Path, workers: int, client: Any,
-                   retries: int, progress: bool, consolidate_every: float, tic: float,
-                   token: str, log: Callable[[str], None] | None) -> BenchmarkOutcome:
+def _run_benchmark(
+    config: BenchmarkConfig,
+    out: Path,
+    workers: int,
+    client: Any,
+    retries: int,
+    progress: bool,
+    consolidate_every: float,
+    tic: float,
+    token: str,
+    log: Callable[[str], None] | None,
+) -> BenchmarkOutcome:
     from benchmarks.summary import summarize
 
     store = Store(out)
@@ -141,11 +166,29 @@ def _run_benchmark(config: BenchmarkConfig, out: Path, workers: int, client: Any
         if client is not None:
             # The scheduler already moves a task off a worker that dies; the retries on top
             # cover runs that raise, and KilledWorker.
-            _run_on_executors(todo, out, lambda: DaskExecutor(client), retries, store, bar,
-                              on_done, failures, token)
+            _run_on_executors(
+                todo,
+                out,
+                lambda: DaskExecutor(client),
+                retries,
+                store,
+                bar,
+                on_done,
+                failures,
+                token,
+            )
         elif workers > 1:
-            _run_on_executors(todo, out, lambda: process_pool(workers), retries, store, bar,
-                              on_done, failures, token)
+            _run_on_executors(
+                todo,
+                out,
+                lambda: process_pool(workers),
+                retries,
+                store,
+                bar,
+                on_done,
+                failures,
+                token,
+            )
         else:
             _run_here(todo, out, retries, bar, on_done, failures)
     finally:
@@ -153,17 +196,31 @@ def _run_benchmark(config: BenchmarkConfig, out: Path, workers: int, client: Any
     store.consolidate()
     evaluations = store.evaluations()
     specs = {p: problems.describe(p) for p in config.problems}
-    heldout.fill_missing(store, evaluations, specs, config.budgets, config.heldout_k,
-                         config.heldout_seed)
-    summary = summarize(evaluations, config.budgets, store=store, specs=specs,
-                        k=config.heldout_k, seed=config.heldout_seed)
+    heldout.fill_missing(
+        store, evaluations, specs, config.budgets, config.heldout_k, config.heldout_seed
+    )
+    summary = summarize(
+        evaluations,
+        config.budgets,
+        store=store,
+        specs=specs,
+        k=config.heldout_k,
+        seed=config.heldout_seed,
+    )
     write_csv_atomic(summary, out / "summary.csv")
     return BenchmarkOutcome(
-        out=out, fingerprint=digest, runs_total=len(all_specs),
-        runs_skipped=len(all_specs) - len(todo), runs_done=len(todo) - len(failures),
-        failures=failures, evaluations=int(len(evaluations)),
+        out=out,
+        fingerprint=digest,
+        runs_total=len(all_specs),
+        runs_skipped=len(all_specs) - len(todo),
+        runs_done=len(todo) - len(failures),
+        failures=failures,
+        evaluations=int(len(evaluations)),
         cache_hits=int(evaluations["cached"].sum()) if len(evaluations) else 0,
-        wall_seconds=time.perf_counter() - tic, summary=summary, notes=notes)
+        wall_seconds=time.perf_counter() - tic,
+        summary=summary,
+        notes=notes,
+    )
 
 
 def _describe(exc: BaseException) -> str:
@@ -171,8 +228,14 @@ def _describe(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-def _run_here(specs: list[RunSpec], out: Path, retries: int, bar: Progress,
-              on_done: Callable[[RunSpec], None], failures: dict[str, str]) -> None:
+def _run_here(
+    specs: list[RunSpec],
+    out: Path,
+    retries: int,
+    bar: Progress,
+    on_done: Callable[[RunSpec], None],
+    failures: dict[str, str],
+) -> None:
     for spec in specs:
         for attempt in range(retries + 1):
             written = [0]
@@ -188,8 +251,7 @@ def _run_here(specs: list[RunSpec], out: Path, retries: int, bar: Progress,
             except Exception as exc:  # noqa: BLE001 - a failing run must not stop the others
                 message = _describe(exc)
                 if attempt < retries:
-                    bar.write(f"tethernet-bench: run {spec.run_id} failed ({message}); "
-                              "retrying")
+                    bar.write(f"tethernet-bench: run {spec.run_id} failed ({message}); retrying")
                     continue
                 failures[spec.run_id] = message
                 bar.write(f"tethernet-bench: run {spec.run_id} failed ({message}); giving up")
@@ -198,10 +260,17 @@ def _run_here(specs: list[RunSpec], out: Path, retries: int, bar: Progress,
             break
 
 
-def _run_on_executors(specs: list[RunSpec], out: Path, factory: Callable[[], cf.Executor],
-                      retries: int, store: Store, bar: Progress,
-                      on_done: Callable[[RunSpec], None], failures: dict[str, str],
-                      token: str) -> None:
+def _run_on_executors(
+    specs: list[RunSpec],
+    out: Path,
+    factory: Callable[[], cf.Executor],
+    retries: int,
+    store: Store,
+    bar: Progress,
+    on_done: Callable[[RunSpec], None],
+    failures: dict[str, str],
+    token: str,
+) -> None:
     """Runs as tasks of an executor. A run that fails is submitted again (up to ``retries``
     times); a broken executor (a process pool whose worker died) is replaced and every run it
     was holding is submitted again to the new one."""
@@ -236,11 +305,13 @@ def _run_on_executors(specs: list[RunSpec], out: Path, factory: Callable[[], cf.
                         message = _describe(exc)
                         if attempts[spec.run_id] > retries:
                             failures[spec.run_id] = message
-                            bar.write(f"tethernet-bench: run {spec.run_id} failed ({message}); "
-                                      "giving up")
+                            bar.write(
+                                f"tethernet-bench: run {spec.run_id} failed ({message}); giving up"
+                            )
                         else:
-                            bar.write(f"tethernet-bench: run {spec.run_id} failed ({message}); "
-                                      "retrying")
+                            bar.write(
+                                f"tethernet-bench: run {spec.run_id} failed ({message}); retrying"
+                            )
                             if broken:
                                 queue.append(spec)
                             else:

@@ -70,16 +70,18 @@ def seeds_needed(n_optimizers: int, alpha: float = 0.05) -> int:
     return n
 
 
-def detectable_difference(a: Sequence[float], b: Sequence[float], alpha: float,
-                          m: int = 1, power: float = POWER) -> tuple[float, float]:
+def detectable_difference(
+    a: Sequence[float], b: Sequence[float], alpha: float, m: int = 1, power: float = POWER
+) -> tuple[float, float]:
     """(delta, A12): the smallest shift of the value the samples' sizes and spread could
     detect with probability ``power`` at ``alpha / m`` (module docstring)."""
     x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     x, y = x[np.isfinite(x)], y[np.isfinite(y)]
     if len(x) < 2 or len(y) < 2 or m * min_p_value(len(x), len(y)) >= alpha:
         return float("inf"), 1.0
-    pooled = math.sqrt(((len(x) - 1) * x.var(ddof=1) + (len(y) - 1) * y.var(ddof=1))
-                       / (len(x) + len(y) - 2))
+    pooled = math.sqrt(
+        ((len(x) - 1) * x.var(ddof=1) + (len(y) - 1) * y.var(ddof=1)) / (len(x) + len(y) - 2)
+    )
     z = stats.norm.ppf(1 - alpha / m / 2) + stats.norm.ppf(power)
     effect = z * math.sqrt(1 / len(x) + 1 / len(y)) / math.sqrt(3 / math.pi)
     return float(effect * pooled), float(stats.norm.cdf(effect / math.sqrt(2)))
@@ -92,21 +94,39 @@ def ranked(group: pd.DataFrame, value: str) -> list[str]:
     return list(table["optimizer"])
 
 
-def pairwise_tests(summary: pd.DataFrame, alpha: float = 0.05,
-                   value: str | None = None) -> pd.DataFrame:
+def pairwise_tests(
+    summary: pd.DataFrame, alpha: float = 0.05, value: str | None = None
+) -> pd.DataFrame:
     """Mann-Whitney U, Holm and A12 for every pair of optimisers in every cell (module
     docstring); ``detectable_difference`` and ``detectable_a12`` the power line."""
     summary = with_track(summary)
     value = value or value_column(summary)
-    columns = [*CELL, "optimizer_a", "optimizer_b", "n_a", "n_b", "median_a", "median_b",
-               "u_statistic", "p_value", "p_holm", "significant", "a12", "better",
-               "min_p_holm", "detectable_difference", "detectable_a12", "value"]
+    columns = [
+        *CELL,
+        "optimizer_a",
+        "optimizer_b",
+        "n_a",
+        "n_b",
+        "median_a",
+        "median_b",
+        "u_statistic",
+        "p_value",
+        "p_holm",
+        "significant",
+        "a12",
+        "better",
+        "min_p_holm",
+        "detectable_difference",
+        "detectable_a12",
+        "value",
+    ]
     rows = []
     for cell, group in summary.groupby(CELL, sort=True):
-        samples = {o: g[value].to_numpy(dtype=float)
-                   for o, g in group.groupby("optimizer", sort=True)}
+        samples = {
+            o: g[value].to_numpy(dtype=float) for o, g in group.groupby("optimizer", sort=True)
+        }
         names = ranked(group, value)
-        pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
+        pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1 :]]
         block = []
         for a, b in pairs:
             x, y = samples[a], samples[b]
@@ -118,19 +138,33 @@ def pairwise_tests(summary: pd.DataFrame, alpha: float = 0.05,
                     res = stats.mannwhitneyu(x, y, alternative="two-sided", method="auto")
                 u, p = float(res.statistic), float(res.pvalue)
             delta, a12_min = detectable_difference(x, y, alpha, len(pairs))
-            block.append({**dict(zip(CELL, cell, strict=True)), "optimizer_a": a,
-                          "optimizer_b": b, "n_a": len(x), "n_b": len(y),
-                          "median_a": float(np.median(x)), "median_b": float(np.median(y)),
-                          "u_statistic": u, "p_value": p, "a12": a12(x, y),
-                          "min_p_holm": min(1.0, len(pairs) * min_p_value(len(x), len(y))),
-                          "detectable_difference": delta, "detectable_a12": a12_min,
-                          "value": value})
+            block.append(
+                {
+                    **dict(zip(CELL, cell, strict=True)),
+                    "optimizer_a": a,
+                    "optimizer_b": b,
+                    "n_a": len(x),
+                    "n_b": len(y),
+                    "median_a": float(np.median(x)),
+                    "median_b": float(np.median(y)),
+                    "u_statistic": u,
+                    "p_value": p,
+                    "a12": a12(x, y),
+                    "min_p_holm": min(1.0, len(pairs) * min_p_value(len(x), len(y))),
+                    "detectable_difference": delta,
+                    "detectable_a12": a12_min,
+                    "value": value,
+                }
+            )
         adjusted = holm([r["p_value"] for r in block])
         for row, p_adj in zip(block, adjusted, strict=True):
             row["p_holm"] = float(p_adj)
             row["significant"] = bool(p_adj < alpha)
-            row["better"] = ((row["optimizer_a"] if row["a12"] > 0.5 else row["optimizer_b"])
-                             if row["significant"] else "")
+            row["better"] = (
+                (row["optimizer_a"] if row["a12"] > 0.5 else row["optimizer_b"])
+                if row["significant"]
+                else ""
+            )
             rows.append(row)
     frame = pd.DataFrame(rows, columns=columns)
     return frame.astype({"budget": int, "batch_size": int}) if len(frame) else frame
@@ -153,12 +187,17 @@ def significance_warnings(summary: pd.DataFrame, alpha: float = 0.05) -> list[st
             messages.append(
                 f"{problem}: with {n} seeds per optimiser and {k} optimisers ({m} pairs, Holm "
                 f"correction) no pairwise difference can reach p < {alpha:g}, whatever the "
-                f"results; use at least {seeds_needed(k, alpha)} seeds.")
+                f"results; use at least {seeds_needed(k, alpha)} seeds."
+            )
     return messages
 
 
-def winners(summary: pd.DataFrame, tests: pd.DataFrame | None = None,
-            alpha: float = 0.05, value: str | None = None) -> pd.DataFrame:
+def winners(
+    summary: pd.DataFrame,
+    tests: pd.DataFrame | None = None,
+    alpha: float = 0.05,
+    value: str | None = None,
+) -> pd.DataFrame:
     """Per cell: the optimiser with the best median, the optimisers it beats significantly
     (Holm-corrected), those it does not, the power line and a sentence saying so."""
     from benchmarks.summary import sense
@@ -172,8 +211,12 @@ def winners(summary: pd.DataFrame, tests: pd.DataFrame | None = None,
         problem, q, budget = cell
         names = ranked(group, value)
         best = names[0]
-        t = tests[(tests["problem"] == problem) & (tests["batch_size"] == q)
-                  & (tests["budget"] == budget) & (tests["optimizer_a"] == best)]
+        t = tests[
+            (tests["problem"] == problem)
+            & (tests["batch_size"] == q)
+            & (tests["budget"] == budget)
+            & (tests["optimizer_a"] == best)
+        ]
         beaten, tied = [], []
         for row in t.itertuples(index=False):
             entry = (row.optimizer_b, float(row.p_holm), float(row.a12))
@@ -182,44 +225,102 @@ def winners(summary: pd.DataFrame, tests: pd.DataFrame | None = None,
         median = float(group[group["optimizer"] == best][value].median())
         runs = int((group["optimizer"] == best).sum())
         detectable = float(t["detectable_difference"].median()) if len(t) else float("nan")
-        rows.append({
-            "problem": problem, "batch_size": int(q), "budget": int(budget), "best": best,
-            "median": median, "runs": runs, "beats": ", ".join(o for o, _, _ in beaten),
-            "not_beaten": ", ".join(o for o, _, _ in tied),
-            "significant_vs_all": bool(len(names) > 1) and not tied,
-            "detectable_difference": detectable,
-            "sentence": _verdict(problem, int(q), int(budget), best, median, runs, beaten,
-                                 tied, impossible, alpha, detectable, sense(problem), value),
-        })
-    return pd.DataFrame(rows, columns=["problem", "batch_size", "budget", "best", "median",
-                                       "runs", "beats", "not_beaten", "significant_vs_all",
-                                       "detectable_difference", "sentence"])
+        rows.append(
+            {
+                "problem": problem,
+                "batch_size": int(q),
+                "budget": int(budget),
+                "best": best,
+                "median": median,
+                "runs": runs,
+                "beats": ", ".join(o for o, _, _ in beaten),
+                "not_beaten": ", ".join(o for o, _, _ in tied),
+                "significant_vs_all": bool(len(names) > 1) and not tied,
+                "detectable_difference": detectable,
+                "sentence": _verdict(
+                    problem,
+                    int(q),
+                    int(budget),
+                    best,
+                    median,
+                    runs,
+                    beaten,
+                    tied,
+                    impossible,
+                    alpha,
+                    detectable,
+                    sense(problem),
+                    value,
+                ),
+            }
+        )
+    return pd.DataFrame(
+        rows,
+        columns=[
+            "problem",
+            "batch_size",
+            "budget",
+            "best",
+            "median",
+            "runs",
+            "beats",
+            "not_beaten",
+            "significant_vs_all",
+            "detectable_difference",
+            "sentence",
+        ],
+    )
 
 
-def _verdict(problem: str, q: int, budget: int, best: str, median: float, runs: int,
-             beaten: list, tied: list, impossible: bool, alpha: float, detectable: float,
-             sense: str, value: str) -> str:
+def _verdict(
+    problem: str,
+    q: int,
+    budget: int,
+    best: str,
+    median: float,
+    runs: int,
+    beaten: list,
+    tied: list,
+    impossible: bool,
+    alpha: float,
+    detectable: float,
+    sense: str,
+    value: str,
+) -> str:
     track = f"batch size {q}" if q else "each optimiser's own batch size"
     what = "held-out" if value == "heldout_f" else "best-seen"
-    shown = (f"{what} de {-median:.4g} m" if sense == "-de" else f"{what} value {median:.4g}")
-    head = (f"At {budget} evaluations on {problem} ({track}), {best} has the best median "
-            f"{shown} ({runs} seeds)")
+    shown = f"{what} de {-median:.4g} m" if sense == "-de" else f"{what} value {median:.4g}"
+    head = (
+        f"At {budget} evaluations on {problem} ({track}), {best} has the best median "
+        f"{shown} ({runs} seeds)"
+    )
     if not beaten and not tied:
         return head + "; it was the only optimiser run."
     if impossible:
-        return head + ("; with this few seeds no difference can be significant, so the "
-                       "ranking is not evidence.")
+        return head + (
+            "; with this few seeds no difference can be significant, so the "
+            "ranking is not evidence."
+        )
     unit = " m" if sense == "-de" else ""
-    power = (f" The seeds could detect differences of about {detectable:.3g}{unit} at 80 % "
-             "power." if math.isfinite(detectable) else "")
+    power = (
+        f" The seeds could detect differences of about {detectable:.3g}{unit} at 80 % power."
+        if math.isfinite(detectable)
+        else ""
+    )
     test = "Holm-corrected two-sided Mann-Whitney U; A12 = P(" + best + " ends better)"
     beaten_text = ", ".join(f"{o} (p = {p:.2g}, A12 = {a:.2f})" for o, p, a in beaten)
     tied_text = ", ".join(f"{o} (p = {p:.2g}, A12 = {a:.2f})" for o, p, a in tied)
     if not tied:
-        return (head + f" and is significantly better than every other optimiser at "
-                f"alpha = {alpha:g} ({test}): {beaten_text}." + power)
+        return (
+            head + f" and is significantly better than every other optimiser at "
+            f"alpha = {alpha:g} ({test}): {beaten_text}." + power
+        )
     if not beaten:
-        return head + (f", but it is not significantly better than any other at alpha = "
-                       f"{alpha:g} ({test}): {tied_text}." + power)
-    return (head + f"; it is significantly better than {beaten_text} but not than {tied_text} "
-            f"({test}, alpha = {alpha:g})." + power)
+        return head + (
+            f", but it is not significantly better than any other at alpha = "
+            f"{alpha:g} ({test}): {tied_text}." + power
+        )
+    return (
+        head + f"; it is significantly better than {beaten_text} but not than {tied_text} "
+        f"({test}, alpha = {alpha:g})." + power
+    )

@@ -23,9 +23,24 @@ import numpy as np
 import pandas as pd
 
 SUMMARY_COLUMNS: tuple[str, ...] = (
-    "problem", "optimizer", "batch_size", "budget", "seed", "best_f", "best_seen_f",
-    "heldout_f", "best_seen_heldout_f", "best_eval_index", "best_x", "recommended_x",
-    "n_evals", "n_failed", "batches", "eval_seconds", "optimizer_seconds", "cache_hits",
+    "problem",
+    "optimizer",
+    "batch_size",
+    "budget",
+    "seed",
+    "best_f",
+    "best_seen_f",
+    "heldout_f",
+    "best_seen_heldout_f",
+    "best_eval_index",
+    "best_x",
+    "recommended_x",
+    "n_evals",
+    "n_failed",
+    "batches",
+    "eval_seconds",
+    "optimizer_seconds",
+    "cache_hits",
     "run_id",
 )
 #: What identifies a cell of the comparison (one sample of seeds).
@@ -57,8 +72,15 @@ def _json_list(x: Any) -> str:
     return "[]" if x is None else "[" + ", ".join(repr(float(v)) for v in x) + "]"
 
 
-def summarize(evaluations: pd.DataFrame, budgets: Sequence[int], *, store: Any = None,
-              specs: dict[str, Any] | None = None, k: int = 32, seed: int = 0) -> pd.DataFrame:
+def summarize(
+    evaluations: pd.DataFrame,
+    budgets: Sequence[int],
+    *,
+    store: Any = None,
+    specs: dict[str, Any] | None = None,
+    k: int = 32,
+    seed: int = 0,
+) -> pd.DataFrame:
     """The summary rows of ``evaluations`` at ``budgets``; held-out scores from ``store``'s
     cache (NaN without a store or a cached score)."""
     from benchmarks.heldout import HeldoutCache, checkpoints
@@ -73,23 +95,33 @@ def summarize(evaluations: pd.DataFrame, budgets: Sequence[int], *, store: Any =
         for c in checkpoints(run, budgets):
             n = min(c["budget"], len(run))
 
-            rows.append({
-                "problem": head["problem"], "optimizer": head["optimizer"],
-                "batch_size": track, "budget": c["budget"], "seed": int(head["seed"]),
-                "best_f": c["best_seen_f"], "best_seen_f": c["best_seen_f"],
-                "heldout_f": _score(cache, spec, k, seed, c["recommended_x"]),
-                "best_seen_heldout_f": _score(cache, spec, k, seed, c["best_seen_x"]),
-                "best_eval_index": c["best_eval_index"], "best_x": _json_list(c["best_seen_x"]),
-                "recommended_x": _json_list(c["recommended_x"]),
-                "n_evals": n, "n_failed": int(run["failed"].iloc[:n].sum()),
-                "batches": int(run["batch_index"].iloc[:n].nunique()),
-                "eval_seconds": float(run["eval_seconds"].iloc[:n].sum()),
-                "optimizer_seconds": float(run["optimizer_seconds"].iloc[:n].sum()),
-                "cache_hits": int(run["cached"].iloc[:n].sum()), "run_id": run_id,
-            })
+            rows.append(
+                {
+                    "problem": head["problem"],
+                    "optimizer": head["optimizer"],
+                    "batch_size": track,
+                    "budget": c["budget"],
+                    "seed": int(head["seed"]),
+                    "best_f": c["best_seen_f"],
+                    "best_seen_f": c["best_seen_f"],
+                    "heldout_f": _score(cache, spec, k, seed, c["recommended_x"]),
+                    "best_seen_heldout_f": _score(cache, spec, k, seed, c["best_seen_x"]),
+                    "best_eval_index": c["best_eval_index"],
+                    "best_x": _json_list(c["best_seen_x"]),
+                    "recommended_x": _json_list(c["recommended_x"]),
+                    "n_evals": n,
+                    "n_failed": int(run["failed"].iloc[:n].sum()),
+                    "batches": int(run["batch_index"].iloc[:n].nunique()),
+                    "eval_seconds": float(run["eval_seconds"].iloc[:n].sum()),
+                    "optimizer_seconds": float(run["optimizer_seconds"].iloc[:n].sum()),
+                    "cache_hits": int(run["cached"].iloc[:n].sum()),
+                    "run_id": run_id,
+                }
+            )
     frame = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
-    return frame.sort_values(["problem", "optimizer", "batch_size", "budget", "seed"],
-                             ignore_index=True)
+    return frame.sort_values(
+        ["problem", "optimizer", "batch_size", "budget", "seed"], ignore_index=True
+    )
 
 
 def _score(cache: Any, spec: Any, k: int, seed: int, x: Any) -> float:

@@ -40,7 +40,8 @@ def budget_pivot(table: pd.DataFrame, problem: str, batch_size: int = 0) -> pd.D
     for row in part.itertuples(index=False):
         mark = " *" if row.rank == 1 else ""
         cells.setdefault(row.optimizer, {})[f"{row.budget} evals"] = (
-            f"{_fmt(row.median)} [{_fmt(row.q25)}, {_fmt(row.q75)}]{mark}")
+            f"{_fmt(row.median)} [{_fmt(row.q25)}, {_fmt(row.q75)}]{mark}"
+        )
     frame = pd.DataFrame.from_dict(cells, orient="index")
     frame = frame.reindex(columns=[f"{b} evals" for b in sorted(part["budget"].unique())])
     return frame.rename_axis("optimizer").reset_index()
@@ -59,10 +60,15 @@ def budget_text(table: pd.DataFrame) -> str:
     parts = []
     for (problem, q), part in table.groupby(["problem", "batch_size"], sort=True):
         runs = part["runs"]
-        seeds = (f"{int(runs.min())}-{int(runs.max())}" if runs.min() != runs.max()
-                 else f"{int(runs.min())}")
-        parts.append(f"{caption(problem, int(q), part['quantity'].iloc[0])} over {seeds} "
-                     "seeds; * = best median")
+        seeds = (
+            f"{int(runs.min())}-{int(runs.max())}"
+            if runs.min() != runs.max()
+            else f"{int(runs.min())}"
+        )
+        parts.append(
+            f"{caption(problem, int(q), part['quantity'].iloc[0])} over {seeds} "
+            "seeds; * = best median"
+        )
         parts.append(markdown_table(budget_pivot(table, problem, int(q))))
         parts.append("")
     return "\n".join(parts).rstrip() + "\n"

@@ -39,8 +39,10 @@ MAX_INSTANCE = 9999
 TETHERNET_V0 = "tethernet-v0"
 TETHERNET_ROBUST = "tethernetrobust-v0"
 FAMILIES = ("tethernet", "tethernet25", "tethernetrobust")
-GRAMMAR = ("tethernet-v0, tethernetrobust-v0, tethernet25-v0, FAMILY-PRESET or FAMILY-PRESET-iN "
-           "(FAMILY tethernet, tethernet25 or tethernetrobust)")
+GRAMMAR = (
+    "tethernet-v0, tethernetrobust-v0, tethernet25-v0, FAMILY-PRESET or FAMILY-PRESET-iN "
+    "(FAMILY tethernet, tethernet25 or tethernetrobust)"
+)
 _NAME = re.compile(r"^(tethernet|tethernet25|tethernetrobust)-(.+?)(?:-i(\d+))?$")
 _DEFAULT_PRESET = "chen2019"
 
@@ -56,8 +58,9 @@ def _parse(name: str) -> tuple[str, str, int] | None:
     if preset not in tethernet_gym.PRESETS:
         return None
     if instance > MAX_INSTANCE:
-        raise ValueError(f"problem: {name!r}: the instance must be between 0 and "
-                         f"{MAX_INSTANCE}, got {instance}")
+        raise ValueError(
+            f"problem: {name!r}: the instance must be between 0 and {MAX_INSTANCE}, got {instance}"
+        )
     return family, preset, instance
 
 
@@ -73,8 +76,12 @@ def instance_launch(instance: int) -> dict[str, Any]:
     base = tethernet_gym.get_preset(_DEFAULT_PRESET)
     nominal = LaunchConditions(base.launch_speed, base.launch_angle_deg)
     launch = LaunchDistribution().sample(np.random.default_rng(instance), nominal)
-    return {"launch_speed": launch.launch_speed, "launch_angle_deg": launch.launch_angle_deg,
-            "stiffness_scale": launch.stiffness_scale, "seed": launch.seed}
+    return {
+        "launch_speed": launch.launch_speed,
+        "launch_angle_deg": launch.launch_angle_deg,
+        "stiffness_scale": launch.stiffness_scale,
+        "seed": launch.seed,
+    }
 
 
 def _config_overrides(preset: str, layout: bool, launch: dict[str, Any]) -> dict[str, Any]:
@@ -83,9 +90,12 @@ def _config_overrides(preset: str, layout: bool, launch: dict[str, Any]) -> dict
     overrides: dict[str, Any] = {"band_layout": "all"} if layout else {}
     if launch:
         unit = tethernet_gym.get_preset(preset).stiffness_unit
-        overrides.update(launch_speed=launch["launch_speed"],
-                         launch_angle_deg=launch["launch_angle_deg"],
-                         stiffness_unit=unit * launch["stiffness_scale"], seed=launch["seed"])
+        overrides.update(
+            launch_speed=launch["launch_speed"],
+            launch_angle_deg=launch["launch_angle_deg"],
+            stiffness_unit=unit * launch["stiffness_scale"],
+            seed=launch["seed"],
+        )
     return overrides
 
 
@@ -103,22 +113,38 @@ def robust_problem(name: str, preset: str, n_launches: int, reset_seed: int) -> 
     import tethernet_gym  # noqa: F401 - registers the environments
     from optimizers.problems import env_problem
 
-    return env_problem("TetherNetRobust-v0", name=name, reset_seed=reset_seed,
-                       exact_actions=True, preset=preset, n_launches=n_launches,
-                       disable_env_checker=True)
+    return env_problem(
+        "TetherNetRobust-v0",
+        name=name,
+        reset_seed=reset_seed,
+        exact_actions=True,
+        preset=preset,
+        n_launches=n_launches,
+        disable_env_checker=True,
+    )
 
 
-def heldout_problem(preset: str, overrides: dict[str, Any], spreads: bool, k: int,
-                    seed: int) -> Any:
+def heldout_problem(
+    preset: str, overrides: dict[str, Any], spreads: bool, k: int, seed: int
+) -> Any:
     """Mean -de over the K held-out scenarios drawn from ``seed`` (module docstring)."""
     import tethernet_gym  # noqa: F401 - registers the environments
     from optimizers.problems import env_problem
 
-    zero = {} if spreads else {"speed_spread": 0.0, "angle_spread_deg": 0.0,
-                               "stiffness_spread": 0.0}
-    return env_problem("TetherNetRobust-v0", name="heldout", reset_seed=seed,
-                       exact_actions=True, preset=preset, n_launches=int(k),
-                       disable_env_checker=True, **zero, **overrides)
+    zero = (
+        {} if spreads else {"speed_spread": 0.0, "angle_spread_deg": 0.0, "stiffness_spread": 0.0}
+    )
+    return env_problem(
+        "TetherNetRobust-v0",
+        name="heldout",
+        reset_seed=seed,
+        exact_actions=True,
+        preset=preset,
+        n_launches=int(k),
+        disable_env_checker=True,
+        **zero,
+        **overrides,
+    )
 
 
 def spec(name: str) -> ProblemSpec | None:
@@ -135,31 +161,51 @@ def spec(name: str) -> ProblemSpec | None:
     lower, upper = tethernet_gym.design_bounds(preset, **overrides)
     config = tethernet_gym.get_preset(preset).replace(**overrides).to_dict()
     configuration: dict[str, Any] = {
-        "kind": "tethernet-robust" if robust else "tethernet", "preset": preset,
-        "instance": instance, "overrides": overrides,
+        "kind": "tethernet-robust" if robust else "tethernet",
+        "preset": preset,
+        "instance": instance,
+        "overrides": overrides,
         "objective": "-mean de over the launches" if robust else "-de",
-        "bounds": [list(map(float, lower)), list(map(float, upper))], "config": config}
+        "bounds": [list(map(float, lower)), list(map(float, upper))],
+        "config": config,
+    }
     if robust:
         seed = ROBUST_RESET_SEED + instance
         configuration.update(n_launches=ROBUST_LAUNCHES, reset_seed=seed)
-        factory, args = (f"{__name__}:robust_problem",
-                         (("name", name), ("preset", preset), ("n_launches", ROBUST_LAUNCHES),
-                          ("reset_seed", seed)))
+        factory, args = (
+            f"{__name__}:robust_problem",
+            (
+                ("name", name),
+                ("preset", preset),
+                ("n_launches", ROBUST_LAUNCHES),
+                ("reset_seed", seed),
+            ),
+        )
         cost = f"{ROBUST_LAUNCHES} deployments (one batched simulator call)"
         note = "mean -de over K fresh perturbed launches with start noise"
     else:
-        factory, args = (f"{__name__}:nominal_problem",
-                         (("name", name), ("preset", preset), ("overrides", overrides)))
+        factory, args = (
+            f"{__name__}:nominal_problem",
+            (("name", name), ("preset", preset), ("overrides", overrides)),
+        )
         cost = "1 deployment"
         note = "mean -de over K start-noise seeds at the instance's launch"
     heldout_overrides = {k: v for k, v in overrides.items() if k != "seed"}
     return ProblemSpec(
-        name=name, kind=configuration["kind"], factory=factory, args=args, dim=int(len(lower)),
-        f_opt=None, instance=instance, configuration=configuration,
+        name=name,
+        kind=configuration["kind"],
+        factory=factory,
+        args=args,
+        dim=int(len(lower)),
+        f_opt=None,
+        instance=instance,
+        configuration=configuration,
         heldout_factory=f"{__name__}:heldout_problem",
-        heldout_args=(("preset", preset), ("overrides", heldout_overrides),
-                      ("spreads", robust)),
-        heldout_note=note, cost=cost, sense="-de")
+        heldout_args=(("preset", preset), ("overrides", heldout_overrides), ("spreads", robust)),
+        heldout_note=note,
+        cost=cost,
+        sense="-de",
+    )
 
 
 def examples() -> list[str]:
@@ -167,6 +213,10 @@ def examples() -> list[str]:
     import tethernet_gym
 
     names = [TETHERNET_V0, TETHERNET_ROBUST, "tethernet25-v0", "tethernet-v0-i1"]
-    names += [f"{family}-{p}" for p in tethernet_gym.PRESETS if p != _DEFAULT_PRESET
-              for family in ("tethernet", "tethernetrobust")]
+    names += [
+        f"{family}-{p}"
+        for p in tethernet_gym.PRESETS
+        if p != _DEFAULT_PRESET
+        for family in ("tethernet", "tethernetrobust")
+    ]
     return names

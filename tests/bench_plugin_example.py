@@ -34,8 +34,9 @@ def shifted_sphere(X):
 
 def make_shifted_sphere():
     """sum (x - 0.5)^2 on [-2, 2]^3, optimum 0 at 0.5."""
-    problem = Problem(shifted_sphere, (np.full(3, -2.0), np.full(3, 2.0)),
-                      name="example-shifted-sphere")
+    problem = Problem(
+        shifted_sphere, (np.full(3, -2.0), np.full(3, 2.0)), name="example-shifted-sphere"
+    )
     object.__setattr__(problem, "f_opt", 0.0)
     return problem
 

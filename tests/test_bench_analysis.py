@@ -17,18 +17,42 @@ def frame(curves, problem="sphere-2d", batch=1):
         for seed, values in enumerate(runs):
             run_id = f"{problem}__{optimizer}__seed{seed:03d}"
             for i, f in enumerate(values):
-                rows.append({"run_id": run_id, "problem": problem, "optimizer": optimizer,
-                             "seed": seed, "eval_index": i, "batch_index": i // batch,
-                             "x": [float(i), 0.0], "f": float(f), "failed": not np.isfinite(f),
-                             "eval_seconds": 0.1, "optimizer_seconds": 0.01, "cached": False})
+                rows.append(
+                    {
+                        "run_id": run_id,
+                        "problem": problem,
+                        "optimizer": optimizer,
+                        "seed": seed,
+                        "eval_index": i,
+                        "batch_index": i // batch,
+                        "x": [float(i), 0.0],
+                        "f": float(f),
+                        "failed": not np.isfinite(f),
+                        "eval_seconds": 0.1,
+                        "optimizer_seconds": 0.01,
+                        "cached": False,
+                    }
+                )
     return pd.DataFrame(rows)
 
 
 def summary_of(samples, budget=10, problem="p"):
-    return pd.DataFrame([{"problem": problem, "optimizer": o, "budget": budget, "seed": s,
-                          "best_f": float(v), "run_id": f"{o}{s}", "eval_seconds": 1.0,
-                          "optimizer_seconds": 0.1}
-                         for o, values in samples.items() for s, v in enumerate(values)])
+    return pd.DataFrame(
+        [
+            {
+                "problem": problem,
+                "optimizer": o,
+                "budget": budget,
+                "seed": s,
+                "best_f": float(v),
+                "run_id": f"{o}{s}",
+                "eval_seconds": 1.0,
+                "optimizer_seconds": 0.1,
+            }
+            for o, values in samples.items()
+            for s, v in enumerate(values)
+        ]
+    )
 
 
 def test_summarize_reads_smaller_budgets_off_the_best_so_far_curve():
@@ -82,19 +106,26 @@ def test_five_optimisers_need_six_seeds():
 
 def test_pairwise_tests_find_a_clear_difference_and_name_the_better():
     rng = np.random.default_rng(1)
-    s = summary_of({"good": rng.normal(0, 1, 10), "bad": rng.normal(10, 1, 10),
-                    "also_good": rng.normal(0, 1, 10)})
+    s = summary_of(
+        {
+            "good": rng.normal(0, 1, 10),
+            "bad": rng.normal(10, 1, 10),
+            "also_good": rng.normal(0, 1, 10),
+        }
+    )
     t = analysis.pairwise_tests(s)
     assert len(t) == 3 and (t["p_holm"] >= t["p_value"]).all()
     # pairs are ordered better median first, A12 = P(optimizer_a ends better)
     row = t[(t["optimizer_a"] == "good") & (t["optimizer_b"] == "bad")].iloc[0]
     assert row["significant"] and row["better"] == "good" and row["a12"] == 1.0
     assert (t["a12"] >= 0.5).all()
-    expected = stats.mannwhitneyu(s[s.optimizer == "bad"].best_f,
-                                  s[s.optimizer == "good"].best_f).pvalue
+    expected = stats.mannwhitneyu(
+        s[s.optimizer == "bad"].best_f, s[s.optimizer == "good"].best_f
+    ).pvalue
     assert row["p_value"] == pytest.approx(expected)
-    tie = t[t["optimizer_a"].isin(["also_good", "good"])
-            & t["optimizer_b"].isin(["also_good", "good"])].iloc[0]
+    tie = t[
+        t["optimizer_a"].isin(["also_good", "good"]) & t["optimizer_b"].isin(["also_good", "good"])
+    ].iloc[0]
     assert not tie["significant"] and tie["better"] == ""
     w = analysis.winners(s, t).iloc[0]
     assert w["best"] in ("good", "also_good") and w["beats"] == "bad"
@@ -120,8 +151,7 @@ def test_fixed_target_censors_unsolved_runs():
     assert table.loc[("a", 1.0), "aRT"] == (3 + 4) / 1  # the censored run counts its 4 evals
     assert table.loc[("b", 1.0), "aRT"] == 4 / 1 + 4 / 1  # (4 + 4) / 1
     assert table.loc[("b", 0.5), "aRT"] == (4 + 2) / 2
-    none = analysis.fixed_target_table(rt[rt.optimizer == "a"].assign(solved=False,
-                                                                        runtime=np.nan))
+    none = analysis.fixed_target_table(rt[rt.optimizer == "a"].assign(solved=False, runtime=np.nan))
     assert np.isinf(none["aRT"]).all()
     ecdf = analysis.runtime_ecdf(rt)
     a = ecdf[ecdf.optimizer == "a"]["fraction"].to_numpy()
@@ -134,8 +164,9 @@ def test_targets_span_from_a_random_point_to_the_reference():
     assert t.loc[0.0, "target"] == pytest.approx(20.0)  # median first value
     assert t.loc[1.0, "target"] == pytest.approx(0.01)  # best found
     assert t.loc[0.5, "target"] == pytest.approx(math.sqrt(20 * 0.01))
-    lin = analysis.targets(frame({"a": [[-1, -5], [-3, -4]]}, problem="tethernet-v0"),
-                           [0.0, 0.5, 1.0]).set_index("level")
+    lin = analysis.targets(
+        frame({"a": [[-1, -5], [-3, -4]]}, problem="tethernet-v0"), [0.0, 0.5, 1.0]
+    ).set_index("level")
     assert lin["scale"].eq("linear").all()
     assert lin["target"].tolist() == pytest.approx([-2.0, -3.5, -5.0])
 
@@ -163,8 +194,12 @@ def test_convergence_against_evaluations_and_rounds():
 
 
 def test_data_profile_fractions():
-    ev = pd.concat([frame({"a": [[10, 1], [10, 10]], "b": [[10, 10], [10, 10]]}),
-                    frame({"a": [[5, 5], [5, 5]], "b": [[5, 0], [5, 5]]}, problem="ackley-2d")])
+    ev = pd.concat(
+        [
+            frame({"a": [[10, 1], [10, 10]], "b": [[10, 10], [10, 10]]}),
+            frame({"a": [[5, 5], [5, 5]], "b": [[5, 0], [5, 5]]}, problem="ackley-2d"),
+        ]
+    )
     p = analysis.data_profile(ev, taus=[0.01])
     final = p.groupby("optimizer")["fraction"].max()
     assert final["a"] == pytest.approx(0.25) and final["b"] == pytest.approx(0.25)
@@ -184,9 +219,10 @@ def test_detectable_difference_has_eighty_percent_power_by_simulation():
     a, b = rng.normal(0, 2, 20), rng.normal(0, 2, 20)
     delta, a12_min = analysis.detectable_difference(a, b, alpha=0.05, m=1)
     pooled = np.sqrt((a.var(ddof=1) + b.var(ddof=1)) / 2)
-    hits = sum(stats.mannwhitneyu(rng.normal(0, pooled, 20),
-                                  rng.normal(delta, pooled, 20)).pvalue < 0.05
-               for _ in range(600))
+    hits = sum(
+        stats.mannwhitneyu(rng.normal(0, pooled, 20), rng.normal(delta, pooled, 20)).pvalue < 0.05
+        for _ in range(600)
+    )
     assert 0.74 <= hits / 600 <= 0.86
     assert 0.5 < a12_min < 1
     # more pairs (Holm's strictest threshold) or fewer seeds: a larger detectable difference
@@ -199,8 +235,9 @@ def test_a12_is_stated_in_one_direction_in_table_and_verdict():
     """The first version's verdict said A12 = 0.75 where its table said 0.25 for the pair.
     Fails if the sentence quotes another number than the table's row."""
     rng = np.random.default_rng(3)
-    s = summary_of({"a": rng.normal(0, 1, 12), "b": rng.normal(3, 1, 12),
-                    "c": rng.normal(0.3, 1, 12)})
+    s = summary_of(
+        {"a": rng.normal(0, 1, 12), "b": rng.normal(3, 1, 12), "c": rng.normal(0.3, 1, 12)}
+    )
     t = analysis.pairwise_tests(s)
     w = analysis.winners(s, t).iloc[0]
     for row in t[t["optimizer_a"] == w["best"]].itertuples():
@@ -211,8 +248,9 @@ def test_a12_is_stated_in_one_direction_in_table_and_verdict():
 def test_tethernet_tables_show_de_in_metres_larger_is_better():
     """-de minimised becomes de shown: the median flips sign, the best rank goes to the
     largest de, and the column says so."""
-    s = summary_of({"near": [-40.0, -41.0, -42.0], "far": [-50.0, -51.0, -52.0]},
-                   problem="tethernet-v0")
+    s = summary_of(
+        {"near": [-40.0, -41.0, -42.0], "far": [-50.0, -51.0, -52.0]}, problem="tethernet-v0"
+    )
     table = analysis.budget_table(s).set_index("optimizer")
     assert table.loc["far", "median"] == 51.0 and table.loc["far", "rank"] == 1
     assert table.loc["far", "q25"] < table.loc["far", "q75"]

@@ -15,8 +15,18 @@ from benchmarks.cli import main
 from benchmarks.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
-RUN = ["run", "--problems", "sphere-2d,rosenbrock-3d", "--optimizers", "random,lhs,cmaes",
-       "--budgets", "6,12", "--seeds", "3", "--no-progress"]
+RUN = [
+    "run",
+    "--problems",
+    "sphere-2d,rosenbrock-3d",
+    "--optimizers",
+    "random,lhs,cmaes",
+    "--budgets",
+    "6,12",
+    "--seeds",
+    "3",
+    "--no-progress",
+]
 
 
 def env():
@@ -42,18 +52,21 @@ def one_line_error(capsys, code, *fragments):
     return lines[0]
 
 
-@pytest.mark.parametrize("change, fragments", [
-    ({"--problems": "nosuch-2d"}, ["problem", "'nosuch-2d'"]),
-    ({"--problems": "tethernet-v1"}, ["problem", "'tethernet-v1'"]),
-    ({"--optimizers": "random,magic"}, ["optimizers", "'magic'"]),
-    ({"--budgets": ""}, ["budgets"]),
-    ({"--budgets": "12,6"}, ["budgets", "strictly increasing"]),
-    ({"--budgets": "0,6"}, ["budgets", "0 is not positive"]),
-    ({"--budgets": "-6"}, ["budgets", "not positive"]),
-    ({"--seeds": "0"}, ["seeds"]),
-    ({"--seeds": "two"}, ["--seeds", "invalid int value"]),
-    ({"--workers": "0"}, ["workers"]),
-])
+@pytest.mark.parametrize(
+    "change, fragments",
+    [
+        ({"--problems": "nosuch-2d"}, ["problem", "'nosuch-2d'"]),
+        ({"--problems": "tethernet-v1"}, ["problem", "'tethernet-v1'"]),
+        ({"--optimizers": "random,magic"}, ["optimizers", "'magic'"]),
+        ({"--budgets": ""}, ["budgets"]),
+        ({"--budgets": "12,6"}, ["budgets", "strictly increasing"]),
+        ({"--budgets": "0,6"}, ["budgets", "0 is not positive"]),
+        ({"--budgets": "-6"}, ["budgets", "not positive"]),
+        ({"--seeds": "0"}, ["seeds"]),
+        ({"--seeds": "two"}, ["--seeds", "invalid int value"]),
+        ({"--workers": "0"}, ["workers"]),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, change, fragments):
     args = [*RUN, "--out", str(tmp_path / "b")]
     for flag, value in change.items():
@@ -75,12 +88,16 @@ def test_missing_required_flag_is_one_line(capsys):
     one_line_error(capsys, exc.value.code, "required")
 
 
-@pytest.mark.parametrize("flag, value, fragments", [
-    ("--budgets", "6,24", ("cannot be extended", "the stored runs end at 12 evaluations")),
-    ("--master-seed", "5", ("cannot be extended", "master_seed: stored 0, requested 5")),
-])
-def test_an_incompatible_extension_is_refused_with_the_reason(bench_dir, capsys, flag, value,
-                                                              fragments):
+@pytest.mark.parametrize(
+    "flag, value, fragments",
+    [
+        ("--budgets", "6,24", ("cannot be extended", "the stored runs end at 12 evaluations")),
+        ("--master-seed", "5", ("cannot be extended", "master_seed: stored 0, requested 5")),
+    ],
+)
+def test_an_incompatible_extension_is_refused_with_the_reason(
+    bench_dir, capsys, flag, value, fragments
+):
     """Fails if a request that cannot reuse the stored runs changes any file."""
     before = {p: p.read_bytes() for p in bench_dir.rglob("*") if p.is_file()}
     args = [*RUN, "--out", str(bench_dir), flag, value]
@@ -92,12 +109,16 @@ def test_an_incompatible_extension_is_refused_with_the_reason(bench_dir, capsys,
     assert {p: p.read_bytes() for p in bench_dir.rglob("*") if p.is_file()} == before
 
 
-@pytest.mark.parametrize("victim, garbage, fragment", [
-    ("evaluations.parquet", b"not a parquet file", "evaluations.parquet: damaged"),
-    ("runs.csv", b"\x00\x01\x02", "runs.csv: corrupt"),
-])
-def test_a_damaged_index_is_named_then_rebuilt_from_the_journals(tmp_path, capsys, victim,
-                                                                 garbage, fragment):
+@pytest.mark.parametrize(
+    "victim, garbage, fragment",
+    [
+        ("evaluations.parquet", b"not a parquet file", "evaluations.parquet: damaged"),
+        ("runs.csv", b"\x00\x01\x02", "runs.csv: corrupt"),
+    ],
+)
+def test_a_damaged_index_is_named_then_rebuilt_from_the_journals(
+    tmp_path, capsys, victim, garbage, fragment
+):
     """The advice of the error (repair, or rerun) keeps every row; fails if the rebuilt files
     lack any evaluation or the rerun recomputes a run."""
     out = tmp_path / "bench"
@@ -142,9 +163,21 @@ def test_run_json_is_exactly_one_object_and_resumes(bench_dir, capsys):
     assert {"problem", "optimizer", "budget", "seed", "best_f"} <= set(summary.columns)
     assert len(summary) == 18 * 2
     evaluations = pd.read_parquet(bench_dir / "evaluations.parquet")
-    required = {"problem", "optimizer", "seed", "eval_index", "batch_index", "x", "f",
-                "eval_seconds", "optimizer_seconds", "run_id", "started_at", "written_at",
-                "package_version"}
+    required = {
+        "problem",
+        "optimizer",
+        "seed",
+        "eval_index",
+        "batch_index",
+        "x",
+        "f",
+        "eval_seconds",
+        "optimizer_seconds",
+        "run_id",
+        "started_at",
+        "written_at",
+        "package_version",
+    }
     assert required <= set(evaluations.columns)
     assert len(evaluations["x"].iloc[0]) in (2, 3)
 
@@ -158,11 +191,17 @@ def test_report_writes_tables_figures_and_a_self_contained_page(bench_dir, capsy
         assert (bench_dir / "tables" / f"{name}.csv").exists()
         assert (bench_dir / "tables" / f"{name}.md").read_text().startswith("| ")
     pngs = sorted((bench_dir / "figures").glob("*.png"))
-    assert {p.name for p in pngs} >= {"convergence_sphere-2d.png", "ecdf_rosenbrock-3d.png",
-                                      "final_sphere-2d.png", "data_profile.png", "scores.png"}
+    assert {p.name for p in pngs} >= {
+        "convergence_sphere-2d.png",
+        "ecdf_rosenbrock-3d.png",
+        "final_sphere-2d.png",
+        "data_profile.png",
+        "scores.png",
+    }
     # 3 seeds, 3 pairs: no difference is detectable at all (infinite, null in JSON)
-    assert len(facts["power"]) == 12 and all(r["detectable_difference"] is None
-                                             for r in facts["power"])
+    assert len(facts["power"]) == 12 and all(
+        r["detectable_difference"] is None for r in facts["power"]
+    )
     page = (bench_dir / "index.html").read_text()
     images = re.findall(r"src='data:image/png;base64,([A-Za-z0-9+/=]+)'", page)
     assert len(images) == len(pngs)
@@ -202,12 +241,33 @@ def test_export_writes_coco_and_iohprofiler_files(bench_dir, capsys):
 
 def test_module_and_help_from_a_subprocess(bench_dir):
     for args in (["--help"], ["run", "--help"], ["report", "--help"], ["export", "--help"]):
-        result = subprocess.run([sys.executable, "-m", "benchmarks", *args], env=env(),
-                                capture_output=True, text=True, timeout=120)
+        result = subprocess.run(
+            [sys.executable, "-m", "benchmarks", *args],
+            env=env(),
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert result.returncode == 0 and "usage: tethernet-bench" in result.stdout
-    result = subprocess.run([sys.executable, "-m", "benchmarks", "run", "--problems", "x-1d",
-                             "--optimizers", "random", "--budgets", "5", "--out",
-                             str(bench_dir.parent / "never")], env=env(), capture_output=True,
-                            text=True, timeout=120)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "benchmarks",
+            "run",
+            "--problems",
+            "x-1d",
+            "--optimizers",
+            "random",
+            "--budgets",
+            "5",
+            "--out",
+            str(bench_dir.parent / "never"),
+        ],
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 2 and result.stdout == ""
     assert result.stderr.count("\n") == 1 and "unknown problem 'x-1d'" in result.stderr

@@ -15,14 +15,19 @@ def _stamps(out):
 def test_extending_a_directory_recomputes_no_run(tmp_path):
     """Fails if any finished run is run again (its marker, rows or write times change) or if
     the grown directory lacks a run of the merged grid."""
-    first = run_benchmark(BenchmarkConfig.create("sphere-2d", "random", "10,20", 2), tmp_path,
-                          progress=False)
+    first = run_benchmark(
+        BenchmarkConfig.create("sphere-2d", "random", "10,20", 2), tmp_path, progress=False
+    )
     assert first.runs_done == 2
     rows = Store(tmp_path).evaluations()
     stamps = _stamps(tmp_path)
     grown = run_benchmark(
-        BenchmarkConfig.create("sphere-2d,ackley-3d", "random,lhs", "5,10,20", 3,
-                               batch_sizes="0,2"), tmp_path, progress=False)
+        BenchmarkConfig.create(
+            "sphere-2d,ackley-3d", "random,lhs", "5,10,20", 3, batch_sizes="0,2"
+        ),
+        tmp_path,
+        progress=False,
+    )
     # grid: 2 problems x 2 optimisers x 2 tracks x 3 seeds
     assert grown.runs_total == 24 and grown.runs_skipped == 2 and grown.runs_done == 22
     assert _stamps(tmp_path).items() >= stamps.items()  # the old markers untouched
@@ -36,32 +41,47 @@ def test_extending_a_directory_recomputes_no_run(tmp_path):
     assert len(early) == 2 and early["heldout_f"].notna().all()
     config = Store(tmp_path).read_config()["config"]
     assert config["seeds"] == 3 and config["optimizers"] == ["random", "lhs"]
-    again = run_benchmark(BenchmarkConfig.create("sphere-2d", "random", "10,20", 2), tmp_path,
-                          progress=False)
+    again = run_benchmark(
+        BenchmarkConfig.create("sphere-2d", "random", "10,20", 2), tmp_path, progress=False
+    )
     assert again.runs_done == 0 and again.runs_total == 24  # a smaller request resumes all
 
 
-@pytest.mark.parametrize("change, reason", [
-    ({"budgets": "10,40"}, "the stored runs end at 20 evaluations"),
-    ({"master_seed": 3}, "master_seed: stored 0, requested 3"),
-    ({"heldout_k": 8}, "held-out set: stored K = 32"),
-    ({"optimizers": "random,rbfbs", "options": {"random": {"x": 1}}}, None),
-])
+@pytest.mark.parametrize(
+    "change, reason",
+    [
+        ({"budgets": "10,40"}, "the stored runs end at 20 evaluations"),
+        ({"master_seed": 3}, "master_seed: stored 0, requested 3"),
+        ({"heldout_k": 8}, "held-out set: stored K = 32"),
+        ({"optimizers": "random,rbfbs", "options": {"random": {"x": 1}}}, None),
+    ],
+)
 def test_an_incompatible_request_is_refused_and_nothing_changes(tmp_path, change, reason):
-    run_benchmark(BenchmarkConfig.create("sphere-2d", "random", "10,20", 1), tmp_path,
-                  progress=False)
+    run_benchmark(
+        BenchmarkConfig.create("sphere-2d", "random", "10,20", 1), tmp_path, progress=False
+    )
     before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     if reason is None:  # options of a stored optimiser changed
-        run_benchmark(BenchmarkConfig.create("sphere-2d", "rbfbs", "20", 1,
-                                             options={"rbfbs": {"n0": 7}}), tmp_path,
-                      progress=False)
+        run_benchmark(
+            BenchmarkConfig.create("sphere-2d", "rbfbs", "20", 1, options={"rbfbs": {"n0": 7}}),
+            tmp_path,
+            progress=False,
+        )
         before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
-        request = BenchmarkConfig.create("sphere-2d", "rbfbs", "20", 1,
-                                         options={"rbfbs": {"n0": 8}})
+        request = BenchmarkConfig.create(
+            "sphere-2d", "rbfbs", "20", 1, options={"rbfbs": {"n0": 8}}
+        )
         reason = "options of rbfbs"
     else:
-        request = BenchmarkConfig.create(**{"problems": "sphere-2d", "optimizers": "random",
-                                            "budgets": "10,20", "seeds": 1, **change})
+        request = BenchmarkConfig.create(
+            **{
+                "problems": "sphere-2d",
+                "optimizers": "random",
+                "budgets": "10,20",
+                "seeds": 1,
+                **change,
+            }
+        )
     with pytest.raises(StoreError, match=reason):
         run_benchmark(request, tmp_path, progress=False)
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before

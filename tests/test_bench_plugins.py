@@ -11,7 +11,6 @@ import pandas as pd
 import pytest
 
 from benchmarks import analysis
-from benchmarks.cli import main
 from benchmarks.functions import get_function
 from benchmarks.runner import BenchmarkConfig, run_benchmark
 from benchmarks.store import Store
@@ -19,15 +18,18 @@ from benchmarks.store import Store
 ROOT = Path(__file__).resolve().parents[1]
 TESTS = Path(__file__).resolve().parent
 PLUGIN = "bench_plugin_example"
-CONFIG = dict(problems="example-shifted-sphere,sphere-2d",
-              optimizers="example-explorer,example-local", budgets="6,12", seeds=2,
-              plugins=[PLUGIN])
+CONFIG = dict(
+    problems="example-shifted-sphere,sphere-2d",
+    optimizers="example-explorer,example-local",
+    budgets="6,12",
+    seeds=2,
+    plugins=[PLUGIN],
+)
 KEYS = ["run_id", "eval_index", "f", "optimizer_seed"]
 
 
 def env():
-    path = os.pathsep.join(p for p in (str(ROOT), str(TESTS), os.environ.get("PYTHONPATH"))
-                           if p)
+    path = os.pathsep.join(p for p in (str(ROOT), str(TESTS), os.environ.get("PYTHONPATH")) if p)
     return {**os.environ, "PYTHONPATH": path}
 
 
@@ -40,8 +42,9 @@ def one_worker(tmp_path_factory):
 
 def test_a_plugin_runs_on_two_worker_processes_as_in_one(tmp_path, one_worker):
     """Fails if the workers do not import the plugin (every run fails: unknown optimizer)."""
-    outcome = run_benchmark(BenchmarkConfig.create(**CONFIG), tmp_path, workers=2,
-                            progress=False, retries=0)
+    outcome = run_benchmark(
+        BenchmarkConfig.create(**CONFIG), tmp_path, workers=2, progress=False, retries=0
+    )
     assert outcome.ok and outcome.runs_done == 8
     pd.testing.assert_frame_equal(Store(tmp_path).evaluations()[KEYS], one_worker)
 
@@ -49,44 +52,72 @@ def test_a_plugin_runs_on_two_worker_processes_as_in_one(tmp_path, one_worker):
 def test_a_plugin_runs_on_a_dask_local_cluster(tmp_path, one_worker, monkeypatch):
     distributed = pytest.importorskip("distributed")
     monkeypatch.setenv("PYTHONPATH", env()["PYTHONPATH"])  # the workers' interpreters
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
-        outcome = run_benchmark(BenchmarkConfig.create(**CONFIG), tmp_path, progress=False,
-                                dask_scheduler=cluster.scheduler_address, retries=0)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        outcome = run_benchmark(
+            BenchmarkConfig.create(**CONFIG),
+            tmp_path,
+            progress=False,
+            dask_scheduler=cluster.scheduler_address,
+            retries=0,
+        )
     assert outcome.ok and outcome.runs_done == 8
     pd.testing.assert_frame_equal(Store(tmp_path).evaluations()[KEYS], one_worker)
 
 
 def test_the_cli_names_a_plugin_optimizer_only_with_the_plugin(tmp_path):
-    args = [sys.executable, "-m", "benchmarks", "run", "--problems", "example-shifted-sphere",
-            "--optimizers", "example-local", "--budgets", "5", "--seeds", "1", "--out",
-            str(tmp_path / "b"), "--no-progress", "--workers", "2"]
+    args = [
+        sys.executable,
+        "-m",
+        "benchmarks",
+        "run",
+        "--problems",
+        "example-shifted-sphere",
+        "--optimizers",
+        "example-local",
+        "--budgets",
+        "5",
+        "--seeds",
+        "1",
+        "--out",
+        str(tmp_path / "b"),
+        "--no-progress",
+        "--workers",
+        "2",
+    ]
     without = subprocess.run(args, env=env(), capture_output=True, text=True, timeout=120)
-    assert without.returncode == 2 and "unknown problem 'example-shifted-sphere'" in \
-        without.stderr
-    ok = subprocess.run([*args, "--plugin", PLUGIN], env=env(), capture_output=True, text=True,
-                        timeout=300)
+    assert without.returncode == 2 and "unknown problem 'example-shifted-sphere'" in without.stderr
+    ok = subprocess.run(
+        [*args, "--plugin", PLUGIN], env=env(), capture_output=True, text=True, timeout=300
+    )
     assert ok.returncode == 0, ok.stderr
-    bad = subprocess.run([*args, "--plugin", "no_such_plugin_module"], env=env(),
-                         capture_output=True, text=True, timeout=120)
+    bad = subprocess.run(
+        [*args, "--plugin", "no_such_plugin_module"],
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert bad.returncode == 2 and "plugin: cannot import 'no_such_plugin_module'" in bad.stderr
 
 
 def test_entry_point_groups_register_optimizers_and_problems(tmp_path, monkeypatch):
-    from benchmarks import plugins, problems
-
     import optimizers
+    from benchmarks import plugins, problems
 
     (tmp_path / "ep_plugin_mod.py").write_text(
         "import numpy as np\nfrom optimizers import Problem\n"
         "from optimizers.sampling import RandomSearch\n"
-        "def make():\n    return Problem(lambda X: np.sum(X, axis=1), ([0, 0], [1, 1]))\n")
+        "def make():\n    return Problem(lambda X: np.sum(X, axis=1), ([0, 0], [1, 1]))\n"
+    )
     dist = tmp_path / "ep_plugin-1.0.dist-info"
     dist.mkdir()
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: ep-plugin\nVersion: 1.0\n")
     (dist / "entry_points.txt").write_text(
         "[tethernet_gym.optimizers]\nep-random = optimizers.sampling:RandomSearch\n\n"
-        "[tethernet_gym.problems]\nep-problem = ep_plugin_mod:make\n")
+        "[tethernet_gym.problems]\nep-problem = ep_plugin_mod:make\n"
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.setattr(plugins, "_ENTRY_POINTS", False)
     monkeypatch.setattr(problems, "_ENTRY_POINTS_LOADED", False)
@@ -108,10 +139,12 @@ def test_best_seen_picks_the_wrong_optimizer_and_the_heldout_score_the_right_one
     noise is large, so its best value seen is a lucky draw far from the optimum; example-local
     samples only the central tenth, where every noise-free value is below 15 * 0.512**2 = 3.9
     (ellipsoid weights 1..5, |x_i| <= 0.512), and explorer's typical values are near 50. By
-    construction local is the better optimiser. Fails if ranking by best seen were right here, or if the held-out score were not
+    construction local is the better optimiser. Fails if ranking by best seen were right
+    here, or if the held-out score were not
     the noise-free value of the recommendation (checked against the function itself)."""
-    config = BenchmarkConfig.create("noisy-ellipsoid-5d", "example-explorer,example-local",
-                                    "40", 6, plugins=[PLUGIN])
+    config = BenchmarkConfig.create(
+        "noisy-ellipsoid-5d", "example-explorer,example-local", "40", 6, plugins=[PLUGIN]
+    )
     summary = run_benchmark(config, tmp_path, progress=False).summary
     by_seen = analysis.winners(summary, value="best_f").iloc[0]
     by_heldout = analysis.winners(summary, value="heldout_f").iloc[0]

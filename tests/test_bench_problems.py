@@ -25,8 +25,9 @@ def test_tethernet_names_and_configuration():
     assert describe("tethernet-chen2019-coarse").key != info.key
 
 
-@pytest.mark.parametrize("bad", ["", "nosuch-3d", "ellipsoid", "ellipsoid-0d", "tethernet-v1",
-                                 "tethernet-nopreset", 3])
+@pytest.mark.parametrize(
+    "bad", ["", "nosuch-3d", "ellipsoid", "ellipsoid-0d", "tethernet-v1", "tethernet-nopreset", 3]
+)
 def test_unknown_problems_are_value_errors(bad):
     with pytest.raises(ValueError, match="problem"):
         parse_problems([bad]) if not isinstance(bad, str) or bad else parse_problems(bad)

@@ -17,8 +17,18 @@ from benchmarks.runner import BenchmarkConfig, run_benchmark
 from benchmarks.store import Store, StoreError
 
 ROOT = Path(__file__).resolve().parents[1]
-RUN = ["run", "--problems", "sphere-2d", "--optimizers", "random,lhs", "--budgets", "5,10",
-       "--seeds", "2", "--no-progress"]
+RUN = [
+    "run",
+    "--problems",
+    "sphere-2d",
+    "--optimizers",
+    "random,lhs",
+    "--budgets",
+    "5,10",
+    "--seeds",
+    "2",
+    "--no-progress",
+]
 
 
 def env():
@@ -40,9 +50,14 @@ def test_the_lock_file_is_removed_after_a_clean_exit(bench):
     assert not (bench / "segments").joinpath(".lock").exists()
 
 
-@pytest.mark.parametrize("out, fragment", [("", "out: expected a directory name"),
-                                           ("  ", "out: expected a directory name"),
-                                           ("FILE", "exists and is not a directory")])
+@pytest.mark.parametrize(
+    "out, fragment",
+    [
+        ("", "out: expected a directory name"),
+        ("  ", "out: expected a directory name"),
+        ("FILE", "exists and is not a directory"),
+    ],
+)
 def test_out_must_name_a_directory(tmp_path, monkeypatch, capsys, out, fragment):
     """Fails if --out "" writes the benchmark into the working directory."""
     monkeypatch.chdir(tmp_path)
@@ -84,7 +99,7 @@ def test_a_flipped_digit_in_a_run_journal_is_found(bench):
     path = next((bench / "segments").glob("*.jsonl"))
     data = path.read_bytes()
     i = data.index(b'"f": ') + 6
-    flipped = data[:i] + (b"7" if data[i:i + 1] != b"7" else b"3") + data[i + 1:]
+    flipped = data[:i] + (b"7" if data[i : i + 1] != b"7" else b"3") + data[i + 1 :]
     path.write_bytes(flipped)
     store.parquet_path.unlink()  # force reading the journals
     with pytest.raises(StoreError, match=f"{path.name}: line 1 fails its checksum"):
@@ -122,18 +137,40 @@ def test_workers_end_when_the_runner_is_killed(tmp_path):
     psutil = pytest.importorskip("psutil")
     out = tmp_path / "bench"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "benchmarks", "run", "--problems", "ellipsoid-6d,rastrigin-6d",
-         "--optimizers", "rbfbs", "--budgets", "300", "--seeds", "3", "--workers", "2",
-         "--out", str(out), "--no-progress"], env=env(), stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL)
+        [
+            sys.executable,
+            "-m",
+            "benchmarks",
+            "run",
+            "--problems",
+            "ellipsoid-6d,rastrigin-6d",
+            "--optimizers",
+            "rbfbs",
+            "--budgets",
+            "300",
+            "--seeds",
+            "3",
+            "--workers",
+            "2",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
+        env=env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     workers = []
     deadline = time.time() + 120
     while time.time() < deadline and not workers:
         segments = list((out / "segments").glob("*.jsonl")) if out.exists() else []
         if len(segments) >= 2:
-            workers = [c for c in psutil.Process(proc.pid).children(recursive=True)
-                       if "spawn_main" in " ".join(c.cmdline())
-                       and "resource_tracker" not in " ".join(c.cmdline())]
+            workers = [
+                c
+                for c in psutil.Process(proc.pid).children(recursive=True)
+                if "spawn_main" in " ".join(c.cmdline())
+                and "resource_tracker" not in " ".join(c.cmdline())
+            ]
         time.sleep(0.05)
     assert len(workers) == 2, "the workers never started"
     proc.send_signal(signal.SIGKILL)
@@ -147,8 +184,21 @@ def test_workers_end_when_the_runner_is_killed(tmp_path):
 
 def test_an_absurd_dimension_is_refused_before_anything_is_allocated(tmp_path, capsys):
     tic = time.perf_counter()
-    code = main(["run", "--problems", "ellipsoid-100000000d", "--optimizers", "random",
-                 "--budgets", "5", "--seeds", "1", "--out", str(tmp_path / "b")])
+    code = main(
+        [
+            "run",
+            "--problems",
+            "ellipsoid-100000000d",
+            "--optimizers",
+            "random",
+            "--budgets",
+            "5",
+            "--seeds",
+            "1",
+            "--out",
+            str(tmp_path / "b"),
+        ]
+    )
     assert code == 2 and time.perf_counter() - tic < 10
     err = capsys.readouterr().err
     assert "ellipsoid-100000000d" in err and "between 1 and 1000" in err
@@ -160,8 +210,7 @@ def test_a_run_reports_compile_time_apart_from_its_evaluations(tmp_path):
     from benchmarks import execute
 
     execute._WARM.clear()
-    run_benchmark(BenchmarkConfig.create("sphere-2d", "random", "5", 2), tmp_path,
-                  progress=False)
+    run_benchmark(BenchmarkConfig.create("sphere-2d", "random", "5", 2), tmp_path, progress=False)
     runs = Store(tmp_path).runs().sort_values("seed")
     assert runs["compile_seconds"].iloc[0] > 0 and runs["compile_seconds"].iloc[1] == 0
     assert (runs["n_evals"] == 5).all()

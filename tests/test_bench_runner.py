@@ -17,15 +17,44 @@ from benchmarks.store import Store, read_jsonl
 
 ROOT = Path(__file__).resolve().parents[1]
 # Cheap test functions; rbfbs makes a run take a noticeable fraction of a second.
-ARGS = ["--problems", "ellipsoid-4d,rastrigin-3d", "--optimizers", "random,rbfbs",
-        "--budgets", "15,30", "--seeds", "2"]
-CONFIG = dict(problems="ellipsoid-4d,rastrigin-3d", optimizers="random,rbfbs",
-              budgets="15,30", seeds=2)
+ARGS = [
+    "--problems",
+    "ellipsoid-4d,rastrigin-3d",
+    "--optimizers",
+    "random,rbfbs",
+    "--budgets",
+    "15,30",
+    "--seeds",
+    "2",
+]
+CONFIG = dict(
+    problems="ellipsoid-4d,rastrigin-3d", optimizers="random,rbfbs", budgets="15,30", seeds=2
+)
 N_RUNS = 8
-SUMMARY_KEYS = ["problem", "optimizer", "budget", "seed", "best_f", "best_eval_index", "best_x",
-                "n_evals", "n_failed", "batches", "run_id"]
-ROW_KEYS = ["run_id", "eval_index", "batch_index", "x", "f", "failed", "origin", "seed",
-            "optimizer_seed"]
+SUMMARY_KEYS = [
+    "problem",
+    "optimizer",
+    "budget",
+    "seed",
+    "best_f",
+    "best_eval_index",
+    "best_x",
+    "n_evals",
+    "n_failed",
+    "batches",
+    "run_id",
+]
+ROW_KEYS = [
+    "run_id",
+    "eval_index",
+    "batch_index",
+    "x",
+    "f",
+    "failed",
+    "origin",
+    "seed",
+    "optimizer_seed",
+]
 
 
 def env():
@@ -54,17 +83,21 @@ def same_results(out, reference):
     b = evaluations[ROW_KEYS].reset_index(drop=True)
     assert a.drop(columns="x").equals(b.drop(columns="x"))
     assert all(np.array_equal(x, y) for x, y in zip(a["x"], b["x"], strict=True))
-    pd.testing.assert_frame_equal(pd.read_csv(Path(out) / "summary.csv")[SUMMARY_KEYS],
-                                  summary[SUMMARY_KEYS])
+    pd.testing.assert_frame_equal(
+        pd.read_csv(Path(out) / "summary.csv")[SUMMARY_KEYS], summary[SUMMARY_KEYS]
+    )
     return mine
 
 
 def test_seeds_depend_only_on_master_problem_optimizer_and_index():
     a = derive_seed(0, "ellipsoid-4d", "rbfbs", 0)
     assert a == derive_seed(0, "ellipsoid-4d", "rbfbs", 0)
-    others = {derive_seed(0, "ellipsoid-4d", "rbfbs", 1), derive_seed(1, "ellipsoid-4d",
-              "rbfbs", 0), derive_seed(0, "rastrigin-3d", "rbfbs", 0),
-              derive_seed(0, "ellipsoid-4d", "random", 0)}
+    others = {
+        derive_seed(0, "ellipsoid-4d", "rbfbs", 1),
+        derive_seed(1, "ellipsoid-4d", "rbfbs", 0),
+        derive_seed(0, "rastrigin-3d", "rbfbs", 0),
+        derive_seed(0, "ellipsoid-4d", "random", 0),
+    }
     assert a not in others and len(others) == 4
     small = BenchmarkConfig.create("ellipsoid-4d", "rbfbs", "20", 2)
     large = BenchmarkConfig.create("sphere-2d,ellipsoid-4d", "random,rbfbs", "10,20", 3)
@@ -72,21 +105,24 @@ def test_seeds_depend_only_on_master_problem_optimizer_and_index():
     assert all(seeds[s.run_id] == s.optimizer_seed for s in small.runs())
 
 
-@pytest.mark.parametrize("field, kwargs, message", [
-    ("problems", {"problems": "nosuch-3d"}, "unknown problem 'nosuch-3d'"),
-    ("problems", {"problems": ""}, "problems: expected at least one"),
-    ("optimizers", {"optimizers": "random,nosuch"}, "unknown optimizer 'nosuch'"),
-    ("optimizers", {"optimizers": "random,random"}, "given more than once"),
-    ("budgets", {"budgets": ""}, "budgets: expected a list"),
-    ("budgets", {"budgets": "40,20"}, "strictly increasing"),
-    ("budgets", {"budgets": "0,20"}, "budgets: 0 is not positive"),
-    ("budgets", {"budgets": "-5"}, "budgets: -5 is not positive"),
-    ("budgets", {"budgets": "10,abc"}, "'abc' is not an integer"),
-    ("budgets", {"budgets": "5"}, "smaller than the initial design of rbfbs"),
-    ("seeds", {"seeds": 0}, "seeds: expected an integer >= 1"),
-    ("options", {"options": {"cmaes": {"x": 1}}}, "not among the optimizers"),
-    ("options", {"options": {"rbfbs": {"no_such_option": 1}}}, "options: rbfbs"),
-])
+@pytest.mark.parametrize(
+    "field, kwargs, message",
+    [
+        ("problems", {"problems": "nosuch-3d"}, "unknown problem 'nosuch-3d'"),
+        ("problems", {"problems": ""}, "problems: expected at least one"),
+        ("optimizers", {"optimizers": "random,nosuch"}, "unknown optimizer 'nosuch'"),
+        ("optimizers", {"optimizers": "random,random"}, "given more than once"),
+        ("budgets", {"budgets": ""}, "budgets: expected a list"),
+        ("budgets", {"budgets": "40,20"}, "strictly increasing"),
+        ("budgets", {"budgets": "0,20"}, "budgets: 0 is not positive"),
+        ("budgets", {"budgets": "-5"}, "budgets: -5 is not positive"),
+        ("budgets", {"budgets": "10,abc"}, "'abc' is not an integer"),
+        ("budgets", {"budgets": "5"}, "smaller than the initial design of rbfbs"),
+        ("seeds", {"seeds": 0}, "seeds: expected an integer >= 1"),
+        ("options", {"options": {"cmaes": {"x": 1}}}, "not among the optimizers"),
+        ("options", {"options": {"rbfbs": {"no_such_option": 1}}}, "options: rbfbs"),
+    ],
+)
 def test_bad_configuration_is_a_value_error_naming_the_field(field, kwargs, message):
     with pytest.raises(ValueError, match=message):
         BenchmarkConfig.create(**{**CONFIG, **kwargs})
@@ -138,14 +174,20 @@ def test_a_failing_run_is_retried_then_reported_and_the_others_kept(tmp_path, mo
     def build(self):
         problem = real(self)
         if self.name == "rastrigin-3d":
+
             def broken(X):
                 raise RuntimeError("simulator exploded")
+
             return type(problem)(fun=broken, bounds=problem.bounds, name=self.name)
         return problem
 
     monkeypatch.setattr(ProblemSpec, "build", build)
-    outcome = run_benchmark(BenchmarkConfig.create(**{**CONFIG, "optimizers": "random"}),
-                            tmp_path, progress=False, retries=1)
+    outcome = run_benchmark(
+        BenchmarkConfig.create(**{**CONFIG, "optimizers": "random"}),
+        tmp_path,
+        progress=False,
+        retries=1,
+    )
     assert sorted(outcome.failures) == [f"rastrigin-3d__random__seed00{i}" for i in range(2)]
     assert "simulator exploded" in outcome.failures["rastrigin-3d__random__seed000"]
     assert set(outcome.summary["problem"]) == {"ellipsoid-4d"} and outcome.runs_done == 2
@@ -154,16 +196,18 @@ def test_a_failing_run_is_retried_then_reported_and_the_others_kept(tmp_path, mo
 def test_sigkill_midway_then_rerun_gives_every_evaluation_once(tmp_path, reference):
     out = tmp_path / "bench"
     command = bench("run", *ARGS, "--out", str(out), "--no-progress")
-    proc = subprocess.Popen(command, env=env(), stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE)
+    proc = subprocess.Popen(command, env=env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     store = Store(out)
     deadline = time.time() + 120
     killed_in = None
     while time.time() < deadline and proc.poll() is None:
         try:
             done = set(p.stem for p in (out / "runs").glob("*.json"))
-            partial = [p for p in (out / "segments").glob("*.jsonl")
-                       if p.stem not in done and p.read_bytes().count(b"\n") >= 2]
+            partial = [
+                p
+                for p in (out / "segments").glob("*.jsonl")
+                if p.stem not in done and p.read_bytes().count(b"\n") >= 2
+            ]
         except OSError:
             done, partial = set(), []
         if len(done) >= 3 and partial:
@@ -187,13 +231,26 @@ def test_sigkill_midway_then_rerun_gives_every_evaluation_once(tmp_path, referen
 
 def test_dask_local_cluster_with_two_workers_matches_one_worker(tmp_path, reference):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
         assert len(cluster.workers) == 2
         result = subprocess.run(
-            bench("run", *ARGS, "--out", str(tmp_path), "--no-progress", "--json",
-                  "--dask-scheduler", cluster.scheduler_address),
-            env=env(), capture_output=True, text=True, timeout=300)
+            bench(
+                "run",
+                *ARGS,
+                "--out",
+                str(tmp_path),
+                "--no-progress",
+                "--json",
+                "--dask-scheduler",
+                cluster.scheduler_address,
+            ),
+            env=env(),
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
     assert result.returncode == 0, result.stderr
     payload = __import__("json").loads(result.stdout)
     assert payload["runs_done"] == N_RUNS and payload["runs_failed"] == 0
@@ -204,20 +261,29 @@ def test_dask_local_cluster_with_two_workers_matches_one_worker(tmp_path, refere
 def test_a_dead_worker_loses_no_finished_run_and_its_run_is_retried(tmp_path, reference):
     psutil = pytest.importorskip("psutil")
     out = tmp_path / "bench"
-    proc = subprocess.Popen(bench("run", *ARGS, "--out", str(out), "--no-progress",
-                                  "--workers", "2"),
-                            env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    proc = subprocess.Popen(
+        bench("run", *ARGS, "--out", str(out), "--no-progress", "--workers", "2"),
+        env=env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     victim = None
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None and victim is None:
         done = set(p.stem for p in (out / "runs").glob("*.json")) if out.exists() else set()
-        running = [p for p in (out / "segments").glob("*.jsonl")
-                   if p.stem not in done] if (out / "segments").exists() else []
+        running = (
+            [p for p in (out / "segments").glob("*.jsonl") if p.stem not in done]
+            if (out / "segments").exists()
+            else []
+        )
         if len(done) >= 2 and running:
-            workers = [c for c in psutil.Process(proc.pid).children(recursive=True)
-                       if "spawn_main" in " ".join(c.cmdline())
-                       and "resource_tracker" not in " ".join(c.cmdline())]
+            workers = [
+                c
+                for c in psutil.Process(proc.pid).children(recursive=True)
+                if "spawn_main" in " ".join(c.cmdline())
+                and "resource_tracker" not in " ".join(c.cmdline())
+            ]
             if workers:
                 victim = workers[0]
                 victim.kill()

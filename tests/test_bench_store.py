@@ -20,22 +20,46 @@ PAYLOAD = {"problems": ["sphere-2d"], "optimizers": ["random"], "budgets": [3], 
 
 
 def _row(run_id, i, f, x=None):
-    return {"run_id": run_id, "problem": "sphere-2d", "optimizer": "random", "seed": 0,
-            "optimizer_seed": 7, "eval_index": i, "batch_index": i, "batch_size": 1,
-            "x": x or [float(i), 0.5], "f": f, "failed": False, "eval_seconds": 0.01,
-            "optimizer_seconds": 0.001, "origin": "random", "cached": False,
-            "started_at": time.time(), "finished_at": time.time(), "written_at": time.time(),
-            "package_version": "test"}
+    return {
+        "run_id": run_id,
+        "problem": "sphere-2d",
+        "optimizer": "random",
+        "seed": 0,
+        "optimizer_seed": 7,
+        "eval_index": i,
+        "batch_index": i,
+        "batch_size": 1,
+        "x": x or [float(i), 0.5],
+        "f": f,
+        "failed": False,
+        "eval_seconds": 0.01,
+        "optimizer_seconds": 0.001,
+        "origin": "random",
+        "cached": False,
+        "started_at": time.time(),
+        "finished_at": time.time(),
+        "written_at": time.time(),
+        "package_version": "test",
+    }
 
 
 def _finished_run(store, run_id, n=3):
     writer = store.begin_run(run_id, "sphere-2d")
     rows = [_row(run_id, i, float(10 - i)) for i in range(n)]
-    writer.record_evaluations([{k: r[k] for k in ("x", "f", "eval_seconds", "started_at",
-                                                  "finished_at")} for r in rows])
+    writer.record_evaluations(
+        [{k: r[k] for k in ("x", "f", "eval_seconds", "started_at", "finished_at")} for r in rows]
+    )
     writer.record_rows(rows)
-    writer.finish({"run_id": run_id, "problem": "sphere-2d", "optimizer": "random", "seed": 0,
-                   "n_evals": n, "best_f": float(10 - n + 1)})
+    writer.finish(
+        {
+            "run_id": run_id,
+            "problem": "sphere-2d",
+            "optimizer": "random",
+            "seed": 0,
+            "n_evals": n,
+            "best_f": float(10 - n + 1),
+        }
+    )
     return rows
 
 
@@ -122,8 +146,9 @@ def test_corrupt_parquet_is_a_clear_error_and_nothing_is_lost(tmp_path):
     _finished_run(store, "r2")  # not consolidated: its segment must survive the error
     store.parquet_path.write_bytes(b"PAR1 this is not parquet")
     for action in (store.evaluations, store.consolidate):
-        with pytest.raises(StoreError, match="evaluations.parquet: damaged.*tethernet-bench "
-                                             "repair"):
+        with pytest.raises(
+            StoreError, match="evaluations.parquet: damaged.*tethernet-bench repair"
+        ):
             action()
     assert store.parquet_path.read_bytes() == b"PAR1 this is not parquet"
     assert len(read_jsonl(store.segment_path("r2"), torn_tail_ok=False)) == 3
@@ -157,8 +182,9 @@ def test_cache_holds_journal_and_consolidated_points(tmp_path):
     store.initialize(PAYLOAD, "0.1.0")
     rows = _finished_run(store, "r1")
     writer = store.begin_run("r2", "sphere-2d")  # in progress: only its journal so far
-    writer.record_evaluations([{"x": [9.0, 9.0], "f": 162.0, "eval_seconds": 0.5,
-                                "started_at": 1.0, "finished_at": 1.5}])
+    writer.record_evaluations(
+        [{"x": [9.0, 9.0], "f": 162.0, "eval_seconds": 0.5, "started_at": 1.0, "finished_at": 1.5}]
+    )
     writer.close()
     cache = store.load_cache("sphere-2d")
     assert cache[point_key([9.0, 9.0])]["f"] == 162.0
