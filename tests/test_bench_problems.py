@@ -59,3 +59,51 @@ def test_robust_problem_is_the_robust_env_on_common_launches():
         _, reward, *_, step_info = env.step(x)  # float64 action: simulated as given
         assert value == -reward == -np.mean(step_info["de_launches"])
     assert values[0] < values[1]  # x* beats the uncontrolled net on the launch mean too
+
+
+def test_tethernet_instances_layout_and_specs():
+    """Instances are other launches, the 25-D layout has 25 stiffnesses, and every spec is
+    frozen data that rebuilds its problem."""
+    import dataclasses
+
+    from benchmarks.problems import get_spec
+
+    nominal, other = get_spec("tethernet-v0"), get_spec("tethernet-v0-i3")
+    assert nominal.instance == 0 and other.instance == 3 and other.key != nominal.key
+    launch = other.configuration["overrides"]
+    assert launch["launch_speed"] != 20.0 and 18.0 <= launch["launch_speed"] <= 22.0
+    assert get_spec("tethernet-v0-i3").configuration == other.configuration  # deterministic
+    assert get_spec("tethernet25-v0").dim == 25 and get_spec("tethernet25-v0").sense == "-de"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        nominal.dim = 6
+    assert get_problem("tethernet-v0-i3").name == "tethernet-v0-i3"
+    with pytest.raises(ValueError, match="instance must be between 0 and 9999"):
+        get_spec("tethernet-v0-i10000")
+
+
+def test_the_nominal_heldout_set_is_start_noise_at_the_nominal_launch(x_star):
+    """The held-out scorer of tethernet-v0: K launches at the nominal speed and angle (zero
+    spreads) with their own start-noise seeds, drawn from the held-out seed; fails if it
+    perturbed the launch, or used the training start noise."""
+    import gymnasium as gym
+
+    import tethernet_gym  # noqa: F401 - registers the environments
+    from benchmarks.problems import get_spec
+    from benchmarks.tethernet_problems import HELDOUT_SEED
+
+    scorer = get_spec("tethernet-v0").heldout(2, HELDOUT_SEED)
+    value = float(scorer(x_star[None, :])[0])
+    env = gym.make(
+        "TetherNetRobust-v0",
+        n_launches=2,
+        speed_spread=0.0,
+        angle_spread_deg=0.0,
+        stiffness_spread=0.0,
+        disable_env_checker=True,
+    )
+    env.reset(seed=HELDOUT_SEED)
+    _, reward, *_, info = env.step(x_star)
+    assert value == -reward
+    assert (info["launch_speeds"] == 20.0).all() and (info["launch_angles_deg"] == 45.0).all()
+    training = float(get_problem("tethernet-v0")(x_star[None, :])[0])
+    assert value != training and abs(value - training) < 10  # other noise, same design
