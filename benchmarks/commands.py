@@ -198,7 +198,7 @@ def problems(args: argparse.Namespace) -> int:
 
     plugins.load(args.plugin or ())
     problems = listing()
-    payload = {
+    payload: dict[str, Any] = {
         "problems": problems,
         "test_functions": [f"{f}-dD" for f in FUNCTIONS] + [f"noisy-{f}-dD" for f in FUNCTIONS],
         "max_dim": MAX_DIM,

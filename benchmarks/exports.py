@@ -55,8 +55,16 @@ def _problem_table(evaluations: pd.DataFrame, order: list[str]) -> list[dict[str
         known = _f_opt(problem)
         finite = part["f"][np.isfinite(part["f"])]
         f_opt = known if known is not None else (float(finite.min()) if len(finite) else 0.0)
-        rows.append({"fid": fid, "problem": problem, "dim": len(part["x"].iloc[0]),
-                     "f_opt": float(f_opt), "known": known is not None, "frame": part})
+        rows.append(
+            {
+                "fid": fid,
+                "problem": problem,
+                "dim": len(part["x"].iloc[0]),
+                "f_opt": float(f_opt),
+                "known": known is not None,
+                "frame": part,
+            }
+        )
     return rows
 
 
@@ -79,21 +87,27 @@ def _num(value: float) -> str:
     return f"{value:+.9e}" if np.isfinite(value) else ("+inf" if value > 0 else "-inf")
 
 
-def export_coco(evaluations: pd.DataFrame, to: str | os.PathLike,
-                problem_order: list[str] | None = None) -> list[Path]:
+def export_coco(
+    evaluations: pd.DataFrame, to: str | os.PathLike, problem_order: list[str] | None = None
+) -> list[Path]:
     """Write COCO's bbob-logger files, one folder per optimiser, under ``to``."""
     to = Path(to)
     written = []
     for info in _problem_table(evaluations, problem_order or []):
         fid, dim, f_opt = info["fid"], info["dim"], info["f_opt"]
-        note = ("Fopt = the known optimum" if info["known"] else
-                "Fopt = the best value found by any run of this benchmark (optimum unknown)")
+        note = (
+            "Fopt = the known optimum"
+            if info["known"]
+            else "Fopt = the best value found by any run of this benchmark (optimum unknown)"
+        )
         for optimizer, part in info["frame"].groupby("optimizer", sort=True):
             folder = to / optimizer
             stem = f"data_f{fid}/bbobexp_f{fid}_DIM{dim}_i1"
-            header = ("% function evaluation | noise-free fitness - Fopt "
-                      f"({f_opt:13.12e}) | best noise-free fitness - Fopt | measured fitness "
-                      "| best measured fitness | x1 | x2...")
+            header = (
+                "% function evaluation | noise-free fitness - Fopt "
+                f"({f_opt:13.12e}) | best noise-free fitness - Fopt | measured fitness "
+                "| best measured fitness | x1 | x2..."
+            )
             dat, tdat, entries = [], [], []
             for _, run, f, best in _runs(part):
                 dat.append(header)
@@ -102,26 +116,32 @@ def export_coco(evaluations: pd.DataFrame, to: str | os.PathLike,
                 for rows, out in ((_improvements(best), dat), (range(len(f)), tdat)):
                     for i in rows:
                         x = " ".join(f"{v:+5.4e}" for v in xs[i]) if dim < 22 else ""
-                        out.append(f"{i + 1} {_num(f[i] - f_opt)} {_num(best[i] - f_opt)} "
-                                   f"{_num(f[i])} {_num(best[i])} {x}".rstrip())
+                        out.append(
+                            f"{i + 1} {_num(f[i] - f_opt)} {_num(best[i] - f_opt)} "
+                            f"{_num(f[i])} {_num(best[i])} {x}".rstrip()
+                        )
                 entries.append(f"1:{len(f)}|{best[-1] - f_opt:.1e}")
-            index = (f"suite = '{_SUITE}', funcId = {fid}, DIM = {dim}, Precision = 1.000e-08, "
-                     f"algId = '{optimizer}', coco_version = '{_SUITE}'\n"
-                     f"% problem = {info['problem']}; {note}\n"
-                     f"{stem}.dat, " + ", ".join(entries) + "\n")
+            index = (
+                f"suite = '{_SUITE}', funcId = {fid}, DIM = {dim}, Precision = 1.000e-08, "
+                f"algId = '{optimizer}', coco_version = '{_SUITE}'\n"
+                f"% problem = {info['problem']}; {note}\n"
+                f"{stem}.dat, " + ", ".join(entries) + "\n"
+            )
             written.append(write_text_atomic(folder / f"bbobexp_f{fid}_i1.info", index))
             written.append(write_text_atomic(folder / f"{stem}.dat", "\n".join(dat) + "\n"))
             written.append(write_text_atomic(folder / f"{stem}.tdat", "\n".join(tdat) + "\n"))
     return written
 
 
-def export_iohprofiler(evaluations: pd.DataFrame, to: str | os.PathLike,
-                       problem_order: list[str] | None = None) -> list[Path]:
+def export_iohprofiler(
+    evaluations: pd.DataFrame, to: str | os.PathLike, problem_order: list[str] | None = None
+) -> list[Path]:
     """Write IOHprofiler's Analyzer files (``.info`` + ``.dat``), one folder per optimiser."""
     to = Path(to)
     written = []
-    header = ('"function evaluation" "current f(x)" "best-so-far f(x)" "current af(x)+b" '
-              '"best af(x)+b"')
+    header = (
+        '"function evaluation" "current f(x)" "best-so-far f(x)" "current af(x)+b" "best af(x)+b"'
+    )
     for info in _problem_table(evaluations, problem_order or []):
         fid, dim, name = info["fid"], info["dim"], info["problem"]
         for optimizer, part in info["frame"].groupby("optimizer", sort=True):
@@ -131,26 +151,32 @@ def export_iohprofiler(evaluations: pd.DataFrame, to: str | os.PathLike,
             for _, _run, f, best in _runs(part):
                 lines.append(header)
                 for i in _improvements(best):
-                    lines.append(f"{i + 1} {_num(f[i])} {_num(best[i])} {_num(f[i])} "
-                                 f"{_num(best[i])}")
+                    lines.append(
+                        f"{i + 1} {_num(f[i])} {_num(best[i])} {_num(f[i])} {_num(best[i])}"
+                    )
                 entries.append(f"1:{len(f)}|{best[-1]:g}")
-            index = (f'suite = "{_SUITE}", funcId = {fid}, funcName = "{name}", DIM = {dim}, '
-                     f'maximization = "F", algId = "{optimizer}", algInfo = "{_SUITE}"\n'
-                     "%\n" + f"{data_path}, " + ", ".join(entries) + "\n")
+            index = (
+                f'suite = "{_SUITE}", funcId = {fid}, funcName = "{name}", DIM = {dim}, '
+                f'maximization = "F", algId = "{optimizer}", algInfo = "{_SUITE}"\n'
+                "%\n" + f"{data_path}, " + ", ".join(entries) + "\n"
+            )
             written.append(write_text_atomic(folder / f"IOHprofiler_f{fid}_{name}.info", index))
             written.append(write_text_atomic(folder / data_path, "\n".join(lines) + "\n"))
     return written
 
 
-def export(out: str | os.PathLike, formats: str = "all",
-           to: str | os.PathLike | None = None) -> dict[str, Any]:
+def export(
+    out: str | os.PathLike, formats: str = "all", to: str | os.PathLike | None = None
+) -> dict[str, Any]:
     """Export benchmark directory ``out`` to ``formats`` (``coco``, ``iohprofiler``, ``all``)
     under ``to`` (default ``out/exports``); returns the folders and files written."""
     chosen = FORMATS if formats == "all" else tuple(f.strip() for f in str(formats).split(","))
     for name in chosen:
         if name not in FORMATS:
-            raise ValueError(f"format: unknown export format {name!r}; expected one of "
-                             f"{', '.join(FORMATS)} or all")
+            raise ValueError(
+                f"format: unknown export format {name!r}; expected one of "
+                f"{', '.join(FORMATS)} or all"
+            )
     store, config, evaluations = load_finished(out)
     to = Path(to) if to is not None else Path(out) / "exports"
     order = list(config["config"]["problems"])

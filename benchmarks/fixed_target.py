@@ -184,17 +184,17 @@ def runtime_ecdf(
     evaluations, fraction."""
     if runtime_frame.empty:
         return pd.DataFrame(columns=[*by, "evaluations", "fraction"])
-    if grid is None:
-        grid = np.arange(1, int(runtime_frame["budget"].max()) + 1)
-    grid = np.asarray(grid)
+    steps = (
+        np.arange(1, int(runtime_frame["budget"].max()) + 1) if grid is None else np.asarray(grid)
+    )
     rows = []
     for key, group in runtime_frame.groupby(list(by), sort=True):
         key = key if isinstance(key, tuple) else (key,)
         rt = np.sort(group["runtime"].to_numpy()[group["solved"].to_numpy()])
-        fraction = np.searchsorted(rt, grid, side="right") / len(group)
+        fraction = np.searchsorted(rt, steps, side="right") / len(group)
         rows.append(
             pd.DataFrame(
-                {**dict(zip(by, key, strict=True)), "evaluations": grid, "fraction": fraction}
+                {**dict(zip(by, key, strict=True)), "evaluations": steps, "fraction": fraction}
             )
         )
     return pd.concat(rows, ignore_index=True)
@@ -216,7 +216,7 @@ def data_profile(
     frame = best_so_far(evaluations)
     dims = dict(dims or {})
     rows = []
-    lengths = {}
+    lengths: dict[str, int] = {}
     for problem, group in frame.groupby("problem", sort=True):
         if problem not in dims:
             dims[problem] = len(group["x"].iloc[0])

@@ -151,7 +151,7 @@ def get_function(name: str) -> TestFunction:
 def looks_like_function(name: str) -> bool:
     """Whether ``name`` is ``[noisy-]FAMILY-dD`` for a known family (any digits)."""
     match = _NAME.match(str(name).strip().lower()) if len(str(name)) < 64 else None
-    return bool(match) and match.group(2) in _FUNCTIONS
+    return match is not None and match.group(2) in _FUNCTIONS
 
 
 def parse_function_name(name: str) -> tuple[bool, str, int]:

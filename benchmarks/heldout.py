@@ -122,7 +122,7 @@ class HeldoutCache:
         ]
         append_to(path, entries)
         for key, entry in zip(fresh, entries, strict=True):
-            self.scores[(spec.key, k, seed, key)] = entry["f"]
+            self.scores[(spec.key, k, seed, key)] = float(entry["f"])  # type: ignore[arg-type]
         return seconds
 
 

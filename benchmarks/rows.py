@@ -206,7 +206,8 @@ def describe_difference(stored: dict[str, Any], requested: dict[str, Any]) -> st
         if same(a, b):
             continue
         if key == "problem_configurations":
-            changed = sorted(n for n in set(a or {}) & set(b or {}) if not same(a[n], b[n]))
+            a, b = a or {}, b or {}
+            changed = sorted(n for n in set(a) & set(b) if not same(a[n], b[n]))
             if changed:
                 parts.append(
                     "configuration of " + ", ".join(changed) + " changed (e.g. a "

@@ -217,7 +217,8 @@ def winners(
             & (tests["budget"] == budget)
             & (tests["optimizer_a"] == best)
         ]
-        beaten, tied = [], []
+        beaten: list[tuple[str, float, float]] = []
+        tied: list[tuple[str, float, float]] = []
         for row in t.itertuples(index=False):
             entry = (row.optimizer_b, float(row.p_holm), float(row.a12))
             (beaten if row.better == best else tied).append(entry)

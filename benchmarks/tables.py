@@ -36,7 +36,7 @@ def markdown_table(frame: pd.DataFrame, digits: int = 4) -> str:
 def budget_pivot(table: pd.DataFrame, problem: str, batch_size: int = 0) -> pd.DataFrame:
     """One cell's budget table as optimisers x budgets, cells ``median [q25, q75]``."""
     part = table[(table["problem"] == problem) & (table["batch_size"] == batch_size)]
-    cells = {}
+    cells: dict[str, dict[str, str]] = {}
     for row in part.itertuples(index=False):
         mark = " *" if row.rank == 1 else ""
         cells.setdefault(row.optimizer, {})[f"{row.budget} evals"] = (

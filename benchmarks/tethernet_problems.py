@@ -169,6 +169,7 @@ def spec(name: str) -> ProblemSpec | None:
         "bounds": [list(map(float, lower)), list(map(float, upper))],
         "config": config,
     }
+    args: tuple[tuple[str, Any], ...]
     if robust:
         seed = ROBUST_RESET_SEED + instance
         configuration.update(n_launches=ROBUST_LAUNCHES, reset_seed=seed)
