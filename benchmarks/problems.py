@@ -303,3 +303,12 @@ def listing() -> list[dict[str, Any]]:
         "noisy-ellipsoid-10d",
     ]
     return [get_spec(n).describe() for n in names]
+
+
+def __getattr__(name: str) -> Any:
+    """The first version's constants, now in ``benchmarks.tethernet_problems``."""
+    if name in ("ROBUST_LAUNCHES", "ROBUST_RESET_SEED", "TETHERNET_V0", "TETHERNET_ROBUST"):
+        from benchmarks import tethernet_problems
+
+        return getattr(tethernet_problems, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -103,7 +103,7 @@ def nominal_problem(name: str, preset: str, overrides: dict[str, Any]) -> Any:
     """``tethernet`` / ``tethernet25``: minimise -de of one deployment."""
     import dataclasses
 
-    from optimizers.problems import tethernet_problem
+    from tethernet_gym.problem import tethernet_problem
 
     return dataclasses.replace(tethernet_problem(preset, **overrides), name=name)
 
