@@ -6,7 +6,7 @@ from __future__ import annotations
 import contextlib
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
 import pandas as pd
 
@@ -14,8 +14,8 @@ from benchmarks.journal import StoreError
 from benchmarks.rows import EVALUATION_COLUMNS, digest_path, with_list_points, write_parquet_checked
 from tethernet_gym.io import write_csv_atomic
 
-if TYPE_CHECKING:
-    from benchmarks.store import Store
+#: A ``benchmarks.store.Store`` (not imported: the store calls this module).
+Store = Any
 
 
 def consolidate(store: Store) -> int:

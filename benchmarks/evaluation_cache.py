@@ -8,13 +8,13 @@ objective.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from benchmarks.journal import StoreError, read_jsonl
 from benchmarks.rows import point_key, safe_name, unix
 
-if TYPE_CHECKING:
-    from benchmarks.store import Store
+#: A ``benchmarks.store.Store`` (not imported: the store calls this module).
+Store = Any
 
 
 def check_cache(store: Store) -> int:

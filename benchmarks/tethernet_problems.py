@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.problems import ProblemSpec
+from benchmarks.problem_spec import ProblemSpec
 
 #: Launches per evaluation of ``tethernetrobust`` problems.
 ROBUST_LAUNCHES = 8
