@@ -46,6 +46,9 @@ _CHEN2019 = NetConfig(
 
 _PRESETS: dict[str, NetConfig] = {
     "chen2019": _CHEN2019,
+    # The first reconstruction, frozen so that the numbers published with it stay
+    # reproducible whatever the default becomes (same values as chen2019 today).
+    "chen2019-v1": _CHEN2019.replace(name="chen2019-v1"),
     # chen2019 with diagonal lines and risers ten times stiffer, at a five times smaller time
     # step: its uncontrolled peak force lands on the paper's 566 N (chen2019 gives about a
     # third of it). Diagonal lines of EA 5.2e5 N would need about 3 mm of Dyneema, heavier
