@@ -9,11 +9,13 @@ unknowns against the paper's uncontrolled deployment.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from tethernet_gym.config import ConfigError, NetConfig
+from tethernet_gym.lines import line_mass
 
 # Values from studies/calibrate_chen2019.py (results/calibration/chen2019.json), rounded
 # to three figures; docs/parameters.md gives every value's origin.
@@ -50,11 +52,68 @@ _CHEN2019 = NetConfig(
     t_max=20.0,
 )
 
+
+
+@dataclass(frozen=True)
+class Material:
+    """A line material: effective (braided) Young's modulus and fibre density."""
+
+    name: str
+    modulus: float  # Pa, the braid's effective E (far below the fibre's nominal value)
+    density: float  # kg/m^3
+
+    def linear_density(self, ea: float) -> float:
+        """Mass per length (kg/m) of a line of this material with axial stiffness ``ea`` (N)."""
+        return self.density * ea / self.modulus
+
+
+#: The mesh (contour and inner lines) of chen2019 v2: a thin aramid braid.
+MESH_MATERIAL = Material("aramid (Kevlar 29) braid", modulus=1.5e10, density=1440.0)
+#: The diagonal lines and risers of chen2019 v2: UHMWPE (Dyneema) braid.
+ROPE_MATERIAL = Material("UHMWPE (Dyneema) braid", modulus=6.0e10, density=970.0)
+#: Cs / Ks and a of the band tested in section III.B (0.923 N s/m over 628.7 N/m; a = 30 %).
+TESTED_BAND_DAMPING_TIME = 0.923 / 628.7
+TESTED_STITCH_LAG = 0.30
+#: The tethered-net's total mass, section VI.A.
+TOTAL_MASS = 1.85
+
+
+def _with_materials(cfg: NetConfig, **overrides: Any) -> NetConfig:
+    """``cfg`` with each family's linear density following from its EA and material, and the
+    pilots carrying what the lines leave of the 1.85 kg total."""
+    cfg = cfg.replace(**overrides)
+    cfg = cfg.replace(
+        thread_linear_density=MESH_MATERIAL.linear_density(cfg.thread_EA),
+        diagonal_linear_density=ROPE_MATERIAL.linear_density(cfg.diagonal_EA),
+        riser_linear_density=ROPE_MATERIAL.linear_density(cfg.riser_EA),
+    )
+    return cfg.replace(pilot_mass=(TOTAL_MASS - line_mass(cfg)) / 4.0)
+
+
+# chen2019 v2 (studies/calibrate_chen2019_v2.py, results/chen2019-v2/): the v1 mesh with
+# diagonal lines twice and risers ten times stiffer and lines of stated materials (a light
+# aramid mesh, Dyneema diagonals and risers), so that the uncontrolled peak force comes at the
+# rebound; bands with the tested stitches' lag and damping time, their geometry and the unit
+# of x calibrated so that breaking carries the gain. docs/parameters.md gives every origin.
+_CHEN2019_V2 = _with_materials(
+    _CHEN2019,
+    name="chen2019-v2",
+    diagonal_EA=1.04e5,
+    riser_EA=1.88e5,
+    stitch_lag=TESTED_STITCH_LAG,
+    band_damping_time=TESTED_BAND_DAMPING_TIME,
+    stiffness_unit=3.67,
+    band_start_ratio=0.004,
+    band_end_ratio=0.373,
+    dt=5.0e-5,
+)
+
 _PRESETS: dict[str, NetConfig] = {
     "chen2019": _CHEN2019,
     # The first reconstruction, frozen so that the numbers published with it stay
     # reproducible whatever the default becomes (same values as chen2019 today).
     "chen2019-v1": _CHEN2019.replace(name="chen2019-v1"),
+    "chen2019-v2": _CHEN2019_V2,
     # chen2019 with diagonal lines and risers ten times stiffer, at a five times smaller time
     # step: its uncontrolled peak force lands on the paper's 566 N (chen2019 gives about a
     # third of it). Diagonal lines of EA 5.2e5 N would need about 3 mm of Dyneema, heavier
