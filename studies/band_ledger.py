@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 import tethernet_gym as tg
-from tethernet_gym.simulation import band_stitches, net_topology
+from tethernet_gym.kernel_inputs import band_stitches
+from tethernet_gym.topology import net_topology
 
 
 def _band_damping_energy(dep: tg.Deployment) -> tuple[float, float]:

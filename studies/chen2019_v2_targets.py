@@ -194,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
                      f"{m['de_sd']:.2g} | {m['difference']:+.2f} | {m['z']:+.1f} |")
     lines.append(
         f"\nLargest z {opt['largest_z']:.1f}: x* is {'' if opt['locally_optimal'] else 'not '}"
-        "a local optimum by the issue's test (no move raises the mean by more than 2 SE)."
+        "a local optimum by the issue's test (that no move raises the mean by more than 2 SE)."
     )
     search = optimise(cfg, args.opt_members, args.opt_budget, args.seed)
     best = summary(ensemble(cfg, search["best_design"], args.members))

@@ -102,10 +102,10 @@ _CHEN2019_V2 = _with_materials(
     riser_EA=1.88e5,
     stitch_lag=TESTED_STITCH_LAG,
     band_damping_time=TESTED_BAND_DAMPING_TIME,
-    stiffness_unit=3.67,
-    band_start_ratio=0.004,
-    band_end_ratio=0.373,
-    dt=5.0e-5,
+    stiffness_unit=4.54,
+    band_start_ratio=0.002,
+    band_end_ratio=0.413,
+    dt=1.0e-4,
 )
 
 _PRESETS: dict[str, NetConfig] = {

@@ -1,0 +1,79 @@
+"""chen2019-v2: its materials and mass budget, and the studies' energy ledger and phase peaks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import tethernet_gym as tg
+from studies.band_ledger import energy_ledger
+from studies.ensembles import phase_peaks
+from tethernet_gym import kernels as K
+from tethernet_gym.lines import line_mass, linear_densities
+from tethernet_gym.presets import MESH_MATERIAL, ROPE_MATERIAL
+
+
+def test_v2_mass_budget_and_materials():
+    """The paper's 1.85 kg total and each family's mass from its EA through one material.
+
+    Fails if a preset edit changes an EA without the linear density following, or lets the
+    pilots' share drift from the total."""
+    cfg = tg.get_preset("chen2019-v2")
+    assert cfg.total_mass == pytest.approx(1.85, abs=1e-12)
+    expected = (
+        MESH_MATERIAL.density * cfg.thread_EA / MESH_MATERIAL.modulus,
+        ROPE_MATERIAL.density * cfg.diagonal_EA / ROPE_MATERIAL.modulus,
+        ROPE_MATERIAL.density * cfg.riser_EA / ROPE_MATERIAL.modulus,
+    )
+    assert linear_densities(cfg) == pytest.approx(expected, rel=1e-12)
+    assert 4 * cfg.pilot_mass + line_mass(cfg) == pytest.approx(1.85, abs=1e-12)
+    # the tested band's lag and damping time (section III.B)
+    assert cfg.stitch_lag == 0.30
+    assert cfg.band_damping_time == pytest.approx(0.923 / 628.7, rel=1e-12)
+
+
+def test_v1_keeps_the_first_reconstruction():
+    """chen2019-v1 holds the first reconstruction's calibrated values (docs/parameters.md)."""
+    cfg = tg.get_preset("chen2019-v1")
+    assert (cfg.side_length, cfg.riser_length, cfg.thread_EA, cfg.diagonal_EA) == (
+        12.0, 3.55, 1.07e3, 5.2e4)
+    assert (cfg.stitch_lag, cfg.band_end_ratio, cfg.stiffness_unit) == (0.894, 0.81, 4.52)
+    assert cfg.band_damping_time == 0.0304
+
+
+def test_band_damping_from_snapshots_matches_the_kernel():
+    """With every thread undamped, the kernel's dissipation column is the stitches' damping
+    alone: the ledger's band damping, integrated from snapshot band lengths, must agree.
+
+    Fails if the ledger's stitch bookkeeping (which stitches act, the clamp, the rate) differs
+    from the kernel's, or if the snapshot spacing is too coarse for the stitch dynamics."""
+    cfg = tg.get_preset("chen2019-coarse").replace(
+        thread_damping_time=0.0, diagonal_damping_time=0.0, riser_damping_time=0.0,
+        band_damping_time=0.02, stitch_lag=0.3, band_start_ratio=0.0, band_end_ratio=0.4,
+        t_max=1.5, seed=3,
+    )
+    ledger = energy_ledger(cfg, [2.0, 4.0, 6.0], every=1)
+    kernel = tg.simulate([2.0, 4.0, 6.0], cfg).samples[-1, K.C_DISSIPATED]
+    assert kernel > 1.0  # the bands did work: the check is not vacuous
+    assert ledger["band_damping_J"] == pytest.approx(kernel, rel=0.03)
+    assert abs(ledger["thread_damping_J"]) < 0.03 * kernel
+
+
+def test_phase_peaks_reads_the_rebound_window():
+    """A synthetic time series: the window opens when the radial speed halves, not before.
+
+    Fails if the window opens at the first inward motion (missing the pulse's rising edge)
+    or takes the whole run."""
+    n = 100
+    samples = np.zeros((n, K.N_COLUMNS))
+    samples[:, K.C_T] = np.arange(n) * 0.01
+    samples[:, K.C_DISTANCE] = np.arange(n) * 0.125
+    samples[:, K.C_PILOT_VR] = np.linspace(14.0, -6.0, n)  # halves at sample 35
+    samples[:, K.C_MAX_TENSION] = 10.0
+    samples[10, K.C_MAX_TENSION] = 300.0  # the launch snap
+    samples[40, K.C_MAX_TENSION] = 500.0  # the rebound pulse, while still moving outwards
+    peaks = phase_peaks(samples)
+    assert peaks["opening_peak"] == 300.0
+    assert peaks["rebound_peak"] == 500.0
+    assert peaks["rebound_peak_distance"] == pytest.approx(5.0)
+    assert peaks["peak_phase"] == "rebound"
