@@ -32,8 +32,11 @@ def _band_damping_energy(dep: tg.Deployment) -> tuple[float, float]:
     topo = net_topology(cfg)
     s_rest, _, s_k, s_c = band_stitches(cfg, topo, dep.design)
     i, j = topo.band_nodes[:, 0], topo.band_nodes[:, 1]
-    length = np.linalg.norm(snaps.positions[:, j] - snaps.positions[:, i], axis=2)  # (S, B)
-    t = snaps.t
+    # the last snapshot repeats the end time when the run stops on a snapshot step
+    keep = np.concatenate([[True], np.diff(snaps.t) > 0])
+    t = snaps.t[keep]
+    positions, broken = snaps.positions[keep], snaps.broken_stitches[keep]
+    length = np.linalg.norm(positions[:, j] - positions[:, i], axis=2)  # (S, B)
     rate = np.gradient(length, t, axis=0)
     k_index = np.arange(cfg.n_stitches)
     power = np.zeros(len(t))
@@ -42,7 +45,7 @@ def _band_damping_energy(dep: tg.Deployment) -> tuple[float, float]:
         if not np.any(s_k[b]):
             continue
         stretch = length[:, b, None] - s_rest[b][None, :]  # (S, N_xi)
-        unbroken = k_index[None, :] >= snaps.broken_stitches[:, b, None]
+        unbroken = k_index[None, :] >= broken[:, b, None]
         acting = unbroken & (stretch > 0)
         elastic = s_k[b][None, :] * stretch
         f = np.maximum(0.0, elastic + s_c[b][None, :] * rate[:, b, None])
