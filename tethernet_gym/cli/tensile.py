@@ -17,6 +17,7 @@ from tethernet_gym.cli._common import (
 from tethernet_gym.compile_notice import warm_up
 from tethernet_gym.discrepancy.model import load_model
 from tethernet_gym.io import write_csv_atomic
+from tethernet_gym.limits import check_work
 from tethernet_gym.tensile import TensileConfig, run_tensile
 
 PROG = "tethernet tensile"
@@ -69,14 +70,12 @@ def register(sub) -> None:
 def run(args) -> int:
     apply_allow_large(args)
     overrides = parse_assignments(args.overrides)
+    # the configuration is checked before the kernels compile: bad input answers at once
+    model = load_model(args.model) if args.model else None
+    cfg = model.config(**overrides) if model else TensileConfig().replace(**overrides)
+    check_work(cfg)
     warm_up(PROG, "tensile")
-    if args.model:
-        model = load_model(args.model)
-        cfg = model.config(**overrides)
-        result = model.tensile(cfg)
-    else:
-        cfg = TensileConfig().replace(**overrides)
-        result = run_tensile(cfg)
+    result = model.tensile(cfg) if model else run_tensile(cfg)
     summary = result.summary
     if args.csv:
         write_csv_atomic(result.curve[["time_s", "elongation_m", "force_N"]], args.csv)
