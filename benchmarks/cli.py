@@ -17,18 +17,18 @@ progress and messages go to stderr.
 from __future__ import annotations
 
 import argparse
-import sys
 
 from benchmarks import commands
+from tethernet_gym.cli._common import (
+    EXIT_FAILURE,
+    EXIT_OK,
+    EXIT_USAGE,
+    ArgumentParser,
+    main_status,
+)
 
-EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error (no usage dump) and exit status 2."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see --help)\n")
+__all__ = ["EXIT_FAILURE", "EXIT_OK", "EXIT_USAGE", "build_parser", "main"]
+_Parser = ArgumentParser  # the project's one CLI kit (one-line errors, exit 2)
 
 
 # -- parser ----------------------------------------------------------------------------------
@@ -203,25 +203,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    prog = f"tethernet-bench {args.command}"
-    try:
-        return args.func(args)
-    except ValueError as exc:
-        message = " ".join(str(exc).split())
-        print(f"{prog}: error: {message}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt:
-        print(
-            f"{prog}: interrupted; what was stored is kept, rerun the same command to resume",
-            file=sys.stderr,
-        )
-        return 130
-    except Exception as exc:  # noqa: BLE001 - one line, not a traceback, for users
-        text = " ".join(str(exc).split())
-        print(f"{prog}: failed: {type(exc).__name__}: {text}", file=sys.stderr)
-        return EXIT_FAILURE
+    """Run ``tethernet-bench`` with ``argv``; the exit status (the kit's: 0, 1, 2; 130 when
+    interrupted, what was stored is kept)."""
+    return main_status(
+        build_parser(),
+        argv,
+        lambda args: f"tethernet-bench {args.command}",
+        interrupted="interrupted; what was stored is kept, rerun the same command to resume",
+        interrupt_status=130,
+    )
 
 
 if __name__ == "__main__":

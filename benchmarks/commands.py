@@ -5,33 +5,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from typing import Any
 
-EXIT_OK, EXIT_FAILURE = 0, 1
-
-
-def _json_safe(value: Any) -> Any:
-    """Non-finite floats become null, numpy scalars plain numbers: strict JSON."""
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
-        try:
-            value = value.item()
-        except (ValueError, AttributeError):
-            return str(value)
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if value is None or isinstance(value, (str, int, float, bool)):
-        return value
-    return str(value)
-
-
-def _print_json(payload: dict[str, Any]) -> None:
-    sys.stdout.write(json.dumps(_json_safe(payload), allow_nan=False) + "\n")
+from tethernet_gym.cli._common import EXIT_FAILURE, EXIT_OK, print_json
 
 
 def _parse_options(items: list[str] | None) -> dict[str, dict[str, Any]]:
@@ -84,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         "config": str(outcome.out / "config.json"),
     }
     if args.json:
-        _print_json(
+        print_json(
             {
                 "out": str(outcome.out),
                 "fingerprint": outcome.fingerprint,
@@ -135,7 +112,7 @@ def report(args: argparse.Namespace) -> int:
         facts["exports"] = exports.export(args.dir)
     if args.json:
         facts.pop("text")
-        _print_json(facts)
+        print_json(facts)
         return EXIT_OK
     sys.stdout.write(facts["text"])
     sys.stdout.write("\n" + "\n".join(facts["verdicts"]) + "\n")
@@ -155,7 +132,7 @@ def export(args: argparse.Namespace) -> int:
 
     result = exports.export(args.dir, args.format, args.to)
     if args.json:
-        _print_json(result)
+        print_json(result)
     else:
         for name, folder in result["folders"].items():
             print(f"{name}: {folder}")
@@ -177,7 +154,7 @@ def repair(args: argparse.Namespace) -> int:
         rows = len(store.evaluations())
     message = done or f"{store.parquet_path}: sound, nothing to repair"
     if args.json:
-        _print_json(
+        print_json(
             {
                 "out": str(path),
                 "repaired": done is not None,
@@ -205,7 +182,7 @@ def problems(args: argparse.Namespace) -> int:
         "optimizers": list(optimizers.available()),
     }
     if args.json:
-        _print_json(payload)
+        print_json(payload)
         return EXIT_OK
     width = max(len(p["name"]) for p in problems)
     print(f"{'name':<{width}}  {'dim':>4}  cost of one evaluation; held-out score")

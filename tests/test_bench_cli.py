@@ -83,9 +83,8 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, change, fragments):
 
 
 def test_missing_required_flag_is_one_line(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["run", "--problems", "sphere-2d"])
-    one_line_error(capsys, exc.value.code, "required")
+    # the project's CLI kit returns the status of a usage error instead of exiting
+    one_line_error(capsys, main(["run", "--problems", "sphere-2d"]), "required")
 
 
 @pytest.mark.parametrize(
