@@ -197,6 +197,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="MODULE",
         help="also list what MODULE registers (repeatable)",
     )
+    prob.add_argument(
+        "--measure",
+        action="store_true",
+        help="time one evaluation of each problem (after the kernels compile; slow for "
+        "TetherNet: minutes)",
+    )
     prob.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     prob.set_defaults(func=commands.problems)
     return parser

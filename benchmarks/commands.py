@@ -167,6 +167,29 @@ def repair(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _seconds_per_evaluation(name: str) -> float:
+    """Wall time of one evaluation of ``name`` at a random point, after the warm-up call that
+    compiles the kernels (median of three)."""
+    import time
+
+    import numpy as np
+
+    from benchmarks.execute import warm_up
+    from benchmarks.problems import get_spec
+
+    spec = get_spec(name)
+    problem = spec.build()
+    warm_up(spec.key, problem)
+    rng = np.random.default_rng(0)
+    times = []
+    for _ in range(3):
+        x = problem.lower + rng.random(problem.dim) * (problem.upper - problem.lower)
+        tic = time.perf_counter()
+        problem(x[None, :])
+        times.append(time.perf_counter() - tic)
+    return float(np.median(times))
+
+
 def problems(args: argparse.Namespace) -> int:
     import optimizers
     from benchmarks import plugins
@@ -175,6 +198,9 @@ def problems(args: argparse.Namespace) -> int:
 
     plugins.load(args.plugin or ())
     problems = listing()
+    if args.measure:
+        for entry in problems:
+            entry["seconds"] = _seconds_per_evaluation(entry["name"])
     payload: dict[str, Any] = {
         "problems": problems,
         "test_functions": [f"{f}-dD" for f in FUNCTIONS] + [f"noisy-{f}-dD" for f in FUNCTIONS],
@@ -187,7 +213,8 @@ def problems(args: argparse.Namespace) -> int:
     width = max(len(p["name"]) for p in problems)
     print(f"{'name':<{width}}  {'dim':>4}  cost of one evaluation; held-out score")
     for p in problems:
-        print(f"{p['name']:<{width}}  {p['dim']:>4}  {p['cost']}; {p['heldout']}")
+        cost = f"{p['cost']}, {p['seconds']:.3g} s" if "seconds" in p else p["cost"]
+        print(f"{p['name']:<{width}}  {p['dim']:>4}  {cost}; {p['heldout']}")
     print(
         f"\ntest functions, any dimension d from 1 to {MAX_DIM} (e.g. ellipsoid-10d): "
         + ", ".join(payload["test_functions"])

@@ -33,9 +33,13 @@ def markdown_table(frame: pd.DataFrame, digits: int = 4) -> str:
     return "\n".join(lines)
 
 
-def budget_pivot(table: pd.DataFrame, problem: str, batch_size: int = 0) -> pd.DataFrame:
-    """One cell's budget table as optimisers x budgets, cells ``median [q25, q75]``."""
-    part = table[(table["problem"] == problem) & (table["batch_size"] == batch_size)]
+def budget_pivot(table: pd.DataFrame, problem: str, batch_size: int | None = None) -> pd.DataFrame:
+    """One cell's budget table as optimisers x budgets, cells ``median [q25, q75]``
+    (``batch_size`` None: the problem's first batch track)."""
+    part = table[table["problem"] == problem]
+    if "batch_size" in part.columns and len(part):
+        track = part["batch_size"].min() if batch_size is None else batch_size
+        part = part[part["batch_size"] == track]
     cells: dict[str, dict[str, str]] = {}
     for row in part.itertuples(index=False):
         mark = " *" if row.rank == 1 else ""

@@ -107,3 +107,16 @@ def test_the_nominal_heldout_set_is_start_noise_at_the_nominal_launch(x_star):
     assert (info["launch_speeds"] == 20.0).all() and (info["launch_angles_deg"] == 45.0).all()
     training = float(get_problem("tethernet-v0")(x_star[None, :])[0])
     assert value != training and abs(value - training) < 10  # other noise, same design
+
+
+def test_problems_lists_name_dimension_cost_and_heldout(capsys):
+    import json
+
+    from benchmarks.cli import main
+
+    assert main(["problems", "--json"]) == 0
+    listed = {p["name"]: p for p in json.loads(capsys.readouterr().out)["problems"]}
+    assert listed["tethernet25-v0"]["dim"] == 25 and listed["tethernet-v0"]["dim"] == 5
+    assert listed["tethernetrobust-v0"]["cost"].startswith("8 deployments")
+    assert listed["noisy-ellipsoid-10d"]["heldout"] == "the noise-free value"
+    assert listed["tethernet-v0"]["value"].startswith("-de (m)")
