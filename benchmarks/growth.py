@@ -38,6 +38,11 @@ def merge(stored: dict[str, Any], requested: BenchmarkConfig, out: Any) -> Bench
             "was changed; choose another --out"
         )
 
+    if "heldout" not in stored:
+        raise refuse(
+            "it was written by the first store format, whose runs have no held-out scores "
+            "or batch tracks"
+        )
     if old.master_seed != requested.master_seed:
         raise refuse(
             f"master_seed: stored {old.master_seed}, requested "
