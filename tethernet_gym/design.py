@@ -39,6 +39,10 @@ def _bad_element(value: Any) -> Any | None:
         item = stack.pop()
         if isinstance(item, (list, tuple)):
             stack.extend(reversed(item))
+        elif isinstance(item, np.ndarray):
+            # a list of arrays (rows of designs): numeric rows are fine, others are searched
+            if item.dtype.kind not in _NUMERIC_KINDS:
+                stack.extend(reversed(item.tolist()))
         elif isinstance(item, (bool, np.bool_)) or not isinstance(item, numbers.Real):
             return item
     return None
