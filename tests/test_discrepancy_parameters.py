@@ -156,3 +156,22 @@ def test_deployment_launch_angle_error_is_named(tmp_path):
     assert js["named_effect"] == "parameter:launch_angle_deg", js["effects"]
     got = js["parameters"]["parameter:launch_angle_deg"]["launch_angle_deg"]
     assert abs(got - 48.0) / 48.0 < 0.1
+
+
+def test_deployment_model_json_carries_the_correction(tmp_path, capsys):
+    """A corrected pilot mass is an override of the model (what ``tethernet simulate
+    --model`` runs), survives the file round trip, and the CLI's simulate reads it: fails if
+    the parameter term were dropped or applied to the wrong field."""
+    from tethernet_gym.discrepancy.model import CorrectedModel
+
+    eff = parameter_effect("deployment", "pilot_mass", 0.41)
+    spec = ModelSpec((Term(eff, {"pilot_mass": 0.328}),))
+    model = CorrectedModel("deployment", spec, preset="chen2019", design=[0.0] * 5)
+    assert model.overrides()["pilot_mass"] == 0.328
+    path = model.save(tmp_path / "model.json")
+    again = load_model(path)
+    assert again.overrides() == model.overrides()
+    assert again.spec.terms[0].effect.nominal == 0.41
+    assert main(["simulate", "--model", str(path), "--set", "t_max=0.05", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["t_end"] == pytest.approx(0.05, abs=1e-3)

@@ -10,9 +10,8 @@ import pandas as pd
 import pytest
 
 from tethernet_gym.cli import main
-from tethernet_gym.discrepancy import DataError, ModelFileError
+from tethernet_gym.discrepancy import DataError, ModelFileError, limits
 from tethernet_gym.discrepancy import data as D
-from tethernet_gym.discrepancy import limits
 from tethernet_gym.discrepancy.model import load_model
 from tethernet_gym.discrepancy.synth import SynthSpec, synthesize
 
