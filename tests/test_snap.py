@@ -13,7 +13,8 @@ from scipy.optimize import minimize_scalar
 from tethernet_gym import kernels as K
 
 
-def _run(mass, pos, vel, nodes, rest, k, c, dt, t_max, substeps=1, n_slow=None):
+def _run(mass, pos, vel, nodes, rest, k, c, dt, t_max, substeps=1, n_slow=None,
+         predictor=True):
     """Run the deployment kernel on a bare chain; returns (summary, final velocities)."""
     n = mass.shape[0]
     n_el = rest.shape[0]
@@ -32,6 +33,7 @@ def _run(mass, pos, vel, nodes, rest, k, c, dt, t_max, substeps=1, n_slow=None):
     p[K.P_FIELD_EVERY] = 1
     p[K.P_SUBSTEPS] = substeps
     p[K.P_N_SLOW] = n_slow
+    p[K.P_PREDICTOR] = float(predictor)
     quad = np.array([0, 1, 0, 1], dtype=np.int64)
     summary = np.zeros(K.N_SUMMARY)
     pos, vel = pos.copy(), vel.copy()
@@ -48,14 +50,15 @@ M1, M2, KS, V = 0.41, 3e-3, 5.0e3, 12.0
 MU = M1 * M2 / (M1 + M2)
 
 
-def _tether(dt, c=0.0, substeps=1, fast=False, stretch=0.0):
+def _tether(dt, c=0.0, substeps=1, fast=False, stretch=0.0, predictor=True):
     """Two masses on one tether, taut by ``stretch``, separating at V: one snap, then slack
     again."""
     pos = np.array([[0.0, 0, 0], [1.0 + stretch, 0, 0]])
     vel = np.array([[-V * M2 / (M1 + M2), 0, 0], [V * M1 / (M1 + M2), 0, 0]])
     period = 2 * math.pi * math.sqrt(MU / KS)
     return _run(np.array([M1, M2]), pos, vel, np.array([[0, 1]]), np.array([1.0]),
-                np.array([KS]), np.array([c]), dt, period, substeps, 0 if fast else None)
+                np.array([KS]), np.array([c]), dt, period, substeps, 0 if fast else None,
+                predictor)
 
 
 def _damped_peak(c, x0=0.0):
@@ -98,10 +101,15 @@ def test_damped_snap_peak_converges_at_second_order():
     omega = math.sqrt(KS / MU)
     x0 = 0.3 * V / omega
     exact = _damped_peak(c, x0)
-    errors = [abs(_tether(h / omega, c, stretch=x0)[0][K.S_MAX_TENSION] - exact)
-              for h in (0.2, 0.1, 0.05)]
-    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
-    assert orders.min() >= 1.9, (errors, orders)
+    for predictor, low, high in ((True, 1.9, 9.0), (False, 0.8, 1.5)):
+        errors = [
+            abs(_tether(h / omega, c, stretch=x0, predictor=predictor)[0][K.S_MAX_TENSION]
+                - exact)
+            for h in (0.2, 0.1, 0.05)
+        ]
+        orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+        # the half-step velocity (damping_predictor=False) is the first-order control
+        assert low <= orders.min() and orders.max() <= high, (predictor, errors, orders)
 
 
 def test_damped_snap_from_slack_is_first_order_at_onset():

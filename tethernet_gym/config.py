@@ -95,6 +95,10 @@ class NetConfig:
         multiple_time_stepping: sub-cycle the elements too stiff for ``dt`` (r-RESPA, two
             rates, chosen from each element's own stability bound); False forces one rate
             for every element, and a ``dt`` above the whole net's bound is refused.
+        damping_predictor: True: the damping forces see the predicted velocity
+            v(n+1) ~ v(n+1/2) + (dt/2) a(n), second order; False: the half-step velocity
+            v(n+1/2), first order (what earlier versions did). See docs/model.md for what
+            each gives on the chen2019 ensembles at dt = 1e-4 s.
         field_interval: the external field is re-evaluated every this many seconds of the
             integrator's clock (rounded to whole steps) and held in between; the output
             sampling does not change it.
@@ -164,6 +168,7 @@ class NetConfig:
     # numerics
     dt: float = 1.0e-4
     multiple_time_stepping: bool = True
+    damping_predictor: bool = True
     field_interval: float = 0.01
     t_max: float = 20.0
     w_open: float = 0.6

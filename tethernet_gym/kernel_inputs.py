@@ -188,6 +188,7 @@ def prepare(
         p[K.P_FIELD_EVERY] = max(1, int(round(cfg.field_interval / cfg.dt)))
         p[K.P_SUBSTEPS] = plan.substeps
         p[K.P_N_SLOW] = plan.n_slow
+        p[K.P_PREDICTOR] = float(cfg.damping_predictor)
         params.append(p)
         drag.append(run_drag)
         matrices.append(field_matrix)

@@ -17,10 +17,11 @@ slow half kicks of consecutive steps are merged (leapfrog form: ``vel`` holds v(
 slow half kick) and v(n) is rebuilt only where it is reported.
 
 Damping (threads, stitches, drag) depends on the velocity at the time the force is taken,
-which velocity Verlet only knows after the kick that needs the force. Using the half-step
-velocity instead is first order; here the forces get the predictor v(n+1) ~ v(n+1/2) +
-(dt/2) a(n), the previous acceleration, whose error O(dt^2) keeps the scheme second order
-(tests/test_snap.py measures it). Without damping the predictor is not used by any force.
+which velocity Verlet only knows after the kick that needs the force. With ``P_PREDICTOR``
+the forces get the predictor v(n+1) ~ v(n+1/2) + (dt/2) a(n), the previous acceleration,
+whose error O(dt^2) keeps the scheme second order (tests/test_snap.py measures it); without
+it they get the half-step velocity v(n+1/2), first order. The predictor multiplies by zero
+when off, so both share one compiled loop. Without damping no force reads the velocity.
 
 The external field (smooth, on orbit a millionth of g) is re-evaluated every
 ``P_FIELD_EVERY`` outer steps on the integrator's own clock, independent of the sampling,
@@ -110,6 +111,9 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
     dti = dt / substeps
     hi = 0.5 * dti
     h = 0.5 * dt
+    # the predictor's half steps: zero gives the half-step velocity, exactly
+    hp = h if params[L.P_PREDICTOR] > 0.0 else 0.0
+    hip = hi if params[L.P_PREDICTOR] > 0.0 else 0.0
 
     inv_mass = np.empty(n)
     for i in range(n):
@@ -253,10 +257,11 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
                 for q in range(fast_nodes.shape[0]):
                     i = fast_nodes[q]
                     a = hi * inv_mass[i]
+                    ap = hip * inv_mass[i]
                     for c in range(3):
                         vel[i, c] += a * f_fast[i, c]
                         pos[i, c] += dti * vel[i, c]
-                        v_pred[i, c] = vel[i, c] + a * f_fast[i, c]
+                        v_pred[i, c] = vel[i, c] + ap * f_fast[i, c]
                 p_old = p_fast
                 t_fast, p_fast = _fast_forces(pos, v_pred, f_fast, fast_nodes, e_nodes,
                                               e_rest, e_k, e_c, tension, n_slow)
@@ -269,16 +274,16 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
                         vel[i, c] += a * f_fast[i, c]
             for q in range(fast_nodes.shape[0]):
                 i = fast_nodes[q]
-                a = h * inv_mass[i]
+                ap = hp * inv_mass[i]
                 for c in range(3):
-                    v_pred[i, c] = vel[i, c] + a * force[i, c] + h * a_field[i, c]
+                    v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
         # -- the other nodes drift over dt; predicted v(n + 1) for the damping -------------
         for q in range(slow_nodes.shape[0]):
             i = slow_nodes[q]
-            a = h * inv_mass[i]
+            ap = hp * inv_mass[i]
             for c in range(3):
                 pos[i, c] += dt * vel[i, c]
-                v_pred[i, c] = vel[i, c] + a * force[i, c] + h * a_field[i, c]
+                v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
         p_diss_old = p_diss
         p_drag_old = p_drag
         t_slow, p_diss, released, p_drag, n_brk = _slow_forces(

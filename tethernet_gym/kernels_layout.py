@@ -19,7 +19,8 @@ P_HAS_FIELD = 10
 P_FIELD_EVERY = 11  # outer steps over which the external field is held
 P_SUBSTEPS = 12  # inner steps per outer step for the fast elements
 P_N_SLOW = 13  # elements [0, n_slow) are stepped at dt, the rest at dt / substeps
-N_PARAMS = 14
+P_PREDICTOR = 14  # 1: damping sees the predicted v(n + 1); 0: the half-step velocity
+N_PARAMS = 15
 
 # --- columns of the sampled time series ---------------------------------------------------
 C_T = 0
