@@ -278,12 +278,19 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
                 for c in range(3):
                     v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
         # -- the other nodes drift over dt; predicted v(n + 1) for the damping -------------
-        for q in range(slow_nodes.shape[0]):
-            i = slow_nodes[q]
-            ap = hp * inv_mass[i]
-            for c in range(3):
-                pos[i, c] += dt * vel[i, c]
-                v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
+        if has_fast:
+            for q in range(slow_nodes.shape[0]):
+                i = slow_nodes[q]
+                ap = hp * inv_mass[i]
+                for c in range(3):
+                    pos[i, c] += dt * vel[i, c]
+                    v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
+        else:  # every node: a contiguous loop the compiler vectorises
+            for i in range(n):
+                ap = hp * inv_mass[i]
+                for c in range(3):
+                    pos[i, c] += dt * vel[i, c]
+                    v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
         p_diss_old = p_diss
         p_drag_old = p_drag
         t_slow, p_diss, released, p_drag, n_brk = _slow_forces(
