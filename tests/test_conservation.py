@@ -64,7 +64,14 @@ def _undamped_energy_errors(dt_factor=1.0, members=6):
     from tethernet_gym.simulation import simulate_launches
 
     base = tg.get_preset("chen2019")
-    base = base.replace(thread_damping_ratio=0.0, dt=base.dt * dt_factor, **FREE)
+    base = base.replace(
+        thread_damping_ratio=0.0,
+        thread_damping_time=0.0,
+        diagonal_damping_time=0.0,
+        riser_damping_time=0.0,
+        dt=base.dt * dt_factor,
+        **FREE,
+    )
     configs = [base.replace(start_noise=1e-4 if s else 0.0, seed=s) for s in range(members)]
     drift, excursion = [], []
     for run in simulate_launches([np.zeros(5)] * members, configs):
@@ -82,7 +89,8 @@ def test_energy_conserved_without_damping_and_bands():
     assert drift.max() < 5e-3
     assert np.median(excursion) < 5e-3
     _, finer = _undamped_energy_errors(dt_factor=0.5)
-    assert np.median(finer) < np.median(excursion) / 3
+    # dt^2 gives 4x; the members are chaotic, so the median ratio scatters about it
+    assert np.median(finer) < np.median(excursion) / 2.5
 
 
 def test_energy_ledger_balances_with_damping_and_bands(x_star):
@@ -94,8 +102,11 @@ def test_energy_ledger_balances_with_damping_and_bands(x_star):
 
 
 def test_released_energy_is_what_the_broken_stitches_held(x_star):
-    """Each stitch breaks holding about Ks lsmax^2 / 2 (a little more: one step's overshoot)."""
-    run = tg.simulate(x_star, **FREE)
+    """Each stitch breaks holding Ks lsmax^2 / 2 of its own band's Ks, plus at most one
+    step's overshoot: the released energy lies between the sum over the broken stitches of
+    their own Ks lsmax^2 / 2 and 5 % above it. Fails if a break loses or invents energy, or
+    is booked with another band's stiffness (the classes span 15.6x)."""
+    run = tg.simulate(x_star, gravity_model="none", snapshot_interval=0.05)
     cfg, topo = run.config, run.topology
     from tethernet_gym.bands import BandGeometry
 
@@ -106,13 +117,12 @@ def test_released_energy_is_what_the_broken_stitches_held(x_star):
         cfg.stitch_lag,
     ).max_stitch_stretch
     ks = x_star[topo.band_class] * cfg.stiffness_unit
-    broken = run.snapshots if run.snapshots is not None else None
-    assert broken is None  # snapshots off here; count from the kernel's own broken fraction
-    n_broken = run.metrics["broken_fraction"] * cfg.n_stitches * topo.n_bands
-    expected_max = 0.5 * ks.max() * lsmax**2 * n_broken
+    broken = run.snapshots.broken_stitches[-1]  # per band, at the end of the run
+    assert broken.sum() == round(run.metrics["broken_fraction"] * cfg.n_stitches * topo.n_bands)
+    held = float((broken * 0.5 * ks * lsmax**2).sum())
     released = run.timeseries.released_energy.iloc[-1]
-    assert 0 < released <= 1.2 * expected_max
-    assert released >= 0.5 * ks.min() * lsmax**2 * n_broken * 0.99
+    assert held > 0
+    assert held <= released <= 1.05 * held, (released, held)
 
 
 def test_zero_design_is_a_net_without_bands():
