@@ -6,10 +6,9 @@ reason is one error naming the file (``DataError`` or ``ModelFileError``, exit s
 never a traceback.
 
 Work. Overrides from a sidecar or model.json (``dt=1e-9``, ``n_knots=300``) could make every
-run of the workflow's ensembles take hours. ``check_work`` estimates the steps and the knots
-from the configuration before any run and refuses what exceeds ``MAX_STEPS`` or
-``MAX_KNOTS``; the engine's ``tethernet_gym.limits.check_work`` is used instead once it
-exists (its limits and its ``TETHERNET_ALLOW_LARGE=1`` override apply then).
+run of the workflow's ensembles take hours: they are checked with the simulator's own
+:func:`tethernet_gym.limits.check_work` before any run (its documented limits; its
+``TETHERNET_ALLOW_LARGE=1`` lifts them), re-exported here for the loaders.
 
 Long records. The analysis costs O(n) per model evaluation and a tensile fit evaluates the
 model thousands of times: records longer than ``MAX_SAMPLES`` are thinned to every k-th
@@ -22,21 +21,16 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
-#: Longest runs (time steps) and largest nets (knots) the workflow simulates.
-MAX_STEPS = 2_000_000
-MAX_KNOTS = 2_500
+from tethernet_gym.limits import check_work
+
 #: Samples used of a record at most; longer records are thinned (see above).
 MAX_SAMPLES = {"tensile": 20_000, "deployment": 3_000}
 #: Deepest nesting of a JSON file (a sidecar is three levels deep).
 MAX_JSON_DEPTH = 20
 
-try:  # the engine's limits, once they exist: one rule for every command
-    from tethernet_gym.limits import check_work as _engine_check_work
-except ImportError:  # pragma: no cover - until the engine's limits land
-    _engine_check_work = None
+__all__ = ["MAX_JSON_DEPTH", "MAX_SAMPLES", "check_work", "decimation", "read_json"]
 
 
 def _depth(text: str) -> int:
@@ -80,28 +74,6 @@ def read_json(path: Path, error: type[ValueError], what: str):
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise error(f"{path}: not valid JSON (line {exc.lineno}: {exc.msg})") from None
-
-
-def check_work(cfg, *, allow_large: bool = False) -> None:
-    """Refuse a deployment config whose runs would be unreasonably long or large
-    (``ValueError`` naming the field, its value and the limit)."""
-    if _engine_check_work is not None:
-        _engine_check_work(cfg, allow_large=allow_large)
-        return
-    if allow_large or os.environ.get("TETHERNET_ALLOW_LARGE") == "1":
-        return
-    steps = cfg.t_max / cfg.dt
-    if not math.isfinite(steps) or steps > MAX_STEPS:
-        raise ValueError(
-            f"dt={cfg.dt:g}: {steps:.3g} time steps to t_max={cfg.t_max:g} s, more than the "
-            f"limit {MAX_STEPS:.0e} (set TETHERNET_ALLOW_LARGE=1 if you mean it)"
-        )
-    knots = int(cfg.n_knots) ** 2
-    if knots > MAX_KNOTS:
-        raise ValueError(
-            f"n_knots={cfg.n_knots}: {knots} knots, more than the limit {MAX_KNOTS} "
-            "(set TETHERNET_ALLOW_LARGE=1 if you mean it)"
-        )
 
 
 def decimation(experiment: str, n: int) -> int:
