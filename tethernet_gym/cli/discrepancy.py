@@ -113,11 +113,28 @@ def _register_effects(sub) -> None:
 def run_effects(args) -> int:
     from tethernet_gym.discrepancy.effects import describe  # noqa: PLC0415
     from tethernet_gym.discrepancy.offlibrary import OFF_LIBRARY  # noqa: PLC0415
+    from tethernet_gym.discrepancy.parameters import candidates  # noqa: PLC0415
     from tethernet_gym.presets import get_preset  # noqa: PLC0415
     from tethernet_gym.tensile import TensileConfig  # noqa: PLC0415
 
-    effects = describe({"deployment": get_preset("chen2019"), "tensile": TensileConfig()})
+    contexts = {"deployment": get_preset("chen2019"), "tensile": TensileConfig()}
+    effects = describe(contexts)
     payload: dict = {"effects": effects}
+    # the second tier: the nominal parameters (chen2019 with a zero design, the paper's band)
+    payload["parameter_candidates"] = [
+        {
+            "name": e.name,
+            "experiment": exp,
+            "unit": q.unit,
+            "nominal": e.nominal,
+            "lower": q.lower,
+            "upper": q.upper,
+            "description": q.doc,
+        }
+        for exp, ctx in contexts.items()
+        for e in candidates(exp, ctx)
+        for q in e.parameters
+    ]
     if args.all:
         payload["off_library"] = [
             {
@@ -141,6 +158,11 @@ def run_effects(args) -> int:
                 f"    {q['name']:<24} {q['unit']:<7} [{q['lower']:g}, {q['upper']:g}]  "
                 f"default {q['default']:g}  {q['description']}"
             )
+    for q in payload["parameter_candidates"]:
+        print(
+            f"{q['name']}  [{q['experiment']}, second tier]  nominal {q['nominal']:g} "
+            f"{q['unit']}, [{q['lower']:g}, {q['upper']:g}]"
+        )
     for e in payload.get("off_library", []):
         print(f"{e['name']}  [{e['experiment']}, outside the library]  {e['summary']}")
         for q in e["parameters"]:
