@@ -8,12 +8,13 @@ import pytest
 
 import tethernet_gym
 import tethernet_gym.cli as cli
+from tethernet_gym.cli import optimize as cli_optimize
 
 
 @pytest.fixture
 def run_cli(monkeypatch, capsys):
-    # only this subcommand: the others are other issues' work and may not exist in this tree
-    monkeypatch.setattr(cli, "SUBCOMMANDS", ("tethernet_gym.cli.optimize",))
+    # only this subcommand (its parser alone: the test reads nothing of the others)
+    monkeypatch.setattr(cli, "SUBCOMMANDS", (cli_optimize,))
 
     def run(*argv):
         try:
