@@ -76,8 +76,11 @@ def compare(members: int, outer_dt: float, reference_dt: float, second_dt: float
         a, wall_a = ensemble(multi, x, members)
         b, wall_b = ensemble(single, x, members)
         c, _ = ensemble(second, x, members)
-        out["designs"][name] = {"metrics": _rows(a, b, members), "wall_multiple_s": wall_a,
-                                "wall_single_s": wall_b}
+        out["designs"][name] = {
+            "metrics": _rows(a, b, members),
+            "wall_multiple_s": wall_a,
+            "wall_single_s": wall_b,
+        }
         out["second_reference"][name] = {
             "sub_cycled_vs_second": _rows(a, c, members),
             "reference_vs_second": _rows(b, c, members),
@@ -107,18 +110,27 @@ def markdown(res: dict, command: str) -> str:
                 f"{r['single_mean']:.3f} +- {r['single_sd']:.3f} | {r['difference']:+.3f} | "
                 f"{2 * r['standard_error']:.3f} | {'yes' if r['within_2_se'] else 'NO'} |"
             )
-    lines += ["", f"How far the single-rate reference moves itself: against one rate at "
-              f"{res['second_dt']:g} s (difference / 2 s.e.):", "",
-              "| design | metric | sub-cycled - it | reference - it |", "|---|---|---|---|"]
+    lines += [
+        "",
+        f"How far the single-rate reference moves itself: against one rate at "
+        f"{res['second_dt']:g} s (difference / 2 s.e.):",
+        "",
+        "| design | metric | sub-cycled - it | reference - it |",
+        "|---|---|---|---|",
+    ]
     for name, d in res["second_reference"].items():
         for k in METRICS:
             a, b = d["sub_cycled_vs_second"][k], d["reference_vs_second"][k]
-            lines.append(f"| {name} | {k} | {a['difference']:+.3f} / {2 * a['standard_error']:.3f}"
-                         f" | {b['difference']:+.3f} / {2 * b['standard_error']:.3f} |")
+            lines.append(
+                f"| {name} | {k} | {a['difference']:+.3f} / {2 * a['standard_error']:.3f}"
+                f" | {b['difference']:+.3f} / {2 * b['standard_error']:.3f} |"
+            )
     lines += ["", "Wall time of each ensemble (batch over the cores, shared machine):", ""]
     for name, d in res["designs"].items():
-        lines.append(f"- {name}: sub-cycled {d['wall_multiple_s']:.1f} s, single rate "
-                     f"{d['wall_single_s']:.1f} s")
+        lines.append(
+            f"- {name}: sub-cycled {d['wall_multiple_s']:.1f} s, single rate "
+            f"{d['wall_single_s']:.1f} s"
+        )
     lines += ["", f"All within 2 standard errors: **{res['all_within_2_se']}**.", ""]
     return "\n".join(lines)
 
@@ -132,8 +144,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("results/mts_check"))
     args = ap.parse_args(argv)
     res = compare(args.members, args.outer_dt, args.reference_dt, args.second_dt)
-    command = ("python -m benchmarks.mts_check " + " ".join(
-        argv if argv is not None else sys.argv[1:])).strip()
+    command = (
+        "python -m benchmarks.mts_check " + " ".join(argv if argv is not None else sys.argv[1:])
+    ).strip()
     write_json_atomic(args.out / "mts_check.json", {"command": command, **res})
     write_text_atomic(args.out / "mts_check.md", markdown(res, command))
     print(markdown(res, command))

@@ -34,22 +34,27 @@ METRICS = ("de", "w_max", "max_tension", "rebound_pilot_vxy")
 
 
 def _ensemble(cfg: tg.NetConfig, members: int) -> dict:
-    runs = simulate_launches([np.zeros(cfg.design_length)] * members,
-                             [cfg.replace(seed=s) for s in range(members)])
+    runs = simulate_launches(
+        [np.zeros(cfg.design_length)] * members, [cfg.replace(seed=s) for s in range(members)]
+    )
     return {k: [float(r.metrics[k]) for r in runs] for k in METRICS}
 
 
 def variants() -> dict[str, tg.NetConfig]:
     base = tg.get_preset("chen2019").replace(snapshot_interval=0.0)
     rho = linear_densities(base)
-    explicit = base.replace(thread_linear_density=rho[0], diagonal_linear_density=rho[1],
-                            riser_linear_density=rho[2])
+    explicit = base.replace(
+        thread_linear_density=rho[0], diagonal_linear_density=rho[1], riser_linear_density=rho[2]
+    )
     return {
         "n_knots = 10": base,
         "n_knots = 19, same lines": base.replace(n_knots=19, dt=base.dt / 2),
         "n_knots = 19, same membrane": explicit.replace(
-            n_knots=19, dt=base.dt / 2, thread_EA=base.thread_EA / 2,
-            thread_linear_density=rho[0] / 2),
+            n_knots=19,
+            dt=base.dt / 2,
+            thread_EA=base.thread_EA / 2,
+            thread_linear_density=rho[0] / 2,
+        ),
     }
 
 
@@ -60,19 +65,26 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     res = {name: _ensemble(cfg, args.members) for name, cfg in variants().items()}
     ref = res["n_knots = 10"]
-    lines = ["# Spatial refinement of the uncontrolled chen2019 net", "",
-             f"`python -m benchmarks.refinement_report --members {args.members}`; "
-             f"{args.members}-member start-noise ensembles, mean +- sd; shift in standard "
-             "errors of the difference against n_knots = 10.", "",
-             "| net | " + " | ".join(METRICS) + " |", "|---|" + "---|" * len(METRICS)]
+    lines = [
+        "# Spatial refinement of the uncontrolled chen2019 net",
+        "",
+        f"`python -m benchmarks.refinement_report --members {args.members}`; "
+        f"{args.members}-member start-noise ensembles, mean +- sd; shift in standard "
+        "errors of the difference against n_knots = 10.",
+        "",
+        "| net | " + " | ".join(METRICS) + " |",
+        "|---|" + "---|" * len(METRICS),
+    ]
     for name, r in res.items():
         cells = []
         for k in METRICS:
             a, b = np.array(r[k]), np.array(ref[k])
             se = np.hypot(a.std(ddof=1), b.std(ddof=1)) / np.sqrt(len(a))
             shift = (a.mean() - b.mean()) / se if se > 0 else 0.0
-            cells.append(f"{a.mean():.3f} +- {a.std(ddof=1):.3f}"
-                         + ("" if r is ref else f" ({shift:+.1f} se)"))
+            cells.append(
+                f"{a.mean():.3f} +- {a.std(ddof=1):.3f}"
+                + ("" if r is ref else f" ({shift:+.1f} se)")
+            )
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     write_json_atomic(args.out / "refinement.json", res)
     write_text_atomic(args.out / "refinement.md", "\n".join(lines) + "\n")

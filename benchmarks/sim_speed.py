@@ -81,32 +81,45 @@ def reference_ratio(cfg: tg.NetConfig, repeats: int) -> dict:
     zeros = np.zeros(cfg.design_length)
     steps = tg.simulate(zeros, cfg).metrics["steps"]
     pos0, vel0 = launch_state(cfg, topo)
-    args = (1.0 / topo.masses, topo.element_nodes, topo.element_rest, topo.element_stiffness,
-            cfg.dt, steps)
+    args = (
+        1.0 / topo.masses,
+        topo.element_nodes,
+        topo.element_rest,
+        topo.element_stiffness,
+        cfg.dt,
+        steps,
+    )
     spring_steps(pos0.copy(), vel0.copy(), *args)  # compile or load
     kernel, bare = [], []
     for _ in range(repeats):
         kernel += _time(lambda: tg.simulate(zeros, cfg), 1)
         bare += _time(lambda: spring_steps(pos0.copy(), vel0.copy(), *args), 1)
-    return {"steps": steps, "kernel_median_s": float(np.median(kernel)),
-            "bare_median_s": float(np.median(bare)),
-            "ratio": float(np.median(kernel) / np.median(bare))}
+    return {
+        "steps": steps,
+        "kernel_median_s": float(np.median(kernel)),
+        "bare_median_s": float(np.median(bare)),
+        "ratio": float(np.median(kernel) / np.median(bare)),
+    }
 
 
 def stiff_ratio(cfg: tg.NetConfig, stiff_dt: float, repeats: int) -> dict:
     """chen2019-stiff sub-cycled at ``stiff_dt`` against ``cfg``, alternated, per design."""
     stiff = tg.get_preset("chen2019-stiff").replace(snapshot_interval=0.0, dt=stiff_dt)
     out = {"stiff_dt": stiff_dt}
-    for name, x in (("uncontrolled", np.zeros(cfg.design_length)),
-                    ("x_star", X_STAR[: cfg.design_length])):
+    for name, x in (
+        ("uncontrolled", np.zeros(cfg.design_length)),
+        ("x_star", X_STAR[: cfg.design_length]),
+    ):
         tg.simulate(x, stiff)
         a, b = [], []
         for _ in range(repeats):
             a += _time(lambda x=x: tg.simulate(x, stiff), 1)
             b += _time(lambda x=x: tg.simulate(x, cfg), 1)
-        out[name] = {"stiff_median_s": float(np.median(a)),
-                     "default_median_s": float(np.median(b)),
-                     "ratio": float(np.median(a) / np.median(b))}
+        out[name] = {
+            "stiff_median_s": float(np.median(a)),
+            "default_median_s": float(np.median(b)),
+            "ratio": float(np.median(a) / np.median(b)),
+        }
     return out
 
 
@@ -151,48 +164,71 @@ def markdown(res: dict, preset: str, command: str) -> str:
     paper_s = 300.0
     machine = platform.processor() or platform.machine()
     rows = [
-        ("uncontrolled deployment, x = 0 "
-         f"(de = {u['de']:.2f} m, {u['simulated_s']:.2f} s simulated)",
-         f"{u['median_s'] * 1e3:.1f} ms ({u['us_per_step']:.2f} us/step, {u['steps']} steps)",
-         "<= 16 ms"),
-        (f"x* deployment (de = {s['de']:.2f} m, {s['simulated_s']:.2f} s simulated)",
-         f"{s['median_s'] * 1e3:.1f} ms ({s['us_per_step']:.2f} us/step, {s['steps']} steps)",
-         "<= 58 ms"),
-        ("x = 0 kernel against a bare spring loop on the same net and steps, alternated",
-         f"{ref['kernel_median_s'] * 1e3:.1f} ms against {ref['bare_median_s'] * 1e3:.1f} ms:"
-         f" **{ref['ratio']:.2f} x** the bare loop", "(1.8 x before issue 12)"),
-        (f"chen2019-stiff sub-cycled at dt = {st['stiff_dt']:g} s against the default, x = 0",
-         f"{st['uncontrolled']['stiff_median_s'] * 1e3:.1f} ms against "
-         f"{st['uncontrolled']['default_median_s'] * 1e3:.1f} ms: "
-         f"**{st['uncontrolled']['ratio']:.2f} x**", "<= 1.5 x"),
-        ("chen2019-stiff sub-cycled against the default, x*",
-         f"{st['x_star']['stiff_median_s'] * 1e3:.1f} ms against "
-         f"{st['x_star']['default_median_s'] * 1e3:.1f} ms: "
-         f"**{st['x_star']['ratio']:.2f} x**", "<= 1.5 x"),
-        ("first call in a fresh process, numba cache warm",
-         f"{f['first_call_s']:.3f} s (plus {f['import_s']:.3f} s to import the package)",
-         "<= 1 s"),
-        (f"{b['designs']} designs: one `simulate_batch` against {b['designs']} `simulate` calls",
-         f"{b['batch_median_s']:.2f} s against {b['single_median_s']:.2f} s: "
-         f"**{b['speedup']:.2f} times faster**", ">= 1.9"),
-        ("against the paper's 5 minutes per deployment",
-         f"{paper_s / s['median_s']:,.0f} times faster (x*), "
-         f"{paper_s / u['median_s']:,.0f} times (x = 0)", ""),
+        (
+            "uncontrolled deployment, x = 0 "
+            f"(de = {u['de']:.2f} m, {u['simulated_s']:.2f} s simulated)",
+            f"{u['median_s'] * 1e3:.1f} ms ({u['us_per_step']:.2f} us/step, {u['steps']} steps)",
+            "<= 16 ms",
+        ),
+        (
+            f"x* deployment (de = {s['de']:.2f} m, {s['simulated_s']:.2f} s simulated)",
+            f"{s['median_s'] * 1e3:.1f} ms ({s['us_per_step']:.2f} us/step, {s['steps']} steps)",
+            "<= 58 ms",
+        ),
+        (
+            "x = 0 kernel against a bare spring loop on the same net and steps, alternated",
+            f"{ref['kernel_median_s'] * 1e3:.1f} ms against {ref['bare_median_s'] * 1e3:.1f} ms:"
+            f" **{ref['ratio']:.2f} x** the bare loop",
+            "(1.8 x before issue 12)",
+        ),
+        (
+            f"chen2019-stiff sub-cycled at dt = {st['stiff_dt']:g} s against the default, x = 0",
+            f"{st['uncontrolled']['stiff_median_s'] * 1e3:.1f} ms against "
+            f"{st['uncontrolled']['default_median_s'] * 1e3:.1f} ms: "
+            f"**{st['uncontrolled']['ratio']:.2f} x**",
+            "<= 1.5 x",
+        ),
+        (
+            "chen2019-stiff sub-cycled against the default, x*",
+            f"{st['x_star']['stiff_median_s'] * 1e3:.1f} ms against "
+            f"{st['x_star']['default_median_s'] * 1e3:.1f} ms: "
+            f"**{st['x_star']['ratio']:.2f} x**",
+            "<= 1.5 x",
+        ),
+        (
+            "first call in a fresh process, numba cache warm",
+            f"{f['first_call_s']:.3f} s (plus {f['import_s']:.3f} s to import the package)",
+            "<= 1 s",
+        ),
+        (
+            f"{b['designs']} designs: one `simulate_batch` against {b['designs']} `simulate` calls",
+            f"{b['batch_median_s']:.2f} s against {b['single_median_s']:.2f} s: "
+            f"**{b['speedup']:.2f} times faster**",
+            ">= 1.9",
+        ),
+        (
+            "against the paper's 5 minutes per deployment",
+            f"{paper_s / s['median_s']:,.0f} times faster (x*), "
+            f"{paper_s / u['median_s']:,.0f} times (x = 0)",
+            "",
+        ),
     ]
-    return "\n".join([
-        "# Simulator speed",
-        "",
-        f"Written by `{command}` on {time.strftime('%Y-%m-%d')} ({machine}, "
-        f"{os.cpu_count()} cores, shared and noisy: medians after a warm-up; 1-minute load "
-        f"average {res['load_average']['before']:.1f} before, "
-        f"{res['load_average']['after']:.1f} after).",
-        f"Preset `{preset}`, dt = {tg.get_preset(preset).dt} s.",
-        "",
-        "| quantity | value | target (issue 12) |",
-        "|---|---|---|",
-        *(f"| {a} | {v} | {t} |" for a, v, t in rows),
-        "",
-    ])
+    return "\n".join(
+        [
+            "# Simulator speed",
+            "",
+            f"Written by `{command}` on {time.strftime('%Y-%m-%d')} ({machine}, "
+            f"{os.cpu_count()} cores, shared and noisy: medians after a warm-up; 1-minute load "
+            f"average {res['load_average']['before']:.1f} before, "
+            f"{res['load_average']['after']:.1f} after).",
+            f"Preset `{preset}`, dt = {tg.get_preset(preset).dt} s.",
+            "",
+            "| quantity | value | target (issue 12) |",
+            "|---|---|---|",
+            *(f"| {a} | {v} | {t} |" for a, v, t in rows),
+            "",
+        ]
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

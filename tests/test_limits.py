@@ -18,8 +18,10 @@ from tethernet_gym.tensile import TensileConfig, run_tensile
         ({"n_knots": 300}, "n_knots=300"),
         ({"n_knots": 10000}, "n_knots=10000"),
         ({"t_max": 1e9}, "t_max="),
-        ({"sample_interval": 1e-4, "snapshot_interval": 1e-4, "t_max": 1000.0, "dt": 1e-4},
-         "snapshot_interval="),
+        (
+            {"sample_interval": 1e-4, "snapshot_interval": 1e-4, "t_max": 1000.0, "dt": 1e-4},
+            "snapshot_interval=",
+        ),
         ({"n_stitches": 10_000_000}, "n_stitches=10000000"),
     ],
 )

@@ -32,8 +32,11 @@ def test_given_densities_set_each_familys_mass():
     lengths = family_lengths(cfg)
     rho = linear_densities(cfg)
     assert rho[1] == 3e-3
-    assert rho[0] == rho[2] == pytest.approx((cfg.net_mass - 3e-3 * lengths[1]) / (
-        lengths[0] + lengths[2]))
+    assert (
+        rho[0]
+        == rho[2]
+        == pytest.approx((cfg.net_mass - 3e-3 * lengths[1]) / (lengths[0] + lengths[2]))
+    )
     assert topo.masses.sum() == pytest.approx(cfg.net_mass + 4 * cfg.pilot_mass, rel=1e-12)
     full = cfg.replace(thread_linear_density=1e-3, riser_linear_density=2e-3)
     expect = 1e-3 * lengths[0] + 3e-3 * lengths[1] + 2e-3 * lengths[2]
@@ -66,8 +69,12 @@ def test_damping_ratio_is_that_of_the_lines_fundamental_mode():
     """Derived tau = 2 zeta / omega_1 with omega_1 = (pi / L) sqrt(EA / rho), from the line,
     not the mesh: the same for any n_knots."""
     cfg = tg.get_preset("chen2019").replace(
-        thread_damping_time=-1.0, diagonal_damping_time=-1.0, riser_damping_time=-1.0,
-        thread_linear_density=7e-4, diagonal_linear_density=2e-3, riser_linear_density=1e-3,
+        thread_damping_time=-1.0,
+        diagonal_damping_time=-1.0,
+        riser_damping_time=-1.0,
+        thread_linear_density=7e-4,
+        diagonal_linear_density=2e-3,
+        riser_linear_density=1e-3,
     )
     rho = linear_densities(cfg)[0]
     omega = math.pi / cfg.side_length * math.sqrt(cfg.thread_EA / rho)

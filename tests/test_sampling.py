@@ -15,8 +15,9 @@ def test_metrics_do_not_depend_on_the_sampling(x_star):
         other = tg.simulate(x_star, sample_interval=sample, snapshot_interval=snapshot)
         for key, value in base.metrics.items():
             if isinstance(value, float):
-                assert np.isclose(other.metrics[key], value, rtol=1e-12, atol=1e-12,
-                                  equal_nan=True), key
+                assert np.isclose(
+                    other.metrics[key], value, rtol=1e-12, atol=1e-12, equal_nan=True
+                ), key
             else:
                 assert other.metrics[key] == value, key
         assert len(other.timeseries) != len(base.timeseries)

@@ -13,8 +13,7 @@ from scipy.optimize import minimize_scalar
 from tethernet_gym import kernels as K
 
 
-def _run(mass, pos, vel, nodes, rest, k, c, dt, t_max, substeps=1, n_slow=None,
-         predictor=True):
+def _run(mass, pos, vel, nodes, rest, k, c, dt, t_max, substeps=1, n_slow=None, predictor=True):
     """Run the deployment kernel on a bare chain; returns (summary, final velocities)."""
     n = mass.shape[0]
     n_el = rest.shape[0]
@@ -38,11 +37,33 @@ def _run(mass, pos, vel, nodes, rest, k, c, dt, t_max, substeps=1, n_slow=None,
     summary = np.zeros(K.N_SUMMARY)
     pos, vel = pos.copy(), vel.copy()
     K.run_deployment(
-        pos, vel, mass, np.zeros(n), nodes.astype(np.int64), rest, k, c, fast, slow,
-        np.zeros((0, 2), np.int64), np.zeros((0, 1)), np.zeros((0, 1)), np.zeros((0, 1)),
-        np.zeros((0, 1)), quad, quad, mass / mass.sum(), p, np.zeros((3, 3)), np.zeros(3),
-        np.zeros((4, K.N_COLUMNS)), np.zeros((0, n, 3)), np.zeros((0, n_el)),
-        np.zeros((0, 0), np.int64), summary)
+        pos,
+        vel,
+        mass,
+        np.zeros(n),
+        nodes.astype(np.int64),
+        rest,
+        k,
+        c,
+        fast,
+        slow,
+        np.zeros((0, 2), np.int64),
+        np.zeros((0, 1)),
+        np.zeros((0, 1)),
+        np.zeros((0, 1)),
+        np.zeros((0, 1)),
+        quad,
+        quad,
+        mass / mass.sum(),
+        p,
+        np.zeros((3, 3)),
+        np.zeros(3),
+        np.zeros((4, K.N_COLUMNS)),
+        np.zeros((0, n, 3)),
+        np.zeros((0, n_el)),
+        np.zeros((0, 0), np.int64),
+        summary,
+    )
     return summary, vel
 
 
@@ -56,9 +77,20 @@ def _tether(dt, c=0.0, substeps=1, fast=False, stretch=0.0, predictor=True):
     pos = np.array([[0.0, 0, 0], [1.0 + stretch, 0, 0]])
     vel = np.array([[-V * M2 / (M1 + M2), 0, 0], [V * M1 / (M1 + M2), 0, 0]])
     period = 2 * math.pi * math.sqrt(MU / KS)
-    return _run(np.array([M1, M2]), pos, vel, np.array([[0, 1]]), np.array([1.0]),
-                np.array([KS]), np.array([c]), dt, period, substeps, 0 if fast else None,
-                predictor)
+    return _run(
+        np.array([M1, M2]),
+        pos,
+        vel,
+        np.array([[0, 1]]),
+        np.array([1.0]),
+        np.array([KS]),
+        np.array([c]),
+        dt,
+        period,
+        substeps,
+        0 if fast else None,
+        predictor,
+    )
 
 
 def _damped_peak(c, x0=0.0):
@@ -75,8 +107,9 @@ def _damped_peak(c, x0=0.0):
         xd = e * ((b * wd - z * w0 * a) * cs - (a * wd + z * w0 * b) * sn)
         return -(KS * x + c * xd)
 
-    return -minimize_scalar(force, bounds=(0, math.pi / wd), method="bounded",
-                            options={"xatol": 1e-12}).fun
+    return -minimize_scalar(
+        force, bounds=(0, math.pi / wd), method="bounded", options={"xatol": 1e-12}
+    ).fun
 
 
 def test_undamped_snap_peak_and_restitution_are_analytic():
@@ -103,8 +136,7 @@ def test_damped_snap_peak_converges_at_second_order():
     exact = _damped_peak(c, x0)
     for predictor, low, high in ((True, 1.9, 9.0), (False, 0.8, 1.5)):
         errors = [
-            abs(_tether(h / omega, c, stretch=x0, predictor=predictor)[0][K.S_MAX_TENSION]
-                - exact)
+            abs(_tether(h / omega, c, stretch=x0, predictor=predictor)[0][K.S_MAX_TENSION] - exact)
             for h in (0.2, 0.1, 0.05)
         ]
         orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
@@ -155,6 +187,5 @@ def test_snap_wave_along_a_line_doubles_at_the_fixed_end():
     # Kelvin-Voigt damping with tau = 1 / omega: the chain's shortest waves (the lumping's
     # ringing) at zeta 0.5, the line's fundamental at zeta 0.03
     c = k / omega
-    summary, _ = _run(mass, pos, vel, nodes, np.full(n_seg, l0), k, c, 0.2 / omega,
-                      1.2 * travel)
+    summary, _ = _run(mass, pos, vel, nodes, np.full(n_seg, l0), k, c, 0.2 / omega, 1.2 * travel)
     assert summary[K.S_MAX_TENSION] == pytest.approx(2 * dv * math.sqrt(ea * rho), rel=0.10)

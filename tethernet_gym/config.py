@@ -268,8 +268,11 @@ def _validate(c: NetConfig) -> None:
     need(c.diagonals in DIAGONAL_LAYOUTS, "diagonals", f"must be one of {DIAGONAL_LAYOUTS}")
     need(c.band_layout in BAND_LAYOUTS, "band_layout", f"must be one of {BAND_LAYOUTS}")
     need(c.gravity_model in GRAVITY_MODELS, "gravity_model", f"must be one of {GRAVITY_MODELS}")
-    need(c.distance_reference in DISTANCE_REFERENCES, "distance_reference",
-         f"must be one of {DISTANCE_REFERENCES}")
+    need(
+        c.distance_reference in DISTANCE_REFERENCES,
+        "distance_reference",
+        f"must be one of {DISTANCE_REFERENCES}",
+    )
     for key in (
         "side_length",
         "riser_length",

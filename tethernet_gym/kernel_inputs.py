@@ -127,9 +127,15 @@ def net_arrays(topo: NetTopology, plan: TimeStepPlan) -> tuple:
     """The net's element arrays in the plan's order (slow first) and its node groups, as the
     kernel takes them after the per-run arrays."""
     o = plan.order
-    return (np.ascontiguousarray(topo.element_nodes[o]), topo.element_rest[o],
-            topo.element_stiffness[o], topo.element_damping[o], plan.fast_nodes,
-            plan.slow_nodes, topo.band_nodes)
+    return (
+        np.ascontiguousarray(topo.element_nodes[o]),
+        topo.element_rest[o],
+        topo.element_stiffness[o],
+        topo.element_damping[o],
+        plan.fast_nodes,
+        plan.slow_nodes,
+        topo.band_nodes,
+    )
 
 
 def stable_time_step(cfg: NetConfig, design=None) -> float:
@@ -143,7 +149,9 @@ def stable_time_step(cfg: NetConfig, design=None) -> float:
 
 
 def prepare(
-    cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None = None,
+    cfg: NetConfig,
+    designs: np.ndarray,
+    launches: list[NetConfig] | None = None,
     check_stability: bool = True,
 ) -> KernelInputs:
     """Kernel inputs for ``designs`` (R, d); ``launches`` may give each run its own config
@@ -162,8 +170,9 @@ def prepare(
         s_k.append(k)
         s_c.append(c)
     s_k_arr = np.asarray(s_k)
-    plan = (time_step_plan(cfg, s_k_arr, np.asarray(s_c)) if check_stability
-            else single_rate_plan(topo))
+    plan = (
+        time_step_plan(cfg, s_k_arr, np.asarray(s_c)) if check_stability else single_rate_plan(topo)
+    )
     max_steps = int(round(cfg.t_max / cfg.dt))
     sample_every = max(1, int(round(cfg.sample_interval / cfg.dt)))
     snapshot_every = int(round(cfg.snapshot_interval / cfg.dt)) if cfg.snapshot_interval else 0
@@ -181,7 +190,8 @@ def prepare(
         p[K.P_W_END] = run_cfg.w_end
         p[K.P_W_ARM] = run_cfg.w_arm
         p[K.P_SPEED_LIMIT] = run_cfg.divergence_speed_factor * (
-            run_cfg.launch_speed + g * cfg.t_max)
+            run_cfg.launch_speed + g * cfg.t_max
+        )
         run_drag = drag_factor(run_cfg, topo)
         p[K.P_HAS_DRAG] = float(run_drag.max() > 0)
         p[K.P_HAS_FIELD] = float(np.any(field_matrix) or np.any(field_accel))
@@ -209,5 +219,3 @@ def prepare(
         snapshot_every=snapshot_every,
         plan=plan,
     )
-
-

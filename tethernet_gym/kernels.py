@@ -10,10 +10,26 @@ Three compiled entry points, kept few because a clean clone compiles them once (
 
 The force laws are in :mod:`.kernels_forces`, what is measured on the state (areas,
 distances, the field, energies) in :mod:`.kernels_geometry`, and the index layout of the
-parameter, sample and summary arrays in :mod:`.kernels_layout` (re-exported here).
+parameter, sample and summary arrays in :mod:`.kernels_layout` (re-exported here). The
+integrator (velocity Verlet with multiple time stepping) is described in
+:mod:`.kernels_deploy`.
+
+Damping (threads, stitches, drag) depends on the velocity at the time the force is taken,
+which velocity Verlet only knows after the kick that needs the force. With ``P_PREDICTOR``
+the forces get the predictor v(n+1) ~ v(n+1/2) + (dt/2) a(n), the previous acceleration,
+whose error O(dt^2) keeps the scheme second order (tests/test_snap.py measures it); without
+it they get the half-step velocity v(n+1/2), first order. The predictor multiplies by zero
+when off, so both share one compiled loop. Without damping no force reads the velocity.
+
+The external field (smooth, on orbit a millionth of g) is re-evaluated every
+``P_FIELD_EVERY`` outer steps on the integrator's own clock, independent of the sampling,
+and held in between; its work is then exactly m a . (change of position) per interval.
+No ``fastmath``: results must not depend on how LLVM vectorises or inlines, which keeps
+runs bit-reproducible.
 """
 
-from tethernet_gym.kernels_deploy import run_batch, run_deployment
+from tethernet_gym.kernels_batch import run_batch
+from tethernet_gym.kernels_deploy import run_deployment
 from tethernet_gym.kernels_geometry import expanded_area
 from tethernet_gym.kernels_layout import *  # noqa: F403
 from tethernet_gym.kernels_tensile import band_force_series

@@ -16,18 +16,7 @@ fast element (``substeps == 1``, no elements after n_slow) it is plain velocity 
 slow half kicks of consecutive steps are merged (leapfrog form: ``vel`` holds v(n) plus the
 slow half kick) and v(n) is rebuilt only where it is reported.
 
-Damping (threads, stitches, drag) depends on the velocity at the time the force is taken,
-which velocity Verlet only knows after the kick that needs the force. With ``P_PREDICTOR``
-the forces get the predictor v(n+1) ~ v(n+1/2) + (dt/2) a(n), the previous acceleration,
-whose error O(dt^2) keeps the scheme second order (tests/test_snap.py measures it); without
-it they get the half-step velocity v(n+1/2), first order. The predictor multiplies by zero
-when off, so both share one compiled loop. Without damping no force reads the velocity.
-
-The external field (smooth, on orbit a millionth of g) is re-evaluated every
-``P_FIELD_EVERY`` outer steps on the integrator's own clock, independent of the sampling,
-and held in between; its work is then exactly m a . (change of position) per interval.
-No ``fastmath``: results must not depend on how LLVM vectorises or inlines, which keeps
-runs bit-reproducible.
+Damping and the external field: see :mod:`tethernet_gym.kernels`.
 """
 
 from __future__ import annotations
@@ -35,10 +24,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from tethernet_gym import kernels_layout as L
-from tethernet_gym.kernels_forces import band_forces, drag_forces, element_forces
+from tethernet_gym.kernels_forces import fast_forces, slow_forces
 from tethernet_gym.kernels_geometry import (
     elastic_energy,
     expanded_area,
@@ -47,40 +36,17 @@ from tethernet_gym.kernels_geometry import (
     forward_distance,
     pilot_velocities,
 )
+from tethernet_gym.kernels_record import store_snapshot, write_sample
+from tethernet_gym.kernels_substep import sub_cycle
 
 
-@njit(cache=True, inline="always")
-def _slow_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, n_slow, b_nodes,
-                 b_first, s_rest, s_break, s_k, s_c, s_broken, drag_factor, has_drag):
-    """Slow forces into ``force``: (peak tension, damper power, released, drag power, broken)."""
-    for i in range(pos.shape[0]):
-        force[i, 0] = 0.0
-        force[i, 1] = 0.0
-        force[i, 2] = 0.0
-    t_peak, p_diss = element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension,
-                                    0, n_slow)
-    p_band, released, n_brk = band_forces(pos, vel, force, b_nodes, b_first, s_rest,
-                                          s_break, s_k, s_c, s_broken)
-    p_drag = drag_forces(vel, force, drag_factor) if has_drag else 0.0
-    return t_peak, p_diss + p_band, released, p_drag, n_brk
-
-
-@njit(cache=True, inline="always")
-def _fast_forces(pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow):
-    for q in range(fast_nodes.shape[0]):
-        i = fast_nodes[q]
-        f_fast[i, 0] = 0.0
-        f_fast[i, 1] = 0.0
-        f_fast[i, 2] = 0.0
-    return element_forces(pos, vel, f_fast, e_nodes, e_rest, e_k, e_c, tension, n_slow,
-                          e_rest.shape[0])
-
-
+# fmt: off
 @njit(cache=True)
 def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_nodes,
                    slow_nodes, b_nodes, s_rest, s_break, s_k, s_c, pilots, corners,
                    dist_weight, params, field_matrix, field_accel, samples, snap_pos,
                    snap_tension, snap_broken, summary):
+    # fmt: on
     """Integrate one deployment from (pos, vel) in place; fill samples, snapshots, summary.
 
     Elements are ordered slow first (``P_N_SLOW`` of them); ``fast_nodes`` are the nodes of
@@ -143,13 +109,31 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
     if has_field:
         field(pos, field_matrix, field_accel, a_field)
 
-    t_peak, p_diss, released, p_drag, n_brk = _slow_forces(
-        pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, n_slow, b_nodes, b_first,
-        s_rest, s_break, s_k, s_c, s_broken, drag_factor, has_drag)
+    t_peak, p_diss, released, p_drag, n_brk = slow_forces(
+        pos,
+        vel,
+        force,
+        e_nodes,
+        e_rest,
+        e_k,
+        e_c,
+        tension,
+        n_slow,
+        b_nodes,
+        b_first,
+        s_rest,
+        s_break,
+        s_k,
+        s_c,
+        s_broken,
+        drag_factor,
+        has_drag,
+    )
     p_fast = 0.0
     if has_fast:
-        t_fast, p_fast = _fast_forces(pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k,
-                                      e_c, tension, n_slow)
+        t_fast, p_fast = fast_forces(
+            pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow
+        )
         t_peak = max(t_peak, t_fast)
     dissipated = 0.0
     released_total = released
@@ -208,36 +192,29 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
                 end_code = L.END_DIVERGED
                 record_sample = True
         if record_sample and n_samples < samples.shape[0]:
-            vxy, vz, vr = pilot_velocities(pos, v_now, pilots)
-            row = samples[n_samples]
-            row[L.C_T] = t
-            row[L.C_DISTANCE] = forward_distance(pos, dist_weight)
-            row[L.C_W] = w
-            row[L.C_MAX_TENSION] = interval_tension
-            row[L.C_PILOT_VXY] = vxy
-            row[L.C_PILOT_VZ] = vz
-            row[L.C_PILOT_VR] = vr
-            row[L.C_KINETIC] = ke
-            row[L.C_ELASTIC] = elastic_energy(pos, e_nodes, e_rest, e_k, b_nodes, s_rest,
-                                              s_k, s_broken)
-            row[L.C_DISSIPATED] = dissipated
-            row[L.C_RELEASED] = released_total
-            row[L.C_EXTERNAL_WORK] = (work_field + field_work(pos, pos_ref, a_field, mass)
-                                      + drag_work)
-            row[L.C_BROKEN] = n_broken / total_stitches
-            row[L.C_CORNER_W] = corner_w
+            external = work_field + field_work(pos, pos_ref, a_field, mass) + drag_work
+            write_sample(
+                samples[n_samples],
+                pos,
+                v_now,
+                pilots,
+                dist_weight,
+                t,
+                w,
+                corner_w,
+                interval_tension,
+                ke,
+                elastic_energy(pos, e_nodes, e_rest, e_k, b_nodes, s_rest, s_k, s_broken),
+                dissipated,
+                released_total,
+                external,
+                n_broken / total_stitches,
+            )
             n_samples += 1
             interval_tension = 0.0
         if snapshot_every > 0 and (step % snapshot_every == 0 or end_code != L.END_RUNNING):
             if n_snaps < snap_pos.shape[0]:
-                snap_pos[n_snaps] = pos
-                snap_tension[n_snaps] = tension
-                for b in range(n_b):
-                    c = 0
-                    for k in range(n_st):
-                        if s_broken[b, k]:
-                            c += 1
-                    snap_broken[n_snaps, b] = c
+                store_snapshot(n_snaps, pos, tension, s_broken, snap_pos, snap_tension, snap_broken)
                 n_snaps += 1
         if end_code != L.END_RUNNING:
             break
@@ -253,25 +230,26 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
         # -- fast elements: velocity Verlet at dt / substeps on their own nodes ------------
         peak = 0.0
         if has_fast:
-            for _ in range(substeps):
-                for q in range(fast_nodes.shape[0]):
-                    i = fast_nodes[q]
-                    a = hi * inv_mass[i]
-                    ap = hip * inv_mass[i]
-                    for c in range(3):
-                        vel[i, c] += a * f_fast[i, c]
-                        pos[i, c] += dti * vel[i, c]
-                        v_pred[i, c] = vel[i, c] + ap * f_fast[i, c]
-                p_old = p_fast
-                t_fast, p_fast = _fast_forces(pos, v_pred, f_fast, fast_nodes, e_nodes,
-                                              e_rest, e_k, e_c, tension, n_slow)
-                dissipated += 0.5 * (p_old + p_fast) * dti
-                peak = max(peak, t_fast)
-                for q in range(fast_nodes.shape[0]):
-                    i = fast_nodes[q]
-                    a = hi * inv_mass[i]
-                    for c in range(3):
-                        vel[i, c] += a * f_fast[i, c]
+            dissipated, peak, p_fast = sub_cycle(
+                pos,
+                vel,
+                v_pred,
+                f_fast,
+                inv_mass,
+                fast_nodes,
+                e_nodes,
+                e_rest,
+                e_k,
+                e_c,
+                tension,
+                n_slow,
+                substeps,
+                dti,
+                hi,
+                hip,
+                p_fast,
+                dissipated,
+            )
             for q in range(fast_nodes.shape[0]):
                 i = fast_nodes[q]
                 ap = hp * inv_mass[i]
@@ -293,9 +271,26 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
                     v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
         p_diss_old = p_diss
         p_drag_old = p_drag
-        t_slow, p_diss, released, p_drag, n_brk = _slow_forces(
-            pos, v_pred, force, e_nodes, e_rest, e_k, e_c, tension, n_slow, b_nodes, b_first,
-            s_rest, s_break, s_k, s_c, s_broken, drag_factor, has_drag)
+        t_slow, p_diss, released, p_drag, n_brk = slow_forces(
+            pos,
+            v_pred,
+            force,
+            e_nodes,
+            e_rest,
+            e_k,
+            e_c,
+            tension,
+            n_slow,
+            b_nodes,
+            b_first,
+            s_rest,
+            s_break,
+            s_k,
+            s_c,
+            s_broken,
+            drag_factor,
+            has_drag,
+        )
         peak = max(peak, t_slow)
         step += 1
         t = step * dt
@@ -387,22 +382,3 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
     summary[L.S_REBOUND_VXY] = rebound_vxy
     summary[L.S_INITIAL_VXY] = vxy0
     summary[L.S_FINAL_VZ] = vz_end
-
-
-@njit(cache=True, parallel=True)
-def run_batch(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_nodes, slow_nodes,
-              b_nodes, s_rest, s_break, s_k, s_c, pilots, corners, dist_weight, params,
-              field_matrix, field_accel, samples, snap_pos, snap_tension, snap_broken,
-              summary):
-    """``run_deployment`` for every run r of a batch; arrays indexed by run on axis 0.
-
-    Runs share the net (masses, threads, bands' node pairs, the split into slow and fast
-    elements) and differ in their initial state, stitch properties, drag, external field and
-    parameters.
-    """
-    for r in prange(pos.shape[0]):
-        run_deployment(pos[r], vel[r], mass, drag_factor[r], e_nodes, e_rest, e_k, e_c,
-                       fast_nodes, slow_nodes, b_nodes, s_rest[r], s_break[r], s_k[r], s_c[r],
-                       pilots, corners, dist_weight, params[r], field_matrix[r],
-                       field_accel[r], samples[r], snap_pos[r], snap_tension[r],
-                       snap_broken[r], summary[r])

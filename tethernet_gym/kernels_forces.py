@@ -49,8 +49,11 @@ def element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, lo, hi):
         if l2 > r0 * r0:
             ln = math.sqrt(l2)
             inv = 1.0 / ln
-            rate = (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
-                    + dz * (vel[j, 2] - vel[i, 2])) * inv
+            rate = (
+                dx * (vel[j, 0] - vel[i, 0])
+                + dy * (vel[j, 1] - vel[i, 1])
+                + dz * (vel[j, 2] - vel[i, 2])
+            ) * inv
             elastic = e_k[e] * (ln - r0)
             f = max(elastic + e_c[e] * rate, 0.0)
             p_diss += (f - elastic) * rate
@@ -88,14 +91,18 @@ def band_forces(pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_
             continue  # shorter than the rest length of every stitch still there
         ln = math.sqrt(l2)
         inv = 1.0 / ln
-        rate = (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
-                + dz * (vel[j, 2] - vel[i, 2])) * inv
+        rate = (
+            dx * (vel[j, 0] - vel[i, 0])
+            + dy * (vel[j, 1] - vel[i, 1])
+            + dz * (vel[j, 2] - vel[i, 2])
+        ) * inv
         fb = 0.0
         for k in range(k0, n_st):
             if ln <= s_rest[b, k]:
                 break  # rest lengths ascend: this stitch and all after it are slack
-            f, e_rel, brk = stitch_force(ln, rate, s_rest[b, k], s_break[b, k],
-                                         s_k[b, k], s_c[b, k], s_broken[b, k])
+            f, e_rel, brk = stitch_force(
+                ln, rate, s_rest[b, k], s_break[b, k], s_k[b, k], s_c[b, k], s_broken[b, k]
+            )
             if brk:
                 s_broken[b, k] = True
                 released += e_rel
@@ -132,3 +139,49 @@ def drag_forces(vel, force, drag_factor):
             force[i, 2] -= c * sp * vel[i, 2]
             p_drag -= c * sp * sp * sp
     return p_drag
+
+
+@njit(cache=True, inline="always")
+def slow_forces(
+    pos,
+    vel,
+    force,
+    e_nodes,
+    e_rest,
+    e_k,
+    e_c,
+    tension,
+    n_slow,
+    b_nodes,
+    b_first,
+    s_rest,
+    s_break,
+    s_k,
+    s_c,
+    s_broken,
+    drag_factor,
+    has_drag,
+):
+    """Slow forces into ``force``: (peak tension, damper power, released, drag power, broken)."""
+    for i in range(pos.shape[0]):
+        force[i, 0] = 0.0
+        force[i, 1] = 0.0
+        force[i, 2] = 0.0
+    t_peak, p_diss = element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, 0, n_slow)
+    p_band, released, n_brk = band_forces(
+        pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_broken
+    )
+    p_drag = drag_forces(vel, force, drag_factor) if has_drag else 0.0
+    return t_peak, p_diss + p_band, released, p_drag, n_brk
+
+
+@njit(cache=True, inline="always")
+def fast_forces(pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow):
+    for q in range(fast_nodes.shape[0]):
+        i = fast_nodes[q]
+        f_fast[i, 0] = 0.0
+        f_fast[i, 1] = 0.0
+        f_fast[i, 2] = 0.0
+    return element_forces(
+        pos, vel, f_fast, e_nodes, e_rest, e_k, e_c, tension, n_slow, e_rest.shape[0]
+    )

@@ -16,8 +16,12 @@ def field(pos, field_matrix, field_accel, a_field):
     """Acceleration of the external field at every node: T r + g."""
     for i in range(pos.shape[0]):
         for a in range(3):
-            a_field[i, a] = (field_accel[a] + field_matrix[a, 0] * pos[i, 0]
-                             + field_matrix[a, 1] * pos[i, 1] + field_matrix[a, 2] * pos[i, 2])
+            a_field[i, a] = (
+                field_accel[a]
+                + field_matrix[a, 0] * pos[i, 0]
+                + field_matrix[a, 1] * pos[i, 1]
+                + field_matrix[a, 2] * pos[i, 2]
+            )
 
 
 @njit(cache=True, inline="always")
@@ -25,9 +29,11 @@ def field_work(pos, pos_ref, a_field, mass):
     """Work of a field held constant while the nodes moved from ``pos_ref`` to ``pos``."""
     w = 0.0
     for i in range(pos.shape[0]):
-        w += mass[i] * (a_field[i, 0] * (pos[i, 0] - pos_ref[i, 0])
-                        + a_field[i, 1] * (pos[i, 1] - pos_ref[i, 1])
-                        + a_field[i, 2] * (pos[i, 2] - pos_ref[i, 2]))
+        w += mass[i] * (
+            a_field[i, 0] * (pos[i, 0] - pos_ref[i, 0])
+            + a_field[i, 1] * (pos[i, 1] - pos_ref[i, 1])
+            + a_field[i, 2] * (pos[i, 2] - pos_ref[i, 2])
+        )
     return w
 
 
@@ -59,15 +65,21 @@ def elastic_energy(pos, e_nodes, e_rest, e_k, b_nodes, s_rest, s_k, s_broken):
     for e in range(e_rest.shape[0]):
         i = e_nodes[e, 0]
         j = e_nodes[e, 1]
-        ln = math.sqrt((pos[j, 0] - pos[i, 0]) ** 2 + (pos[j, 1] - pos[i, 1]) ** 2
-                       + (pos[j, 2] - pos[i, 2]) ** 2)
+        ln = math.sqrt(
+            (pos[j, 0] - pos[i, 0]) ** 2
+            + (pos[j, 1] - pos[i, 1]) ** 2
+            + (pos[j, 2] - pos[i, 2]) ** 2
+        )
         if ln > e_rest[e]:
             energy += 0.5 * e_k[e] * (ln - e_rest[e]) ** 2
     for b in range(b_nodes.shape[0]):
         i = b_nodes[b, 0]
         j = b_nodes[b, 1]
-        ln = math.sqrt((pos[j, 0] - pos[i, 0]) ** 2 + (pos[j, 1] - pos[i, 1]) ** 2
-                       + (pos[j, 2] - pos[i, 2]) ** 2)
+        ln = math.sqrt(
+            (pos[j, 0] - pos[i, 0]) ** 2
+            + (pos[j, 1] - pos[i, 1]) ** 2
+            + (pos[j, 2] - pos[i, 2]) ** 2
+        )
         for k in range(s_rest.shape[1]):
             if not s_broken[b, k] and ln > s_rest[b, k]:
                 energy += 0.5 * s_k[b, k] * (ln - s_rest[b, k]) ** 2

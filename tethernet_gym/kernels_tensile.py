@@ -23,8 +23,9 @@ def band_force_series(length, rate, s_rest, s_break, s_k, s_c, force, broken_cou
         fb = 0.0
         el = 0.0
         for k in range(n_st):
-            f, _, brk = stitch_force(length[t], rate[t], s_rest[k], s_break[k], s_k[k],
-                                     s_c[k], broken[k])
+            f, _, brk = stitch_force(
+                length[t], rate[t], s_rest[k], s_break[k], s_k[k], s_c[k], broken[k]
+            )
             if brk:
                 broken[k] = True
                 nb += 1

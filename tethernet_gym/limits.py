@@ -98,28 +98,49 @@ def check_work(config: Any, *, allow_large: bool = False, runs: int = 1) -> None
     if hasattr(config, "pull_speed_m_per_s"):
         est = tensile_estimate(config)
         if not est["samples"] <= MAX_TENSILE_SAMPLES:
-            _refuse("sample_rate_hz", config.sample_rate_hz, "samples of the pull",
-                    est["samples"], MAX_TENSILE_SAMPLES)
+            _refuse(
+                "sample_rate_hz",
+                config.sample_rate_hz,
+                "samples of the pull",
+                est["samples"],
+                MAX_TENSILE_SAMPLES,
+            )
         if not est["work"] <= MAX_TENSILE_WORK:
-            _refuse("n_stitches", config.n_stitches, "stitch updates (samples x stitches)",
-                    est["work"], MAX_TENSILE_WORK)
+            _refuse(
+                "n_stitches",
+                config.n_stitches,
+                "stitch updates (samples x stitches)",
+                est["work"],
+                MAX_TENSILE_WORK,
+            )
         return
     est = deployment_estimate(config, runs)
     if not est["steps"] <= MAX_STEPS:
         field, value = ("dt", config.dt) if config.t_max <= 1e3 else ("t_max", config.t_max)
-        _refuse(field, value, f"time steps (t_max={config.t_max!r} / dt={config.dt!r})",
-                est["steps"], MAX_STEPS)
+        _refuse(
+            field,
+            value,
+            f"time steps (t_max={config.t_max!r} / dt={config.dt!r})",
+            est["steps"],
+            MAX_STEPS,
+        )
     if not est["nodes"] <= MAX_NODES:
         _refuse("n_knots", config.n_knots, "nodes (n_knots**2 + 4)", est["nodes"], MAX_NODES)
     for key in ("elements", "bands"):
         if not est[key] <= MAX_ELEMENTS:
             _refuse("n_knots", config.n_knots, key, est[key], MAX_ELEMENTS)
     if not est["stitches"] <= MAX_STITCHES:
-        _refuse("n_stitches", config.n_stitches, "stitches of the net", est["stitches"],
-                MAX_STITCHES)
+        _refuse(
+            "n_stitches", config.n_stitches, "stitches of the net", est["stitches"], MAX_STITCHES
+        )
     if not est["work"] <= MAX_WORK:
         _refuse("dt", config.dt, "element updates (steps x elements)", est["work"], MAX_WORK)
     if not est["bytes"] <= MAX_BYTES:
         field = "snapshot_interval" if est["snapshot_share"] > 0.5 else "sample_interval"
-        _refuse(field, getattr(config, field), f"bytes of output for {runs} run(s)",
-                est["bytes"], MAX_BYTES)
+        _refuse(
+            field,
+            getattr(config, field),
+            f"bytes of output for {runs} run(s)",
+            est["bytes"],
+            MAX_BYTES,
+        )

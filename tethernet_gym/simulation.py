@@ -97,7 +97,10 @@ class Deployment:
 
 
 def _run(
-    cfg: NetConfig, designs: np.ndarray, launches: list[NetConfig] | None, parallel: bool,
+    cfg: NetConfig,
+    designs: np.ndarray,
+    launches: list[NetConfig] | None,
+    parallel: bool,
     check_stability: bool = True,
 ) -> list[Deployment]:
     topo = net_topology(cfg)
@@ -112,18 +115,52 @@ def _run(
     dist_weight = distance_weights(cfg, topo)
     tic = time.perf_counter()
     if parallel and runs > 1:
-        K.run_batch(inp.pos, inp.vel, topo.masses, inp.drag_factor, *net, inp.s_rest,
-                    inp.s_break, inp.s_k, inp.s_c, topo.pilots, topo.corners, dist_weight,
-                    inp.params, inp.field_matrix, inp.field_accel, samples, snap_pos, snap_tension,
-                    snap_broken, summary)
+        K.run_batch(
+            inp.pos,
+            inp.vel,
+            topo.masses,
+            inp.drag_factor,
+            *net,
+            inp.s_rest,
+            inp.s_break,
+            inp.s_k,
+            inp.s_c,
+            topo.pilots,
+            topo.corners,
+            dist_weight,
+            inp.params,
+            inp.field_matrix,
+            inp.field_accel,
+            samples,
+            snap_pos,
+            snap_tension,
+            snap_broken,
+            summary,
+        )
     else:
         for r in range(runs):
-            K.run_deployment(inp.pos[r], inp.vel[r], topo.masses, inp.drag_factor[r], *net,
-                             inp.s_rest[r], inp.s_break[r], inp.s_k[r], inp.s_c[r],
-                             topo.pilots, topo.corners, dist_weight, inp.params[r],
-                             inp.field_matrix[r],
-                             inp.field_accel[r], samples[r], snap_pos[r], snap_tension[r],
-                             snap_broken[r], summary[r])
+            K.run_deployment(
+                inp.pos[r],
+                inp.vel[r],
+                topo.masses,
+                inp.drag_factor[r],
+                *net,
+                inp.s_rest[r],
+                inp.s_break[r],
+                inp.s_k[r],
+                inp.s_c[r],
+                topo.pilots,
+                topo.corners,
+                dist_weight,
+                inp.params[r],
+                inp.field_matrix[r],
+                inp.field_accel[r],
+                samples[r],
+                snap_pos[r],
+                snap_tension[r],
+                snap_broken[r],
+                summary[r],
+            )
     wall = (time.perf_counter() - tic) / runs
     unpermute = np.argsort(inp.plan.order)  # the kernel's tensions are in the plan's order
     out = []

@@ -62,12 +62,12 @@ def single_rate_bound(cfg: NetConfig, s_k: np.ndarray, s_c: np.ndarray) -> float
 @lru_cache(maxsize=64)
 def _time_step_bound(key: NetConfig, band_stiffness: float, band_damping: float) -> float:
     topo = topology_for(key)
-    return _group_bound(topo, np.ones(topo.n_elements, dtype=bool), band_stiffness,
-                        band_damping)
+    return _group_bound(topo, np.ones(topo.n_elements, dtype=bool), band_stiffness, band_damping)
 
 
-def _group_bound(topo: NetTopology, members: np.ndarray, band_stiffness: float,
-                 band_damping: float) -> float:
+def _group_bound(
+    topo: NetTopology, members: np.ndarray, band_stiffness: float, band_damping: float
+) -> float:
     pairs = [topo.element_nodes[members]]
     stiff = [topo.element_stiffness[members]]
     damp = [topo.element_damping[members]]
@@ -144,20 +144,26 @@ class TimeStepPlan:
 def time_step_plan(cfg: NetConfig, s_k: np.ndarray, s_c: np.ndarray) -> TimeStepPlan:
     """The plan for ``cfg`` with the stiffest of these stitches, or a ConfigError when dt is
     above what the scheme can take."""
-    return _plan(topology_key(cfg), cfg.dt, cfg.multiple_time_stepping,
-                 *band_constants(cfg, s_k, s_c))
+    return _plan(
+        topology_key(cfg), cfg.dt, cfg.multiple_time_stepping, *band_constants(cfg, s_k, s_c)
+    )
 
 
 def single_rate_plan(topo: NetTopology, bound: float = math.nan) -> TimeStepPlan:
     """Every element at dt, in the topology's order."""
-    return TimeStepPlan(np.arange(topo.n_elements, dtype=np.int64), topo.n_elements, 1,
-                        np.zeros(0, np.int64), np.arange(topo.n_nodes, dtype=np.int64),
-                        bound, math.inf)
+    return TimeStepPlan(
+        np.arange(topo.n_elements, dtype=np.int64),
+        topo.n_elements,
+        1,
+        np.zeros(0, np.int64),
+        np.arange(topo.n_nodes, dtype=np.int64),
+        bound,
+        math.inf,
+    )
 
 
 @lru_cache(maxsize=64)
-def _plan(key: NetConfig, dt: float, multiple: bool, k_band: float, c_band: float
-          ) -> TimeStepPlan:
+def _plan(key: NetConfig, dt: float, multiple: bool, k_band: float, c_band: float) -> TimeStepPlan:
     topo = topology_for(key)
     n_el = topo.n_elements
     bound = _time_step_bound(key, k_band, c_band)
@@ -184,5 +190,6 @@ def _plan(key: NetConfig, dt: float, multiple: bool, k_band: float, c_band: floa
     order = np.concatenate([everything[~fast], everything[fast]])
     fast_nodes = np.unique(topo.element_nodes[fast])
     slow_nodes = np.setdiff1d(np.arange(topo.n_nodes, dtype=np.int64), fast_nodes)
-    return TimeStepPlan(order, int((~fast).sum()), int(substeps), fast_nodes, slow_nodes,
-                        slow_bound, fast_bound)
+    return TimeStepPlan(
+        order, int((~fast).sum()), int(substeps), fast_nodes, slow_nodes, slow_bound, fast_bound
+    )

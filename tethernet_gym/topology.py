@@ -79,10 +79,25 @@ class NetTopology:
 #: The fields a net's topology (and its time-step bound) depends on; the rest of a config
 #: (launch, environment, numerics, start noise) leaves the net as it is.
 TOPOLOGY_FIELDS = (
-    "n_knots", "side_length", "diagonals", "riser_length", "stowed_size", "launcher_radius",
-    "pilot_mass", "net_mass", "thread_EA", "diagonal_EA", "riser_EA", "thread_damping_ratio",
-    "band_layout", "thread_linear_density", "diagonal_linear_density", "riser_linear_density",
-    "thread_damping_time", "diagonal_damping_time", "riser_damping_time",
+    "n_knots",
+    "side_length",
+    "diagonals",
+    "riser_length",
+    "stowed_size",
+    "launcher_radius",
+    "pilot_mass",
+    "net_mass",
+    "thread_EA",
+    "diagonal_EA",
+    "riser_EA",
+    "thread_damping_ratio",
+    "band_layout",
+    "thread_linear_density",
+    "diagonal_linear_density",
+    "riser_linear_density",
+    "thread_damping_time",
+    "diagonal_damping_time",
+    "riser_damping_time",
 )
 
 
