@@ -137,7 +137,8 @@ def _sim_value(key: str) -> st.SearchStrategy:
     garbage = json_text
     if plausible is None:
         return garbage
-    return st.one_of(plausible.map(json.dumps), garbage)
+    good = plausible.map(json.dumps)
+    return st.one_of(good, good, good, garbage)  # 3 in 4 plausible: some inputs must pass
 
 
 @st.composite
@@ -184,7 +185,7 @@ def _meant(items: list[tuple[str, str]]) -> dict[str, Any] | None:
 @st.composite
 def simulate_case(draw, work_keys: bool = False) -> Case:
     argv = ["simulate"]
-    preset = draw(st.sampled_from([COARSE, COARSE, COARSE, "", "nope", " chen2019-coarse"]))
+    preset = draw(st.sampled_from([*[COARSE] * 6, "", "nope", " chen2019-coarse"]))
     argv += ["--preset", preset]
     meant_design: list[float] | None = [0.0, 0.0, 0.0]
     if draw(st.booleans()):
@@ -238,7 +239,10 @@ def tensile_case(draw) -> Case:
 def optimize_case(draw) -> Case:
     argv = ["optimize"]
     argv += ["--optimizer", draw(st.sampled_from(["random", "lhs", "nope", "", "random "]))]
-    argv += ["--budget", draw(st.one_of(st.integers(-2, 4).map(str), number_text))]
+    # the budget is the user's explicit request for work (a budget of 1e5 runs for hours, with
+    # a progress bar): only small or malformed budgets here, not a test of patience
+    bad_budget = st.sampled_from(["", "nan", "4.5", "0x4", "1e3", "-0", "four", "9e99x"])
+    argv += ["--budget", draw(st.one_of(st.integers(-2, 6).map(str), bad_budget))]
     argv += ["--seed", draw(st.one_of(st.integers(-2, 5).map(str), number_text))]
     if draw(st.booleans()):
         argv += ["--batch-size", draw(st.one_of(st.integers(-1, 3).map(str), number_text))]
