@@ -75,13 +75,13 @@ def draw_cases(strategy: st.SearchStrategy, n: int, seed: int) -> list[Any]:
 # -- damaged stores ----------------------------------------------------------------------------
 def store_cases(n: int, seed: int) -> list[dict[str, Any]]:
     rng = random.Random(seed)
-    files = ["evaluations.parquet", "summary.csv", "runs.csv", "config.json"]
     out = [{"damage": "advice"}]  # the store's advice for a damaged parquet: move it, rerun
-    for _ in range(n - 1):
+    for i in range(n - 1):
         out.append(
             {
                 "damage": rng.choice(["flip", "flip", "truncate", "delete", "append"]),
-                "file": rng.choice(files),
+                # half on the evaluations, half on any file of the store (journals, markers)
+                "file": "evaluations.parquet" if i % 2 else rng.randrange(10**6),
                 "where": rng.random(),
                 "byte": rng.randrange(256),
             }
@@ -133,6 +133,9 @@ def run_store_case(spec: dict[str, Any], base: Path, limit: float) -> tuple[str,
                     f"rerun after moving the parquet away: {rows} of {len(original)} rows",
                 )
             return ("ok", "") if code == 0 else ("exit_1", err.strip()[-200:])
+        if not isinstance(spec["file"], str):  # an index into the store's files
+            files = sorted(str(p.relative_to(store)) for p in store.rglob("*") if p.is_file())
+            spec = {**spec, "file": files[spec["file"] % len(files)]}
         path = store / spec["file"]
         data = bytearray(path.read_bytes())
         at = int(spec["where"] * max(len(data) - 1, 0))
