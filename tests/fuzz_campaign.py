@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import json
 import multiprocessing as mp
 import os
 import random
@@ -153,9 +154,17 @@ def run_store_case(spec: dict[str, Any], base: Path, limit: float) -> tuple[str,
         case = F.Case(["report", str(store), spec["file"]], files={spec["file"]: b""})
         result = F.Result(code, out, err, time.perf_counter() - tic, [])
         outcome, note = F.judge(case, result, limit)
-        if outcome == "ok" and spec["file"] == "evaluations.parquet":
-            now = _evaluations(path)
-            if now is None or not now.equals(original):
+        if outcome == "ok":
+            # right only if the report counted every row and, where the parquet is still
+            # there, it holds the original values (repaired or untouched)
+            try:
+                counted = json.loads(out).get("evaluations")
+            except (json.JSONDecodeError, AttributeError):
+                counted = None
+            now = _evaluations(store / "evaluations.parquet")
+            if counted != len(original):
+                return "silent_wrong", f"{spec}: report counted {counted} of {len(original)} rows"
+            if now is not None and not now.equals(original):
                 return "silent_wrong", f"{spec}: report exit 0 on changed evaluations"
         return outcome, note
 
