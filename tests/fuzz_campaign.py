@@ -24,23 +24,28 @@ import shutil
 import sys
 import tempfile
 import time
+import traceback
 from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
 sys.path[:0] = [str(HERE), str(HERE.parent)]
 
-import fuzz_support as F  # noqa: E402 - after the path set-up above
+import fuzz_strategies as S  # noqa: E402 - after the path set-up above
+import fuzz_support as F  # noqa: E402
+import pandas as pd  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import seed as hypothesis_seed  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
+from benchmarks.cli import main as bench_main  # noqa: E402
+
 FAMILIES = {
-    "simulate": lambda: F.simulate_case(work_keys=True),
-    "tensile": F.tensile_case,
-    "optimize": F.optimize_case,
-    "synth": F.synth_case,
-    "model.json": F.model_case,
+    "simulate": lambda: S.simulate_case(work_keys=True),
+    "tensile": S.tensile_case,
+    "optimize": S.optimize_case,
+    "synth": S.synth_case,
+    "model.json": S.model_case,
 }
 STORE_ARGS = [
     "--problems",
@@ -91,25 +96,19 @@ def store_cases(n: int, seed: int) -> list[dict[str, Any]]:
 
 
 def _bench(argv: list[str]) -> tuple[int, str, str]:
-    from benchmarks.cli import main
-
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
-            code = main(argv)
+            code = bench_main(argv)
         except SystemExit as exc:
             code = exc.code if isinstance(exc.code, int) else 1
         except BaseException:  # noqa: BLE001 - counted as a traceback
-            import traceback
-
             traceback.print_exc(file=err)
             code = 1
     return code, out.getvalue(), err.getvalue()
 
 
 def _evaluations(path: Path) -> Any:
-    import pandas as pd
-
     try:
         frame = pd.read_parquet(path)
     except Exception:  # noqa: BLE001 - unreadable counts as "not the same data"

@@ -14,7 +14,8 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-import fuzz_support as F  # tests/fuzz_support.py (pytest puts tests/ on sys.path)
+import fuzz_strategies as S  # tests/fuzz_*.py: pytest puts tests/ on sys.path
+import fuzz_support as F
 import pytest
 from hypothesis import HealthCheck, given, settings
 
@@ -40,31 +41,31 @@ def check(case: F.Case) -> None:
 
 
 @FAST
-@given(F.simulate_case())
+@given(S.simulate_case())
 def test_fuzz_simulate(case):
     check(case)
 
 
 @FAST
-@given(F.tensile_case())
+@given(S.tensile_case())
 def test_fuzz_tensile(case):
     check(case)
 
 
 @settings(FAST, max_examples=8)
-@given(F.optimize_case())
+@given(S.optimize_case())
 def test_fuzz_optimize(case):
     check(case)
 
 
 @settings(FAST, max_examples=6)
-@given(F.synth_case())
+@given(S.synth_case())
 def test_fuzz_synth(case):
     check(case)
 
 
 @FAST
-@given(F.model_case())
+@given(S.model_case())
 def test_fuzz_model_json(case):
     check(case)
 
@@ -93,7 +94,7 @@ def test_judge_catches_what_it_should(tmp_path):
 
 @pytest.mark.slow
 @settings(FAST, max_examples=200)
-@given(F.simulate_case())
+@given(S.simulate_case())
 def test_fuzz_simulate_many(case):
     check(case)
 
