@@ -2,12 +2,14 @@
 
 Each subcommand lives in its own module of this package and exposes ``register(subparsers)``,
 which adds its parser and sets ``func`` (a callable taking the parsed arguments and returning
-an exit status). To add a subcommand, add its module to ``SUBCOMMANDS``. Exit codes, error
+an exit status). To add a subcommand, add its module (or the module's dotted name) to
+``SUBCOMMANDS``. Exit codes, error
 lines and ``--json`` output follow the kit in :mod:`tethernet_gym.cli._common`.
 """
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 from tethernet_gym.cli import animate, discrepancy, optimize, simulate, tensile
@@ -24,7 +26,7 @@ def build_parser() -> ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=ArgumentParser)
     sub.required = True
     for module in SUBCOMMANDS:
-        module.register(sub)
+        (importlib.import_module(module) if isinstance(module, str) else module).register(sub)
     return parser
 
 
