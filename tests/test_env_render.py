@@ -183,7 +183,7 @@ def test_tension_colour_scale_follows_the_data(run):
     positive = t[t > 0]
     scale = render.tension_scale(run)
     assert scale < positive.max()
-    assert np.mean(positive > scale) <= 0.011
+    assert np.sum(positive > scale) <= np.ceil(0.01 * positive.size)
     assert np.mean(positive > 0.5 * scale) > 0.02
     # the frame's colour bar uses it: compose a frame and read the bar's limits
     fig = render._figure(render.FRAME_SIZE, render.FRAME_DPI)

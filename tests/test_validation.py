@@ -147,6 +147,7 @@ def test_simulate_raises_design_error(design, needle):
         pytest.param(5, "designs", id="scalar"),
         pytest.param([[0, 0, 0, 0, np.float64(np.nan)]], "designs[0][4]=nan", id="nan"),
         pytest.param(np.zeros((2, 4)), "expected 5 values", id="short"),
+        pytest.param([np.zeros(5), np.array([True] * 5)], "True", id="bool-array-row"),
     ],
 )
 def test_simulate_batch_raises_design_error(designs, needle):
@@ -159,6 +160,13 @@ def test_simulate_batch_raises_design_error(designs, needle):
         return
     with pytest.raises(DesignError, match=re.escape(needle)):
         tg.simulate_batch(designs, t_max=0.01)
+
+
+def test_a_list_of_design_arrays_is_a_batch():
+    """A list of float arrays is the usual batch (found by test_determinism after the
+    element check first refused arrays inside a list)."""
+    runs = tg.simulate_batch([np.zeros(5), np.full(5, 0.5)], t_max=0.01)
+    assert len(runs) == 2
 
 
 def test_design_error_is_one_class_everywhere():

@@ -39,6 +39,11 @@ def _bad_element(value: Any) -> Any | None:
         item = stack.pop()
         if isinstance(item, (list, tuple)):
             stack.extend(reversed(item))
+        elif isinstance(item, np.ndarray):  # e.g. a list of design arrays
+            if item.dtype.kind == "O":
+                stack.append(item.tolist())
+            elif item.dtype.kind not in _NUMERIC_KINDS:
+                return item
         elif isinstance(item, (bool, np.bool_)) or not isinstance(item, numbers.Real):
             return item
     return None

@@ -179,6 +179,7 @@ def simulate_batch(
     xs = validate_designs(designs, cfg)
     if len(xs) == 0:
         return []
+    check_work(cfg, runs=len(xs))
     return _run(cfg, xs, None, parallel=True)
 
 
