@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import json
 import multiprocessing as mp
 import os
 import random
@@ -23,23 +24,28 @@ import shutil
 import sys
 import tempfile
 import time
+import traceback
 from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
 sys.path[:0] = [str(HERE), str(HERE.parent)]
 
-import fuzz_support as F  # noqa: E402 - after the path set-up above
+import fuzz_strategies as S  # noqa: E402 - after the path set-up above
+import fuzz_support as F  # noqa: E402
+import pandas as pd  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import seed as hypothesis_seed  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
+from benchmarks.cli import main as bench_main  # noqa: E402
+
 FAMILIES = {
-    "simulate": lambda: F.simulate_case(work_keys=True),
-    "tensile": F.tensile_case,
-    "optimize": F.optimize_case,
-    "synth": F.synth_case,
-    "model.json": F.model_case,
+    "simulate": lambda: S.simulate_case(work_keys=True),
+    "tensile": S.tensile_case,
+    "optimize": S.optimize_case,
+    "synth": S.synth_case,
+    "model.json": S.model_case,
 }
 STORE_ARGS = [
     "--problems",
@@ -75,13 +81,13 @@ def draw_cases(strategy: st.SearchStrategy, n: int, seed: int) -> list[Any]:
 # -- damaged stores ----------------------------------------------------------------------------
 def store_cases(n: int, seed: int) -> list[dict[str, Any]]:
     rng = random.Random(seed)
-    files = ["evaluations.parquet", "summary.csv", "runs.csv", "config.json"]
     out = [{"damage": "advice"}]  # the store's advice for a damaged parquet: move it, rerun
-    for _ in range(n - 1):
+    for i in range(n - 1):
         out.append(
             {
                 "damage": rng.choice(["flip", "flip", "truncate", "delete", "append"]),
-                "file": rng.choice(files),
+                # half on the evaluations, half on any file of the store (journals, markers)
+                "file": "evaluations.parquet" if i % 2 else rng.randrange(10**6),
                 "where": rng.random(),
                 "byte": rng.randrange(256),
             }
@@ -90,25 +96,19 @@ def store_cases(n: int, seed: int) -> list[dict[str, Any]]:
 
 
 def _bench(argv: list[str]) -> tuple[int, str, str]:
-    from benchmarks.cli import main
-
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
-            code = main(argv)
+            code = bench_main(argv)
         except SystemExit as exc:
             code = exc.code if isinstance(exc.code, int) else 1
         except BaseException:  # noqa: BLE001 - counted as a traceback
-            import traceback
-
             traceback.print_exc(file=err)
             code = 1
     return code, out.getvalue(), err.getvalue()
 
 
 def _evaluations(path: Path) -> Any:
-    import pandas as pd
-
     try:
         frame = pd.read_parquet(path)
     except Exception:  # noqa: BLE001 - unreadable counts as "not the same data"
@@ -133,6 +133,9 @@ def run_store_case(spec: dict[str, Any], base: Path, limit: float) -> tuple[str,
                     f"rerun after moving the parquet away: {rows} of {len(original)} rows",
                 )
             return ("ok", "") if code == 0 else ("exit_1", err.strip()[-200:])
+        if not isinstance(spec["file"], str):  # an index into the store's files
+            files = sorted(str(p.relative_to(store)) for p in store.rglob("*") if p.is_file())
+            spec = {**spec, "file": files[spec["file"] % len(files)]}
         path = store / spec["file"]
         data = bytearray(path.read_bytes())
         at = int(spec["where"] * max(len(data) - 1, 0))
@@ -150,9 +153,17 @@ def run_store_case(spec: dict[str, Any], base: Path, limit: float) -> tuple[str,
         case = F.Case(["report", str(store), spec["file"]], files={spec["file"]: b""})
         result = F.Result(code, out, err, time.perf_counter() - tic, [])
         outcome, note = F.judge(case, result, limit)
-        if outcome == "ok" and spec["file"] == "evaluations.parquet":
-            now = _evaluations(path)
-            if now is None or not now.equals(original):
+        if outcome == "ok":
+            # right only if the report counted every row and, where the parquet is still
+            # there, it holds the original values (repaired or untouched)
+            try:
+                counted = json.loads(out).get("evaluations")
+            except (json.JSONDecodeError, AttributeError):
+                counted = None
+            now = _evaluations(store / "evaluations.parquet")
+            if counted != len(original):
+                return "silent_wrong", f"{spec}: report counted {counted} of {len(original)} rows"
+            if now is not None and not now.equals(original):
                 return "silent_wrong", f"{spec}: report exit 0 on changed evaluations"
         return outcome, note
 
