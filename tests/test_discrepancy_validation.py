@@ -162,3 +162,17 @@ def test_long_records_are_thinned_with_the_cost_stated(tmp_path, tensile, monkey
     assert dec["factor"] == int(np.ceil(dec["samples_read"] / 600)) and dec["samples_used"] <= 600
     assert "standard errors" in dec["cost"]
     assert js["named_effect"] == "none"
+
+
+def test_synth_and_discrepancy_out_under_an_existing_file_exit_2(tmp_path, capsys):
+    """The fuzz campaign's one exit 1: ``synth --out FILE/run.csv`` with FILE an existing file
+    raised FileExistsError (exit 1); ``discrepancy --out FILE`` would write beside it."""
+    blocker = tmp_path / "afile"
+    blocker.write_text("x")
+    argv = ["synth", "--experiment", "tensile", "--effect", "none", "--noise", "0.1"]
+    assert main([*argv, "--seed", "1", "--out", str(blocker / "run.csv")]) == 2
+    assert "afile" in capsys.readouterr().err
+    csv = tmp_path / "run.csv"
+    assert main([*argv, "--seed", "1", "--out", str(csv)]) == 0
+    assert main(["discrepancy", str(csv), "--out", str(blocker)]) == 2
+    assert "afile" in capsys.readouterr().err

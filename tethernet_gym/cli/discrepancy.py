@@ -5,7 +5,14 @@ from __future__ import annotations
 
 import sys
 
-from tethernet_gym.cli._common import UsageError, parse_assignments, parse_float_list, print_json
+from tethernet_gym.cli._common import (
+    UsageError,
+    output_dir,
+    output_file,
+    parse_assignments,
+    parse_float_list,
+    print_json,
+)
 
 
 def register(sub) -> None:
@@ -29,6 +36,7 @@ def _register_discrepancy(sub) -> None:
     p.add_argument(
         "--out",
         metavar="DIR",
+        type=output_dir,
         default=None,
         help="write DIR/report.md, figures and DIR/model.json (the corrected model)",
     )
@@ -204,7 +212,7 @@ def _register_synth(sub) -> None:
         help="noise standard deviation: N (tensile force) or m (positions)",
     )
     p.add_argument("--seed", required=True, type=int, metavar="S")
-    p.add_argument("--out", required=True, metavar="DATA.csv")
+    p.add_argument("--out", required=True, metavar="DATA.csv", type=output_file)
     p.add_argument(
         "--set",
         dest="overrides",
