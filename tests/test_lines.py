@@ -16,8 +16,8 @@ def _family_mass(topo, kind_mask):
 
 
 def test_default_spreads_net_mass_uniformly_and_masses_add_up():
-    """Fails if lumping loses or invents mass, or the default stops being uniform."""
-    cfg = tg.get_preset("chen2019")
+    """Fails if lumping loses or invents mass, or v1's all-at-0 default stops being uniform."""
+    cfg = tg.get_preset("chen2019-v1")
     topo = build_topology(cfg)
     rho = linear_densities(cfg)
     assert rho[0] == rho[1] == rho[2] == pytest.approx(cfg.net_mass / topo.element_rest.sum())
@@ -27,7 +27,7 @@ def test_default_spreads_net_mass_uniformly_and_masses_add_up():
 
 def test_given_densities_set_each_familys_mass():
     """Each family weighs rho * its length; the families left at 0 share the rest."""
-    cfg = tg.get_preset("chen2019").replace(diagonal_linear_density=3e-3)
+    cfg = tg.get_preset("chen2019-v1").replace(diagonal_linear_density=3e-3)
     topo = build_topology(cfg)
     lengths = family_lengths(cfg)
     rho = linear_densities(cfg)
@@ -43,7 +43,7 @@ def test_given_densities_set_each_familys_mass():
 
 def test_given_densities_heavier_than_net_mass_is_a_config_error():
     with pytest.raises(ConfigError, match="net_mass"):
-        tg.get_preset("chen2019").replace(diagonal_linear_density=1.0)
+        tg.get_preset("chen2019-v1").replace(diagonal_linear_density=1.0)
 
 
 def test_damping_is_tau_times_stiffness_and_ignores_the_mesh():

@@ -1,9 +1,11 @@
-"""Named configurations: ``chen2019`` (the paper's net, its lost Table 1 reconstructed) and
-smaller nets for tests and quick experiments.
+"""Named configurations: ``chen2019`` (the paper's net, its lost Table 1 reconstructed; the
+default, today ``chen2019-v2``), the earlier reconstruction ``chen2019-v1``, and variants for
+tests and quick experiments.
 
-Every value of ``chen2019`` is listed with its origin (paper, inferred or calibrated) in
-``docs/parameters.md``; ``studies/calibrate_chen2019.py`` is the script that calibrated the
-unknowns against the paper's uncontrolled deployment.
+Every value is listed with its origin (paper, inferred, calibrated or chosen) in
+``docs/parameters.md``. ``studies/calibrate_chen2019.py`` calibrated v1's unknowns,
+``studies/calibrate_chen2019_v2.py`` v2's bands; ``studies/chen2019_v2_targets.py`` checks a
+preset against every target and picks the default by the rule in docs/parameters.md.
 """
 
 from __future__ import annotations
@@ -109,20 +111,35 @@ _CHEN2019_V2 = _with_materials(
 )
 
 _PRESETS: dict[str, NetConfig] = {
-    "chen2019": _CHEN2019,
+    # The default: chen2019-v2 meets every must-show target of the reconstruction issue that
+    # v1 meets and the uncontrolled peak force besides (results/chen2019-v2/targets.md).
+    "chen2019": _CHEN2019_V2.replace(name="chen2019"),
     # The first reconstruction, frozen so that the numbers published with it stay
-    # reproducible whatever the default becomes (same values as chen2019 today).
+    # reproducible (it was chen2019 until v2 replaced it).
     "chen2019-v1": _CHEN2019.replace(name="chen2019-v1"),
     "chen2019-v2": _CHEN2019_V2,
-    # chen2019 with diagonal lines and risers ten times stiffer, at a five times smaller time
-    # step: its uncontrolled peak force lands on the paper's 566 N (chen2019 gives about a
+    # The other end of the trade-off (docs/parameters.md, "Which preset is the default"): the
+    # v2 net with v1's heavily damped bands (Cs / Ks 21 times the tested band's, a = 0.894).
+    # It keeps x*'s flight and rebound but its gain comes from stitch damping, and its band
+    # damping on the light mesh knots needs a 2.5 times smaller step.
+    "chen2019-v2-xstar": _CHEN2019_V2.replace(
+        name="chen2019-v2-xstar",
+        stitch_lag=_CHEN2019.stitch_lag,
+        band_damping_time=_CHEN2019.band_damping_time,
+        stiffness_unit=_CHEN2019.stiffness_unit,
+        band_start_ratio=_CHEN2019.band_start_ratio,
+        band_end_ratio=_CHEN2019.band_end_ratio,
+        dt=4.0e-5,
+    ),
+    # chen2019-v1 with diagonal lines and risers ten times stiffer, at a five times smaller time
+    # step: its uncontrolled peak force lands on the paper's 566 N (v1 gives about a
     # third of it). Diagonal lines of EA 5.2e5 N would need about 3 mm of Dyneema, heavier
     # than the whole net's 0.21 kg: the paper's peak force cannot come from a net this light.
     # (Damping times: what zeta = 0.159 gave these stiffer lines, as for chen2019.)
     "chen2019-stiff": _CHEN2019.replace(diagonal_EA=5.2e5, riser_EA=1.88e5, dt=2.0e-5,
                                         diagonal_damping_time=2.47e-5,
                                         riser_damping_time=7.48e-5, name="chen2019-stiff"),
-    # The chen2019 net with 6 knots a side: same size, masses, threads and bands, 8x fewer
+    # The chen2019-v1 net with 6 knots a side: same size, masses, threads and bands, 8x fewer
     # degrees of freedom; for tests and quick experiments, not for numbers to publish.
     "chen2019-coarse": _CHEN2019.replace(n_knots=6, name="chen2019-coarse"),
 }
