@@ -121,7 +121,7 @@ _PRESETS: dict[str, NetConfig] = {
     # The other end of the trade-off (docs/parameters.md, "Which preset is the default"): the
     # v2 net with v1's heavily damped bands (Cs / Ks 21 times the tested band's, a = 0.894).
     # It keeps x*'s flight and rebound but its gain comes from stitch damping, and its band
-    # damping on the light mesh knots needs a 2.5 times smaller step.
+    # damping on the light mesh knots needs a 3.3 times smaller step.
     "chen2019-v2-xstar": _CHEN2019_V2.replace(
         name="chen2019-v2-xstar",
         stitch_lag=_CHEN2019.stitch_lag,
@@ -129,7 +129,7 @@ _PRESETS: dict[str, NetConfig] = {
         stiffness_unit=_CHEN2019.stiffness_unit,
         band_start_ratio=_CHEN2019.band_start_ratio,
         band_end_ratio=_CHEN2019.band_end_ratio,
-        dt=4.0e-5,
+        dt=3.0e-5,  # the heavy stitch damping on light knots: stable to 3.4e-5 s at x = 10
     ),
     # chen2019-v1 with diagonal lines and risers ten times stiffer, at a five times smaller time
     # step: its uncontrolled peak force lands on the paper's 566 N (v1 gives about a
