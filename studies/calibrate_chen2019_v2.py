@@ -106,8 +106,10 @@ def evaluate(cfg: tg.NetConfig, members: int, z_allow: float, side_weight: float
         s1["rebound_pilot_vxy"]["mean"] + 0.1, OPTIMUM["rebound_pilot_vxy"] + 0.1, 1.0
     )
     peak_ratio = s1["max_tension"]["mean"] / s0["max_tension"]["mean"]
-    terms["peak"] = side_weight * max(0.0, math.log(peak_ratio / RATIOS["max_tension"])) ** 2 / (
-        math.log(1.25) ** 2
+    terms["peak"] = (
+        side_weight
+        * max(0.0, math.log(peak_ratio / RATIOS["max_tension"])) ** 2
+        / (math.log(1.25) ** 2)
     )
     return {
         "loss": float(sum(terms.values())),
@@ -151,7 +153,8 @@ def main(argv: list[str] | None = None) -> int:
     else:
         u0 = [float(v) for v in args.start.split(",")]
         es = cma.CMAEvolutionStrategy(
-            u0, args.sigma,
+            u0,
+            args.sigma,
             {"bounds": [0, 1], "seed": args.seed, "popsize": args.popsize, "verbose": -9},
         )
         history = []
@@ -177,7 +180,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"unit {cfg.stiffness_unit:6.2f} L0 {cfg.band_start_ratio:.3f} "
                 f"LN {cfg.band_end_ratio:.3f} ratio {rec['ratio']:.2f} "
                 f"largest z {lo['largest_z'] if lo else math.nan:5.1f}",
-                file=sys.stderr, flush=True,
+                file=sys.stderr,
+                flush=True,
             )
         es.tell(pop, losses)
         ckpt.write_bytes(pickle.dumps((es, history)))
@@ -191,8 +195,12 @@ def main(argv: list[str] | None = None) -> int:
         "evaluations": len(history),
         "best": best,
         "history": [
-            {"parameters": r["parameters"], "loss": r["loss"], "terms": r["terms"],
-             "ratio": r["ratio"]}
+            {
+                "parameters": r["parameters"],
+                "loss": r["loss"],
+                "terms": r["terms"],
+                "ratio": r["ratio"],
+            }
             for r in history
         ],
     }

@@ -51,16 +51,24 @@ def experiments() -> list[tuple[str, str, tg.NetConfig, np.ndarray]]:
     zero = np.zeros(5)
     return [
         ("1", "v1 x*, calibrated Cs/Ks 30.4 ms", v1, X_STAR),
-        ("1", "v1 x*, tested Cs/Ks 1.47 ms", v1.replace(band_damping_time=TESTED_BAND_DAMPING_TIME),
-         X_STAR),
+        (
+            "1",
+            "v1 x*, tested Cs/Ks 1.47 ms",
+            v1.replace(band_damping_time=TESTED_BAND_DAMPING_TIME),
+            X_STAR,
+        ),
         ("1", "v1 x*, no stitch damping", v1.replace(band_damping_time=0.0), X_STAR),
         ("1", "v1 x*, tested a = 0.30", v1.replace(stitch_lag=TESTED_STITCH_LAG), X_STAR),
         ("2", "v2 x = 0", v2, zero),
         ("2", "v2 x*, tested Cs/Ks", v2, X_STAR),
         ("2", "v2 x*, no stitch damping", v2.replace(band_damping_time=0.0), X_STAR),
         *[
-            ("2", f"v2 x*, x in N/m (unit 1), LN {ln}",
-             v2.replace(stiffness_unit=1.0, band_end_ratio=ln), X_STAR)
+            (
+                "2",
+                f"v2 x*, x in N/m (unit 1), LN {ln}",
+                v2.replace(stiffness_unit=1.0, band_end_ratio=ln),
+                X_STAR,
+            )
             for ln in (0.41, 0.6, 0.85)
         ],
         ("3", "v1 net", _net(1, 1, None), zero),
@@ -79,16 +87,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("results/chen2019-v2"))
     args = ap.parse_args(argv)
     tic = time.time()
-    rows, lines = [], [
-        "# The experiments behind chen2019 v2",
-        "",
-        f"Written by `python -m studies.chen2019_v2_physics --members {args.members}`; "
-        f"ensemble mean +- sd over {args.members} start-noise members.",
-        "",
-        "| item | case | de (m) | rebound speed (m/s) | rebound-window peak (N) | earlier peak (N) "
-        "| broken | breaking (J) |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
+    rows, lines = (
+        [],
+        [
+            "# The experiments behind chen2019 v2",
+            "",
+            f"Written by `python -m studies.chen2019_v2_physics --members {args.members}`; "
+            f"ensemble mean +- sd over {args.members} start-noise members.",
+            "",
+            "| item | case | de (m) | rebound speed (m/s) | rebound-window peak (N) "
+            "| earlier peak (N) | broken | breaking (J) |",
+            "|---|---|---|---|---|---|---|---|",
+        ],
+    )
     for item, label, cfg, x in experiments():
         s = summary(ensemble(cfg, x, args.members))
         rows.append({"item": item, "case": label, "summary": s})

@@ -58,28 +58,46 @@ def targets(cfg: tg.NetConfig, members: int) -> tuple[dict, list[str]]:
     for key, label, paper, tol in UNCONTROLLED_TARGETS:
         rel = s0[key]["mean"] / paper - 1.0
         ok = abs(rel) <= tol
-        checks[f"x0_{key}"] = {"value": s0[key]["mean"], "paper": paper, "relative": rel,
-                               "tolerance": tol, "met": ok}
-        lines.append(f"| {label} | {_fmt(s0[key])} | {paper:g} | {rel:+.1%} | +-{tol:.0%} | "
-                     f"{'yes' if ok else '**no**'} |")
+        checks[f"x0_{key}"] = {
+            "value": s0[key]["mean"],
+            "paper": paper,
+            "relative": rel,
+            "tolerance": tol,
+            "met": ok,
+        }
+        lines.append(
+            f"| {label} | {_fmt(s0[key])} | {paper:g} | {rel:+.1%} | +-{tol:.0%} | "
+            f"{'yes' if ok else '**no**'} |"
+        )
     phase_ok = s0["peak_phase"] == "rebound"
     checks["x0_peak_phase"] = {"value": s0["peak_phase"], "met": phase_ok}
-    lines.append(f"| phase of the largest force (majority) | {s0['peak_phase']} | rebound | | | "
-                 f"{'yes' if phase_ok else '**no**'} |")
+    lines.append(
+        f"| phase of the largest force (majority) | {s0['peak_phase']} | rebound | | | "
+        f"{'yes' if phase_ok else '**no**'} |"
+    )
     for key in REPORTED:
         if key in s0:
             lines.append(f"| {key} | {_fmt(s0[key])} | | | | |")
     ratio = s1["de"]["mean"] / s0["de"]["mean"]
     peak_ratio = s1["max_tension"]["mean"] / s0["max_tension"]["mean"]
     checks["xstar_ratio"] = {"value": ratio, "paper": RATIOS["de"], "met": ratio >= 2.5}
-    checks["xstar_peak_below"] = {"value": peak_ratio, "paper": RATIOS["max_tension"],
-                                  "met": peak_ratio < 1.0}
+    checks["xstar_peak_below"] = {
+        "value": peak_ratio,
+        "paper": RATIOS["max_tension"],
+        "met": peak_ratio < 1.0,
+    }
     fl = s1["flight_distance"]["mean"]
-    checks["xstar_flight"] = {"value": fl, "paper": OPTIMUM["flight_distance"],
-                              "met": abs(fl / OPTIMUM["flight_distance"] - 1) <= 0.30}
+    checks["xstar_flight"] = {
+        "value": fl,
+        "paper": OPTIMUM["flight_distance"],
+        "met": abs(fl / OPTIMUM["flight_distance"] - 1) <= 0.30,
+    }
     vr = s1["rebound_pilot_vxy"]["mean"]
-    checks["xstar_rebound"] = {"value": vr, "paper": OPTIMUM["rebound_pilot_vxy"],
-                               "met": vr <= 2.0 * OPTIMUM["rebound_pilot_vxy"]}
+    checks["xstar_rebound"] = {
+        "value": vr,
+        "paper": OPTIMUM["rebound_pilot_vxy"],
+        "met": vr <= 2.0 * OPTIMUM["rebound_pilot_vxy"],
+    }
     lines += [
         "",
         "## The paper's optimum x* = [0.50, 2.29, 7.67, 7.80, 4.91]",
@@ -103,8 +121,14 @@ def targets(cfg: tg.NetConfig, members: int) -> tuple[dict, list[str]]:
     if "corner_w_max" in s1:
         lines.append(f"| corner_w_max | {_fmt(s1['corner_w_max'])} | | | |")
     lines.append(f"| stitches broken | {_fmt(s1['broken_fraction'])} | | | |")
-    return {"uncontrolled": s0, "controlled": s1, "rows_xstar": rows1, "checks": checks,
-            "ratio": ratio, "peak_ratio": peak_ratio}, lines
+    return {
+        "uncontrolled": s0,
+        "controlled": s1,
+        "rows_xstar": rows1,
+        "checks": checks,
+        "ratio": ratio,
+        "peak_ratio": peak_ratio,
+    }, lines
 
 
 def optimise(cfg: tg.NetConfig, members: int, budget: int, seed: int) -> dict:
@@ -112,7 +136,8 @@ def optimise(cfg: tg.NetConfig, members: int, budget: int, seed: int) -> dict:
     import cma  # noqa: PLC0415
 
     es = cma.CMAEvolutionStrategy(
-        X_STAR.tolist(), 1.5,
+        X_STAR.tolist(),
+        1.5,
         {"bounds": [0, DESIGN_UPPER], "seed": seed, "popsize": 6, "verbose": -9},
     )
     seen = []
@@ -125,8 +150,12 @@ def optimise(cfg: tg.NetConfig, members: int, budget: int, seed: int) -> dict:
             fits.append(-de)
         es.tell(pop, fits)
     best = max(seen)
-    return {"evaluations": len(seen), "members": members, "best_de_search": best[0],
-            "best_design": best[1]}
+    return {
+        "evaluations": len(seen),
+        "members": members,
+        "best_de_search": best[0],
+        "best_design": best[1],
+    }
 
 
 def ledger_lines(cfg: tg.NetConfig, seeds: int) -> tuple[dict, list[str]]:
@@ -148,8 +177,13 @@ def ledger_lines(cfg: tg.NetConfig, seeds: int) -> tuple[dict, list[str]]:
     for name, x in (("x = 0", np.zeros(cfg.design_length)), ("x*", X_STAR)):
         runs = [energy_ledger(cfg.replace(start_noise=1e-4, seed=s + 1), x) for s in range(seeds)]
         keys = runs[0].keys()
-        stat = {k: (float(np.nanmean([r[k] for r in runs])),
-                    float(np.nanstd([r[k] for r in runs], ddof=1))) for k in keys}
+        stat = {
+            k: (
+                float(np.nanmean([r[k] for r in runs])),
+                float(np.nanstd([r[k] for r in runs], ddof=1)),
+            )
+            for k in keys
+        }
         out[name] = {"runs": runs, "mean_sd": stat}
 
         def cell(k, stat=stat):
@@ -180,8 +214,10 @@ def main(argv: list[str] | None = None) -> int:
     cfg = tg.get_preset(args.preset)
     result, lines = targets(cfg, args.members)
     opt = local_optimality(cfg, X_STAR, args.members, centre=result.pop("rows_xstar"))
-    result["checks"]["xstar_local_optimum"] = {"value": opt["largest_z"],
-                                               "met": opt["locally_optimal"]}
+    result["checks"]["xstar_local_optimum"] = {
+        "value": opt["largest_z"],
+        "met": opt["locally_optimal"],
+    }
     lines += [
         "",
         f"## Is x* a local optimum? ({args.members} members per design, same seeds)",
@@ -190,8 +226,10 @@ def main(argv: list[str] | None = None) -> int:
         "|---|---|---|---|",
     ]
     for m in opt["moves"]:
-        lines.append(f"| x[{m['coordinate']}] {m['step']:+.0f} | {m['de_mean']:.3g} +- "
-                     f"{m['de_sd']:.2g} | {m['difference']:+.2f} | {m['z']:+.1f} |")
+        lines.append(
+            f"| x[{m['coordinate']}] {m['step']:+.0f} | {m['de_mean']:.3g} +- "
+            f"{m['de_sd']:.2g} | {m['difference']:+.2f} | {m['z']:+.1f} |"
+        )
     lines.append(
         f"\nLargest z {opt['largest_z']:.1f}: x* is {'' if opt['locally_optimal'] else 'not '}"
         "a local optimum by the issue's test (that no move raises the mean by more than 2 SE)."
@@ -224,9 +262,17 @@ def main(argv: list[str] | None = None) -> int:
         f"**Targets met: {met} of {len(result['checks'])}.**",
         "",
     ]
-    payload = {"preset": args.preset, "config": cfg.to_dict(), "members": args.members,
-               **result, "local_optimality": opt, "search": search, "ledger": ledger,
-               "targets_met": met, "targets_total": len(result["checks"])}
+    payload = {
+        "preset": args.preset,
+        "config": cfg.to_dict(),
+        "members": args.members,
+        **result,
+        "local_optimality": opt,
+        "search": search,
+        "ledger": ledger,
+        "targets_met": met,
+        "targets_total": len(result["checks"]),
+    }
     args.out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(args.out / "targets.md", "\n".join(header + lines) + "\n")
     write_json_atomic(args.out / "targets.json", payload)

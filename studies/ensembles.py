@@ -52,7 +52,10 @@ def phase_peaks(samples: np.ndarray) -> dict:
 
 
 def ensemble(
-    cfg: tg.NetConfig, design: Sequence[float], members: int, seed0: int = 1,
+    cfg: tg.NetConfig,
+    design: Sequence[float],
+    members: int,
+    seed0: int = 1,
     noise: float = 1e-4,
 ) -> list[dict]:
     """Metrics (with the phase peaks) of ``members`` noisy starts of ``design`` on ``cfg``."""
@@ -102,7 +105,10 @@ def single_moves(design: Sequence[float], step: float = 1.0, upper: float = 10.0
 
 
 def local_optimality(
-    cfg: tg.NetConfig, design: Sequence[float], members: int, seed0: int = 1,
+    cfg: tg.NetConfig,
+    design: Sequence[float],
+    members: int,
+    seed0: int = 1,
     centre: list[dict] | None = None,
 ) -> dict:
     """Does any single-coordinate move of one stiffness unit raise the mean de?
@@ -119,11 +125,17 @@ def local_optimality(
         de = np.array([r["de"] for r in ensemble(cfg, y, members, seed0)])
         se = math.hypot(de0.std(ddof=1), de.std(ddof=1)) / math.sqrt(members)
         diff = float(de.mean() - de0.mean())
-        moves.append({
-            "coordinate": i, "step": sign, "design": y.tolist(), "de_mean": float(de.mean()),
-            "de_sd": float(de.std(ddof=1)), "difference": diff,
-            "z": diff / se if se > 0 else math.inf * np.sign(diff),
-        })
+        moves.append(
+            {
+                "coordinate": i,
+                "step": sign,
+                "design": y.tolist(),
+                "de_mean": float(de.mean()),
+                "de_sd": float(de.std(ddof=1)),
+                "difference": diff,
+                "z": diff / se if se > 0 else math.inf * np.sign(diff),
+            }
+        )
     worst = max(moves, key=lambda m: m["z"])
     return {
         "design": list(map(float, design)),

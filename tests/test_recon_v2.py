@@ -36,7 +36,11 @@ def test_v1_keeps_the_first_reconstruction():
     """chen2019-v1 holds the first reconstruction's calibrated values (docs/parameters.md)."""
     cfg = tg.get_preset("chen2019-v1")
     assert (cfg.side_length, cfg.riser_length, cfg.thread_EA, cfg.diagonal_EA) == (
-        12.0, 3.55, 1.07e3, 5.2e4)
+        12.0,
+        3.55,
+        1.07e3,
+        5.2e4,
+    )
     assert (cfg.stitch_lag, cfg.band_end_ratio, cfg.stiffness_unit) == (0.894, 0.81, 4.52)
     assert cfg.band_damping_time == 0.0304
 
@@ -48,9 +52,15 @@ def test_band_damping_from_snapshots_matches_the_kernel():
     Fails if the ledger's stitch bookkeeping (which stitches act, the clamp, the rate) differs
     from the kernel's, or if the snapshot spacing is too coarse for the stitch dynamics."""
     cfg = tg.get_preset("chen2019-coarse").replace(
-        thread_damping_time=0.0, diagonal_damping_time=0.0, riser_damping_time=0.0,
-        band_damping_time=0.02, stitch_lag=0.3, band_start_ratio=0.0, band_end_ratio=0.4,
-        t_max=1.5, seed=3,
+        thread_damping_time=0.0,
+        diagonal_damping_time=0.0,
+        riser_damping_time=0.0,
+        band_damping_time=0.02,
+        stitch_lag=0.3,
+        band_start_ratio=0.0,
+        band_end_ratio=0.4,
+        t_max=1.5,
+        seed=3,
     )
     ledger = energy_ledger(cfg, [2.0, 4.0, 6.0], every=1)
     kernel = tg.simulate([2.0, 4.0, 6.0], cfg).samples[-1, K.C_DISSIPATED]
