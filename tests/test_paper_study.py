@@ -141,7 +141,11 @@ def test_stale_cache_is_not_reused(tmp_path):
 
 def test_sweep_points_respect_the_physics():
     pts = ps.sweep_values(
-        ps.Settings(sweep_levels=(-0.2, 0.2), sweep_parameters=("band_start_ratio", "stitch_lag"))
+        ps.Settings(
+            preset="chen2019-v1",  # a = 0.894: the +20 % level meets the cap at a = 1
+            sweep_levels=(-0.2, 0.2),
+            sweep_parameters=("band_start_ratio", "stitch_lag"),
+        )
     )
     bsr = [v for p, lv, v in pts if p == "band_start_ratio"]
     assert len(bsr) == 1 and math.isclose(bsr[0], 0.2 * 0.81)  # upwards only, share of stroke
