@@ -10,6 +10,7 @@ import gymnasium
 import numpy as np
 import pandas as pd
 import pytest
+from extras import require_extra
 
 import optimizers
 from benchmarks.functions import ellipsoid, get_function
@@ -319,6 +320,7 @@ def test_cmaes_converges_on_a_smooth_problem():
 
 
 def test_nsga2_and_tpe_improve_on_random():
+    require_extra("optuna", "optuna")
     f = get_function("ellipsoid-4d")
     rand = np.median(
         [optimizers.minimize(f, budget=150, optimizer="random", seed=s).fun for s in range(3)]
@@ -331,6 +333,7 @@ def test_nsga2_and_tpe_improve_on_random():
 
 
 def test_ppo_policy_learns_and_reports_its_mean():
+    require_extra("rl", "torch", "stable_baselines3")
     f = get_function("ellipsoid-5d")
     res = optimizers.minimize(f, budget=320, optimizer="ppo", seed=0)
     f_all = res.history.f.to_numpy()
