@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Install the declared minimum versions of the core dependencies (the ">=" floors of
 # pyproject.toml) into a fresh environment and run the fast tests there (issue 11).
-#   .ci/min_versions.sh [VENV_DIR]      (default /tmp/tethernet-min)
+#   .ci/min_versions.sh [VENV_DIR [PYTEST ARGS...]]   (default /tmp/tethernet-min, the fast tests)
 # The floors are read from pyproject.toml, so a raised floor is checked without editing this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv="${1:-/tmp/tethernet-min}"
+shift || true
 python3 -m venv "$venv"
 . "$venv/bin/activate"
 python -m pip install --quiet --upgrade pip
@@ -27,4 +28,4 @@ python -m pip install --quiet $floors pytest pytest-xdist hypothesis
 python -m pip install --quiet --no-deps -e .
 python -m pip check
 python -m pip freeze | grep -i -E "^($(echo "$floors" | sed -E 's/==[^ ]*//g; s/ /|/g'))=="
-python -m pytest -n 2 -q -p no:cacheprovider
+python -m pytest -n 2 -q -p no:cacheprovider "$@"
