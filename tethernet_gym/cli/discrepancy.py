@@ -55,8 +55,19 @@ def run_discrepancy(args) -> int:
     print(f"named_effect    {payload['named_effect']}")
     print(f"effects         {', '.join(payload['effects']) or '(none)'}")
     for eff, pars in payload["parameters"].items():
+        if eff.startswith("parameter:"):
+            for field in eff.split(":", 1)[1].split("+"):
+                change = 100 * pars[f"{field}_relative_change"]
+                print(
+                    f"  {field} = {pars[field]:.5g} +- {pars[f'{field}_stderr']:.2g} (nominal "
+                    f"{pars[f'{field}_nominal']:.5g}, {change:+.2f} %)"
+                )
+            continue
         for k, v in pars.items():
             print(f"  {eff}.{k} = {v:.5g}")
+    for g in payload["identifiability"]:
+        corr = ", ".join(f"{v:+.3f}" for v in g["correlation"][0][1:])
+        print(f"  not told apart: {', '.join(g['fields'])} (correlation {corr})")
     print(f"rms_before      {payload['rms_before']:.4g} {unit}")
     print(f"rms_after       {payload['rms_after']:.4g} {unit}")
     print(
@@ -71,6 +82,13 @@ def run_discrepancy(args) -> int:
         "candidates      "
         + ", ".join(f"{c['effect']} ({c['delta_bic']:.1f})" for c in payload["candidates"])
     )
+    u = payload["unexplained"]
+    if u is not None:
+        size = ", ".join(f"{k} {v:.4g}" for k, v in u["size"].items()) or "-"
+        print(
+            f"unexplained     {', '.join(u['channels'])}, {u['window']['start']:.4g}-"
+            f"{u['window']['end']:.4g} s, shape {u['shape']} ({size})"
+        )
     return 0
 
 
@@ -95,11 +113,28 @@ def _register_effects(sub) -> None:
 def run_effects(args) -> int:
     from tethernet_gym.discrepancy.effects import describe  # noqa: PLC0415
     from tethernet_gym.discrepancy.offlibrary import OFF_LIBRARY  # noqa: PLC0415
+    from tethernet_gym.discrepancy.parameters import candidates  # noqa: PLC0415
     from tethernet_gym.presets import get_preset  # noqa: PLC0415
     from tethernet_gym.tensile import TensileConfig  # noqa: PLC0415
 
-    effects = describe({"deployment": get_preset("chen2019"), "tensile": TensileConfig()})
+    contexts = {"deployment": get_preset("chen2019"), "tensile": TensileConfig()}
+    effects = describe(contexts)
     payload: dict = {"effects": effects}
+    # the second tier: the nominal parameters (chen2019 with a zero design, the paper's band)
+    payload["parameter_candidates"] = [
+        {
+            "name": e.name,
+            "experiment": exp,
+            "unit": q.unit,
+            "nominal": e.nominal,
+            "lower": q.lower,
+            "upper": q.upper,
+            "description": q.doc,
+        }
+        for exp, ctx in contexts.items()
+        for e in candidates(exp, ctx)
+        for q in e.parameters
+    ]
     if args.all:
         payload["off_library"] = [
             {
@@ -123,6 +158,11 @@ def run_effects(args) -> int:
                 f"    {q['name']:<24} {q['unit']:<7} [{q['lower']:g}, {q['upper']:g}]  "
                 f"default {q['default']:g}  {q['description']}"
             )
+    for q in payload["parameter_candidates"]:
+        print(
+            f"{q['name']}  [{q['experiment']}, second tier]  nominal {q['nominal']:g} "
+            f"{q['unit']}, [{q['lower']:g}, {q['upper']:g}]"
+        )
     for e in payload.get("off_library", []):
         print(f"{e['name']}  [{e['experiment']}, outside the library]  {e['summary']}")
         for q in e["parameters"]:

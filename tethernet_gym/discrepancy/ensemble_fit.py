@@ -63,9 +63,9 @@ def _basis_grad(z: np.ndarray, quadratic: bool) -> np.ndarray:
     return np.concatenate(g, axis=0)
 
 
-def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
-    from tethernet_gym.discrepancy.deployment_problem import ENSEMBLE_SEED, N_RAW  # noqa: PLC0415
-
+def fit_ensemble(problem, spec: ModelSpec, base, *, iterations: int = MAX_ITERATIONS) -> Fit:
+    """Fit ``spec``'s parameters; ``iterations=1`` is a screen: one ensemble, one surrogate
+    minimised within twice its box."""
     slots, lo, hi, theta = _layout(problem, spec)
     p = len(slots)
     probe = np.array(
@@ -92,12 +92,12 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
     last = len(spec.terms) - 1
     old = np.array([k for k, (i, _) in enumerate(slots) if i != last], dtype=int)
     reference = None
-    for it in range(MAX_ITERATIONS):
+    for it in range(iterations):
         near = [k for k, th in enumerate(pool_theta) if np.all(np.abs(th - theta) <= 2 * delta)]
         m = members_for(p, len(near) >= 8)
         thetas = _mirror(theta + delta * design(p, m), lo, hi)
         specs = [_with(spec, slots, th) for th in thetas]
-        seeds = [ENSEMBLE_SEED + SEED_OFFSET + k for k in range(m)]
+        seeds = [problem.ensemble_seed + SEED_OFFSET + k for k in range(m)]
         Y_new = problem.member_outputs(specs, seeds).reshape(m, -1)
         sims += m
         Y = np.concatenate(
@@ -114,7 +114,7 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         X = _basis(d, delta, quadratic)
         coef = np.linalg.pinv(X) @ Y  # X is small (runs x basis): one pseudo-inverse
         coef_all = coef.reshape(coef.shape[0], n, n_out)
-        coef_f = coef_all[:, :, N_RAW:]
+        coef_f = coef_all[:, :, problem.n_measured :]
 
         # the surrogate is linear in its coefficients: whiten them once, then every
         # evaluation is a small matrix product
@@ -159,6 +159,8 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
             float(2.0 * sol.cost),
             np.tensordot(x_best, coef_all, axes=1),
             jac(sol.x),
+            resid,
+            (a, b),
         )
         inside = np.all(np.abs(step) <= delta * (1.0 + 1e-9))
         theta = sol.x
@@ -168,13 +170,13 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         fine = np.all(delta <= probe * (1.0 + 1e-9))
         if inside and np.all(np.abs(step) <= 0.25 * probe) and fine:
             break
-        if it == MAX_ITERATIONS - 1:
+        if it == iterations - 1:
             break
         if inside:  # shrink around the minimum
             delta = np.maximum(0.5 * probe, np.minimum(0.5 * delta, 4.0 * np.abs(step)))
         else:  # the minimum lies beyond the box: the effect is large, widen the box
             delta = np.where(np.abs(step) > delta, 2.0 * delta, delta)
-    theta_best, chi2, prediction, J = result
+    theta_best, chi2, prediction, J, surrogate, box = result
     final = _with(spec, slots, theta_best)
     cov = np.linalg.pinv(J.T @ J)
     se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
@@ -192,6 +194,10 @@ def fit_ensemble(problem, spec: ModelSpec, base) -> Fit:
         prediction=prediction,
         reference_chi2=reference,
         covariance=(slots, cov),
+        jacobian=J,
+        surrogate=surrogate,
+        theta=theta_best,
+        box=box,
     )
 
 
