@@ -27,14 +27,7 @@ PACKAGES = ("tethernet_gym", "optimizers", "benchmarks", "studies")
 
 #: Cycles that other branches are removing (issue 11); each entry is the set of modules of one
 #: strongly connected component. Remove an entry once its cycle is gone (the test warns).
-KNOWN_CYCLES: dict[frozenset[str], str] = {
-    frozenset(
-        {
-            "tethernet_gym.discrepancy.deployment_problem",
-            "tethernet_gym.discrepancy.ensemble_fit",
-        }
-    ): "disc branch",
-}
+KNOWN_CYCLES: dict[frozenset[str], str] = {}
 
 
 def project_modules(root: Path = ROOT, packages: tuple[str, ...] = PACKAGES) -> dict[str, Path]:
