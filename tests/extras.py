@@ -19,6 +19,9 @@ OPTIMIZER_EXTRAS: dict[str, tuple[str, tuple[str, ...]]] = {
     "ppo": ("rl", ("torch", "stable_baselines3")),
     "optuna-tpe": ("optuna", ("optuna",)),
     "optuna-gp": ("optuna", ("optuna", "torch")),
+    "botorch-qlognei": ("bo", ("torch", "gpytorch", "botorch")),
+    "turbo": ("bo", ("torch", "gpytorch", "botorch")),
+    "pysot-dycors": ("pysot", ("pySOT", "poap")),
 }
 
 
