@@ -143,7 +143,7 @@ def _path_through(members: list[str], graph: dict[str, set[str]], component: set
 
 #: Study scripts still in benchmarks/ that other branches move to studies/ (issue 11); each
 #: entry is a module allowed, for now, to import studies. Remove it when the script has moved.
-KNOWN_STUDY_SCRIPTS = {"benchmarks.sim_speed": "engine branch moves it to studies/"}
+KNOWN_STUDY_SCRIPTS: dict[str, str] = {}  # benchmarks/ modules allowed to import studies (none)
 
 
 def _violations(

@@ -1,4 +1,4 @@
-"""TetherNet-v0 and its variants: the contract of INTERFACES.md "Gymnasium" and issue 3."""
+"""TetherNet-v0 and its variants: the contract of docs/interfaces.md "Gymnasium" and issue 3."""
 
 import math
 import subprocess

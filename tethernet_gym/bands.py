@@ -17,10 +17,11 @@ breaks at l0N + lsmax = L_Nxi. While unbroken and taut, stitch k pulls A and B t
     f_k = Ks (L_AB - l0k) + Cs dL_AB/dt                                    eq. (4)
 
 and the band's force is the sum over its stitches, eq. (5). We read the "semi-spring damper"
-literally: a slack or broken stitch exerts nothing, and no stitch ever pushes (f_k >= 0);
-eq. (4) as printed multiplies only the damping term by the history function, which would let
-a broken stitch keep damping. The force itself is evaluated in :mod:`tethernet_gym.kernels`,
-shared by the net and the tensile test.
+literally: a slack or broken stitch exerts nothing, and no stitch ever pushes (f_k >= 0).
+Eq. (4) as printed multiplies both terms by the history function and switches only the spring
+with the sign function, so it would put a damper on every unbroken stitch, slack ones too;
+docs/model.md says why the text's reading is the one run. The force itself is evaluated in
+:mod:`tethernet_gym.kernels`, shared by the net and the tensile test.
 """
 
 from __future__ import annotations

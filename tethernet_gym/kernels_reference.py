@@ -1,7 +1,7 @@
 """A bare reference loop for speed measurements: the machine's speed on the same net.
 
 ``spring_steps`` advances a net of tension-only springs (no damping, bands, field, metrics or
-records) with plain velocity Verlet. ``benchmarks/sim_speed.py`` times it beside the real
+records) with plain velocity Verlet. ``studies/sim_speed.py`` times it beside the real
 kernel in the same run, so that the kernel's cost is quoted as a ratio to it, which a shared
 and noisy machine moves far less than a wall time.
 """

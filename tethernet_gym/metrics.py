@@ -80,7 +80,7 @@ def tension_phase(summary: np.ndarray) -> str:
 
 
 def deployment_metrics(summary: np.ndarray, samples: np.ndarray) -> dict:
-    """The metrics dict of INTERFACES.md (SI units) from one run's summary and samples."""
+    """The metrics dict of docs/interfaces.md (SI units) from one run's summary and samples."""
     end_code = int(summary[K.S_END_CODE])
     diverged = end_code == K.END_DIVERGED
     opened = summary[K.S_OPENED] > 0

@@ -65,7 +65,7 @@ class Snapshots:
 class Deployment:
     """The outcome of one deployment.
 
-    ``metrics`` holds the keys of INTERFACES.md (``de``, ``w_max``, ``flight_distance``,
+    ``metrics`` holds the keys of docs/interfaces.md (``de``, ``w_max``, ``flight_distance``,
     ``max_tension``, ``max_tension_distance``, ``t_end``, ``steps``, ``end_reason``,
     ``diverged``) and more; ``timeseries`` the columns ``t``, ``distance``, ``w``,
     ``max_tension``, ``pilot_vxy``, ``pilot_vz`` and the energy ledger, built from the

@@ -35,7 +35,7 @@ from tethernet_gym.limits import check_work
 
 @dataclass(frozen=True)
 class TensileConfig:
-    """A tensile test of one band; field names match the tensile sidecar of INTERFACES.md."""
+    """A tensile test of one band; field names match the tensile sidecar of docs/interfaces.md."""
 
     L0_m: float = 6.5e-3
     LN_m: float = 0.1134

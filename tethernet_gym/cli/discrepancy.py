@@ -1,5 +1,5 @@
 """``tethernet discrepancy``, ``tethernet effects`` and ``tethernet synth``: the model-discrepancy
-workflow (INTERFACES.md "Discrepancy workflow", docs/discrepancy.md)."""
+workflow (docs/interfaces.md "Discrepancy workflow", docs/discrepancy.md)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """The model-discrepancy workflow: where simulation and measurement disagree, which missing
-effect explains it, and the corrected model (INTERFACES.md "Discrepancy workflow").
+effect explains it, and the corrected model (docs/interfaces.md "Discrepancy workflow").
 
     >>> from tethernet_gym.discrepancy import analyse, EFFECTS
     >>> sorted(EFFECTS)[:2]

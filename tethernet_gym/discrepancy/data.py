@@ -1,4 +1,4 @@
-"""Measured data in: the CSV and JSON sidecar formats of INTERFACES.md, validated on load.
+"""Measured data in: the CSV and JSON sidecar formats of docs/interfaces.md, validated on load.
 
 A data set is ``run.csv`` plus ``run.json`` (same stem). Two experiments:
 

@@ -6,7 +6,7 @@ Each effect has physical parameters with units, bounds and a default magnitude (
 of the simulator's own :class:`~tethernet_gym.config.NetConfig`, so a corrected deployment
 model is an ordinary preset plus overrides that ``tethernet simulate`` runs unchanged.
 
-Canonical names (INTERFACES.md): tensile ``stitch_friction``, ``stiffness_hardening``,
+Canonical names (docs/interfaces.md): tensile ``stitch_friction``, ``stiffness_hardening``,
 ``stitch_strength_scatter``, ``extra_damping``; deployment ``aero_drag``, ``gravity``,
 ``launch_speed_loss``.
 

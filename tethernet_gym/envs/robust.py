@@ -18,7 +18,7 @@ from tethernet_gym.envs.tethernet import (
 from tethernet_gym.simulation import Deployment
 
 #: Standard deviation of the knot start noise (m) of every launch unless ``start_noise`` is
-#: given: 0.1 mm, the ensemble noise of DESIGN.md section 3 (chaos then spreads the runs).
+#: given: 0.1 mm, the ensemble noise of docs/reconstruction.md section 3 (chaos then spreads the runs).
 ROBUST_START_NOISE = 1.0e-4
 
 

@@ -1,15 +1,15 @@
 """Evaluate the discrepancy workflow on synthetic data with hidden effects (issues 6, 17).
 
-    python benchmarks/discrepancy_eval.py --calibrate   # null data only: sets the thresholds
-    python benchmarks/discrepancy_eval.py               # the evaluation: results/discrepancy/
-    python benchmarks/discrepancy_eval.py --size reduced --out /tmp/disc-eval  # a few seeds
-    python benchmarks/discrepancy_eval.py --quick       # one case per cell, a smoke test
+    python -m studies.discrepancy_eval --calibrate   # null data only: sets the thresholds
+    python -m studies.discrepancy_eval               # the evaluation: results/discrepancy/
+    python -m studies.discrepancy_eval --size reduced --out /tmp/disc-eval  # a few seeds
+    python -m studies.discrepancy_eval --quick       # one case per cell, a smoke test
 
 Every case is ``tethernet synth`` (in-process) followed by ``tethernet discrepancy``; its row
 is written to ``OUT/cases/<id>.json`` atomically as soon as it is done, so a killed run
 resumes where it stopped (finished cases are not redone) and the tables are rebuilt from the
 case files at the end (``summary.csv``, ``cases.csv``, ``README.md``). The cases are in
-``benchmarks/discrepancy_cases.py``, the tables in ``benchmarks/discrepancy_tables.py``.
+``studies/discrepancy_cases.py``, the tables in ``studies/discrepancy_tables.py``.
 
 Criteria of the issues: library effects named in >= 95 % with parameters within 20 %;
 parameter errors named right (the field, or an identifiable group holding it) in >= 90 % with
@@ -35,9 +35,9 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from benchmarks.discrepancy_calibration import calibration_table, check_thresholds  # noqa: E402
-from benchmarks.discrepancy_cases import calibration_cases, cases, run_case  # noqa: E402
-from benchmarks.discrepancy_tables import write_tables  # noqa: E402
+from studies.discrepancy_calibration import calibration_table, check_thresholds  # noqa: E402
+from studies.discrepancy_cases import calibration_cases, cases, run_case  # noqa: E402
+from studies.discrepancy_tables import write_tables  # noqa: E402
 from tethernet_gym.io import write_json_atomic  # noqa: E402
 
 
@@ -167,7 +167,7 @@ def main(argv=None) -> int:
         if todo:
             meta["load_average"][-1]["end"] = os.getloadavg()[0]
         meta["command"] = (
-            "python benchmarks/discrepancy_eval.py"
+            "python -m studies.discrepancy_eval"
             + (" --calibrate" if args.calibrate else "")
             + (f" --size {size}" if size != "full" else "")
         )

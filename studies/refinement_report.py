@@ -1,6 +1,6 @@
 """Spatial refinement: how the ensemble means move when the mesh is refined (n_knots doubled).
 
-    python -m benchmarks.refinement_report [--members 16] [--out results/refinement]
+    python -m studies.refinement_report [--members 16] [--out results/refinement]
 
 The uncontrolled chen2019 net (x = 0) at n_knots = 10 against n_knots = 19 (every grid
 segment halved), two ways:
@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     lines = [
         "# Spatial refinement of the uncontrolled chen2019 net",
         "",
-        f"`python -m benchmarks.refinement_report --members {args.members}`; "
+        f"`python -m studies.refinement_report --members {args.members}`; "
         f"{args.members}-member start-noise ensembles, mean +- sd; shift in standard "
         "errors of the difference against n_knots = 10.",
         "",

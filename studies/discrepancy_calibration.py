@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from benchmarks.discrepancy_tables import ROOT, _load_rows
+from studies.discrepancy_tables import ROOT, _load_rows
 from tethernet_gym.io import write_json_atomic
 
 

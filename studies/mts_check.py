@@ -1,6 +1,6 @@
 """Multiple time stepping against one rate: chen2019-stiff ensembles, both ways.
 
-    python -m benchmarks.mts_check [--members 16] [--outer-dt 1e-4] [--out results/mts_check]
+    python -m studies.mts_check [--members 16] [--outer-dt 1e-4] [--out results/mts_check]
 
 For x = 0 and the paper's x*, a start-noise ensemble (seeds 0 .. members-1, common to both
 schemes) is run with sub-cycling at the outer step ``--outer-dt`` (the stiff diagonals and
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 import tethernet_gym as tg
-from benchmarks.paper_values import X_STAR
+from studies.paper_values import X_STAR
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 from tethernet_gym.simulation import simulate_launches
 from tethernet_gym.stability import time_step_plan
@@ -145,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     res = compare(args.members, args.outer_dt, args.reference_dt, args.second_dt)
     command = (
-        "python -m benchmarks.mts_check " + " ".join(argv if argv is not None else sys.argv[1:])
+        "python -m studies.mts_check " + " ".join(argv if argv is not None else sys.argv[1:])
     ).strip()
     write_json_atomic(args.out / "mts_check.json", {"command": command, **res})
     write_text_atomic(args.out / "mts_check.md", markdown(res, command))

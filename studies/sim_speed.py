@@ -1,6 +1,6 @@
 """Simulator speed: one deployment, a fresh process's first call, and batch throughput.
 
-    python -m benchmarks.sim_speed [--repeats 7] [--out results/sim_speed.md]
+    python -m studies.sim_speed [--repeats 7] [--out results/sim_speed.md]
 
 Measured in one run, after a warm-up, as medians (this machine is shared and noisy):
 - wall time of the uncontrolled (x = 0) and of the x* chen2019 deployment, and microseconds
@@ -243,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
     load_before = os.getloadavg()[0]
     res = measure(args.preset, args.repeats, args.batch, args.seed, args.stiff_dt)
     res["load_average"] = {"before": load_before, "after": os.getloadavg()[0]}
-    command = "python -m benchmarks.sim_speed " + " ".join(
+    command = "python -m studies.sim_speed " + " ".join(
         argv if argv is not None else sys.argv[1:]
     )
     write_text_atomic(args.out, markdown(res, args.preset, command.strip()))
