@@ -179,21 +179,37 @@ STUDIES: dict[str, tuple[list[str], list[Variant], list[int]]] = {
     ),
     "plus-design": (
         ["ellipsoid-5d~0.02", "ackley-5d~0.02", "rosenbrock-5d~0.02", "ellipsoid-5d"],
-        [("rbfbs-plus", "rbfbs-plus", {}),
-         ("warp none", "rbfbs-plus", {"warp": "none"}),
-         ("no trust region", "rbfbs-plus", {"trust_region": False}),
-         ("length_max 0.4", "rbfbs-plus", {"length_max": 0.4}),
-         ("best-seen output", "rbfbs-plus", {"recommend": "best_seen"}),
-         ("rbfbs", "rbfbs", {})],
+        [
+            ("default", "rbfbs-plus", {}),
+            ("warp none", "rbfbs-plus", {"warp": "none"}),
+            ("warp rank", "rbfbs-plus", {"warp": "rank"}),
+            ("warp yeojohnson", "rbfbs-plus", {"warp": "yeojohnson"}),
+            ("no trust region", "rbfbs-plus", {"trust_region": False}),
+            ("length_max 0.4", "rbfbs-plus", {"length_max": 0.4}),
+            ("best-seen output", "rbfbs-plus", {"recommend": "best_seen"}),
+            ("rbfbs", "rbfbs", {}),
+        ],
         [40, 80],
     ),
     "plus-peers": (
-        ["ellipsoid-5d~0.02", "ackley-5d~0.02", "rosenbrock-5d~0.02", "ellipsoid-10d",
-         "tethernet-v0"],
-        [("rbfbs-plus", "rbfbs-plus", {}), ("rbfbs", "rbfbs", {}),
-         ("optuna-tpe", "optuna-tpe", {}), ("cmaes", "cmaes", {}), ("nsga2", "nsga2", {}),
-         ("random", "random", {}), ("pysot-dycors", "pysot-dycors", {}),
-         ("turbo", "turbo", {}), ("botorch-qlognei", "botorch-qlognei", {})],
+        [
+            "ellipsoid-5d~0.02",
+            "ackley-5d~0.02",
+            "rosenbrock-5d~0.02",
+            "ellipsoid-10d",
+            "tethernet-v0",
+        ],
+        [
+            ("rbfbs-plus", "rbfbs-plus", {}),
+            ("rbfbs", "rbfbs", {}),
+            ("optuna-tpe", "optuna-tpe", {}),
+            ("cmaes", "cmaes", {}),
+            ("nsga2", "nsga2", {}),
+            ("random", "random", {}),
+            ("pysot-dycors", "pysot-dycors", {}),
+            ("turbo", "turbo", {}),
+            ("botorch-qlognei", "botorch-qlognei", {}),
+        ],
         [40, 80],
     ),
 }
@@ -212,7 +228,11 @@ def run_study(
         for v in variants:
             for s in seeds:
                 t0 = time.perf_counter()
-                runs.append(run_one(p, v, s, budgets, batch_size))
+                try:
+                    runs.append(run_one(p, v, s, budgets, batch_size))
+                except ValueError as exc:  # an optimiser refusing the settings: say so, go on
+                    print(f"{p} | {v[0]} | seed {s}: not run: {exc}", file=sys.stderr)
+                    continue
                 if progress:
                     print(
                         f"{p} | {v[0]} | seed {s}: {runs[-1]['scores']} "
@@ -246,7 +266,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{args.study} --seeds {args.seeds} --batch-size {args.batch_size}`\n"
     )
     write_text_atomic(args.out / f"{args.study}{args.tag}.md", header + summarise(runs, budgets))
-    write_text_atomic(args.out / f"{args.study}{args.tag}.json", json.dumps(runs, indent=1, default=float))
+    write_text_atomic(
+        args.out / f"{args.study}{args.tag}.json", json.dumps(runs, indent=1, default=float)
+    )
     print(summarise(runs, budgets))
     return 0
 

@@ -3,8 +3,9 @@
 Protocol of the published table (Liu, Zhang and Gielen, "A Gaussian process surrogate model
 assisted evolutionary algorithm for medium scale expensive optimization problems" (GPEME),
 IEEE TEVC 18(2), 2014): 20-D Ellipsoid, Rosenbrock, Ackley, Griewank, 500 evaluations, median
-best value over the runs (30 runs there). We run ``rbfbs`` with its paper defaults, and our own
-``cmaes`` baseline as a sanity check of the protocol, over ``--seeds`` seeds (10 by default).
+best value over the runs (30 runs there). We run ``rbfbs`` with its paper defaults,
+``rbfbs-plus`` (the project's variant) beside it, and our own ``cmaes`` baseline as a sanity
+check of the protocol, over ``--seeds`` seeds (10 by default).
 
 Every run is written on its own, atomically (temporary file, then ``os.replace``), to
 ``OUT/runs/OPTIMIZER_PROBLEM_seedS.json`` with its best-so-far trace; a run whose file exists is
@@ -29,6 +30,7 @@ import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -57,8 +59,13 @@ def _run_one(optimizer: str, problem: str, seed: int, budget: int, path: str) ->
     trace = np.minimum.accumulate(np.where(np.isfinite(f), f, np.inf))
     per_batch = res.history.groupby("batch_index")["optimizer_seconds"].sum()
     record = {
-        "optimizer": optimizer, "problem": problem, "seed": seed, "budget": budget,
-        "best_f": float(res.fun), "nfev": int(res.nfev), "wall_seconds": wall,
+        "optimizer": optimizer,
+        "problem": problem,
+        "seed": seed,
+        "budget": budget,
+        "best_f": float(res.fun),
+        "nfev": int(res.nfev),
+        "wall_seconds": wall,
         "optimizer_seconds": float(res.optimizer_seconds),
         "max_batch_optimizer_seconds": float(per_batch.max()),
         "best_so_far": trace.tolist(),
@@ -87,6 +94,54 @@ def _load_runs(out: Path) -> list[dict]:
     return runs
 
 
+def _verdict(table: Any, label: str, opt_name: str) -> list[str]:
+    """The verdict lines of one optimiser against the published medians and our pycma."""
+    lines: list[str] = []
+    rb = table[table["optimizer"] == opt_name]
+    if "beats_GPEME" in rb and len(rb):
+        short = rb[~rb["beats_GPEME"].astype(bool)]
+        lines += ["", f"## Verdict: {label}", ""]
+        lost_c = rb[~rb["beats_CMA-ES"].astype(bool)]
+        lines.append(
+            f"{label} beats the published CMA-ES median on "
+            f"{len(rb) - len(lost_c)} of {len(rb)} functions"
+            + (f" (not on: {', '.join(lost_c['problem'])})." if len(lost_c) else ".")
+        )
+        if len(short):
+            lines.append(
+                f"{label} falls short of GPEME on: "
+                + ", ".join(
+                    f"{r['problem']} (median {r['median']:.3g} vs {r['published_GPEME']:.3g})"
+                    for r in short.to_dict("records")
+                )
+                + "."
+            )
+        else:
+            lines.append(f"{label}'s median is at or below GPEME's on every function.")
+        ours = table[table["optimizer"] == "cmaes"].set_index("problem")["median"]
+        if len(ours):
+            mine = rb.set_index("problem")["median"]
+            common = [p for p in mine.index if p in ours.index]
+            wins = sum(bool(mine[p] < ours[p]) for p in common)
+            lines.append(
+                f"Against our own pycma baseline at the same protocol, {label}'s median is lower "
+                f"on {wins} of {len(common)} functions."
+            )
+            below = [
+                p
+                for p in ours.index
+                if p.split("-")[0] in PUBLISHED and ours[p] < PUBLISHED[p.split("-")[0]]["CMA-ES"]
+            ]
+            if below:
+                lines.append(
+                    f"Our pycma medians are below the published CMA-ES numbers on {len(below)} "
+                    f"of {len(ours)} functions (the published run's settings, e.g. its initial "
+                    "step size and start point, are not known to us), so 'beats the published "
+                    "CMA-ES' is a weaker bar than it sounds; GPEME is the demanding comparison."
+                )
+    return lines
+
+
 def write_report(out: Path, dim: int, budget: int) -> str:
     import pandas as pd
 
@@ -99,9 +154,13 @@ def write_report(out: Path, dim: int, budget: int) -> str:
         family = problem.split("-")[0]
         best = g["best_f"].to_numpy()
         row = {
-            "problem": problem, "optimizer": opt, "runs": len(g),
-            "median": float(np.median(best)), "q25": float(np.quantile(best, 0.25)),
-            "q75": float(np.quantile(best, 0.75)), "min": float(best.min()),
+            "problem": problem,
+            "optimizer": opt,
+            "runs": len(g),
+            "median": float(np.median(best)),
+            "q25": float(np.quantile(best, 0.25)),
+            "q75": float(np.quantile(best, 0.75)),
+            "min": float(best.min()),
             "max": float(best.max()),
             "median_wall_s": float(g["wall_seconds"].median()),
             "median_optimizer_s": float(g["optimizer_seconds"].median()),
@@ -139,36 +198,8 @@ def write_report(out: Path, dim: int, budget: int) -> str:
             f"{r['q25']:.4g} | {r['q75']:.4g} | {r['min']:.4g} | {r['max']:.4g} | "
             f"{pub_g} | {pub_c} | {bc} | {bg} | {r['median_wall_s']:.1f} |"
         )
-    rb = table[table["optimizer"] == "rbfbs"]
-    if "beats_GPEME" in rb and len(rb):
-        short = rb[~rb["beats_GPEME"].astype(bool)]
-        lines += ["", "## Verdict", ""]
-        lost_c = rb[~rb["beats_CMA-ES"].astype(bool)]
-        lines.append("RBFBS beats the published CMA-ES median on "
-                     f"{len(rb) - len(lost_c)} of {len(rb)} functions"
-                     + (f" (not on: {', '.join(lost_c['problem'])})." if len(lost_c) else "."))
-        if len(short):
-            lines.append("RBFBS falls short of GPEME on: " + ", ".join(
-                f"{r['problem']} (median {r['median']:.3g} vs {r['published_GPEME']:.3g})"
-                for r in short.to_dict("records")) + ".")
-        else:
-            lines.append("RBFBS's median is at or below GPEME's on every function.")
-        ours = table[table["optimizer"] == "cmaes"].set_index("problem")["median"]
-        if len(ours):
-            mine = rb.set_index("problem")["median"]
-            common = [p for p in mine.index if p in ours.index]
-            wins = sum(bool(mine[p] < ours[p]) for p in common)
-            lines.append(
-                f"Against our own pycma baseline at the same protocol, RBFBS's median is lower "
-                f"on {wins} of {len(common)} functions.")
-            below = [p for p in ours.index if p.split("-")[0] in PUBLISHED
-                     and ours[p] < PUBLISHED[p.split("-")[0]]["CMA-ES"]]
-            if below:
-                lines.append(
-                    f"Our pycma medians are below the published CMA-ES numbers on {len(below)} "
-                    f"of {len(ours)} functions (the published run's settings, e.g. its initial "
-                    "step size and start point, are not known to us), so 'beats the published "
-                    "CMA-ES' is a weaker bar than it sounds; GPEME is the demanding comparison.")
+    for label, opt_name in (("RBFBS", "rbfbs"), ("RBFBS-plus", "rbfbs-plus")):
+        lines += _verdict(table, label, opt_name)
     text = "\n".join(lines) + "\n"
     _atomic_write(out / "published_comparison.md", text)
     return text
@@ -177,10 +208,13 @@ def write_report(out: Path, dim: int, budget: int) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 (default 10)")
-    parser.add_argument("--optimizers", default="rbfbs,cmaes")
+    parser.add_argument("--optimizers", default="rbfbs,rbfbs-plus,cmaes")
     parser.add_argument("--workers", type=int, default=2, help="process pool size (default 2)")
-    parser.add_argument("--quick", action="store_true",
-                        help="5-D, 80 evaluations, 2 seeds, into OUT/quick: a smoke test")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="5-D, 80 evaluations, 2 seeds, into OUT/quick: a smoke test",
+    )
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "optimizers")
     parser.add_argument("--report-only", action="store_true")
     parser.add_argument("--nice", type=int, default=10, help="niceness of the workers")
@@ -203,8 +237,9 @@ def main(argv: list[str] | None = None) -> int:
         os.environ["OPENBLAS_NUM_THREADS"] = "1"
         os.environ["MKL_NUM_THREADS"] = "1"
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(args.workers, mp_context=ctx, initializer=os.nice,
-                                 initargs=(args.nice,)) as pool:
+        with ProcessPoolExecutor(
+            args.workers, mp_context=ctx, initializer=os.nice, initargs=(args.nice,)
+        ) as pool:
             futures = [pool.submit(_run_one, *t) for t in todo]
             for i, fut in enumerate(as_completed(futures), 1):
                 print(f"[{i}/{len(todo)}] {Path(fut.result()).name}", file=sys.stderr, flush=True)

@@ -13,7 +13,10 @@ torch GP costs seconds per iteration on this machine, and scikit-learn is not a 
 Output warps (``warp``) are applied before the fit, because heavy-tailed or chaotic values
 (TetherNet's lucky designs) pull a Gaussian model around:
 
-- ``"rank"`` (default): normal scores of the ranks, ``Phi^-1((rank - 1/2) / n)``;
+- ``"rank"``: normal scores of the ranks, ``Phi^-1((rank - 1/2) / n)``;
+- ``"yeojohnson"`` (default): the Yeo-Johnson power transform (Box-Cox extended to any sign) of the
+  standardised values, its exponent by maximum likelihood (``scipy.stats.yeojohnson``), then
+  standardised: pulls in a long tail while keeping the order and the smooth shape;
 - ``"none"``: standardised values.
 
 Predictions are in the warped units; the warps are monotone, so the order of predicted means
@@ -26,9 +29,9 @@ import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 from scipy.optimize import minimize
 from scipy.spatial.distance import cdist
-from scipy.stats import norm, rankdata
+from scipy.stats import norm, rankdata, yeojohnson
 
-WARPS = ("rank", "none")
+WARPS = ("rank", "yeojohnson", "none")
 _SQRT5 = np.sqrt(5.0)
 
 
@@ -37,9 +40,13 @@ def warp_values(y: np.ndarray, warp: str) -> np.ndarray:
     y = np.asarray(y, dtype=float)
     if warp == "rank":
         return norm.ppf((rankdata(y) - 0.5) / len(y))
-    if warp == "none":
+    if warp in ("none", "yeojohnson"):
         sd = float(np.std(y)) or 1.0
-        return (y - np.mean(y)) / sd
+        z = (y - np.mean(y)) / sd
+        if warp == "yeojohnson" and len(z) > 2 and np.ptp(z) > 0:
+            z = np.asarray(yeojohnson(z)[0])
+            z = (z - z.mean()) / (float(np.std(z)) or 1.0)
+        return z
     raise ValueError(f"warp: expected one of {WARPS}, got {warp!r}")
 
 
@@ -55,17 +62,23 @@ class NuggetGP:
     ----------
     U, y : arrays (n, d) and (n,)
         Points and finite values.
-    warp : {"rank", "none"}
+    warp : {"yeojohnson", "rank", "none"}
         Output warp.
     start : (lengthscale, nugget) or None
-        An extra start of the hyperparameter search (e.g. the previous iteration's fit).
+        Start the hyperparameter search there alone (e.g. the previous iteration's fit);
+        None: two default starts.
     nugget_bounds : (float, float), default (1e-6, 1.0)
         Range of the nugget (noise / signal variance).
     """
 
-    def __init__(self, U: np.ndarray, y: np.ndarray, warp: str = "rank",
-                 start: tuple[float, float] | None = None,
-                 nugget_bounds: tuple[float, float] = (1e-6, 1.0)) -> None:
+    def __init__(
+        self,
+        U: np.ndarray,
+        y: np.ndarray,
+        warp: str = "yeojohnson",
+        start: tuple[float, float] | None = None,
+        nugget_bounds: tuple[float, float] = (1e-6, 1.0),
+    ) -> None:
         self.U = np.asarray(U, dtype=float)
         if len(self.U) < 2:
             raise ValueError(f"U: a GP needs at least 2 points, got {len(self.U)}")
@@ -74,15 +87,16 @@ class NuggetGP:
         self._R = cdist(self.U, self.U)
         d = self.U.shape[1]
         bounds = [(np.log(0.01), np.log(2.0 * np.sqrt(d))), tuple(np.log(nugget_bounds))]
-        starts = [np.array([np.log(0.3 * np.sqrt(d)), np.log(1e-2)]),
-                  np.array([np.log(0.1 * np.sqrt(d)), np.log(0.3)])]
-        if start is not None:  # warm start: the previous optimum and one default start
+        starts = [
+            np.array([np.log(0.3 * np.sqrt(d)), np.log(1e-2)]),
+            np.array([np.log(0.1 * np.sqrt(d)), np.log(0.3)]),
+        ]
+        if start is not None:  # warm start: the previous optimum alone
             lo, hi = np.array(bounds).T
-            starts = [np.clip(np.log(start), lo, hi), starts[0]]
+            starts = [np.clip(np.log(start), lo, hi)]
         best = None
         for s in starts:
-            res = minimize(self._nll, s, method="L-BFGS-B", bounds=bounds,
-                           options={"maxiter": 40})
+            res = minimize(self._nll, s, method="L-BFGS-B", bounds=bounds, options={"maxiter": 40})
             if best is None or res.fun < best.fun:
                 best = res
         assert best is not None

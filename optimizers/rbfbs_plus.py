@@ -6,7 +6,8 @@ against distance to the evaluated points ``f2``, with ``x_f1`` and the largest-s
 eq. (22). What it changes, each for a reason the review of RBFBS on TetherNet found (and each
 switchable, for the ablations in docs/optimizers.md):
 
-- **surrogate**: a GP with a nugget on rank-warped values (``optimizers.gp_nugget``) instead of
+- **surrogate**: a GP with a nugget on warped values (Yeo-Johnson by default,
+  ``optimizers.gp_nugget``) instead of
   an exact multiquadric interpolant, which fits the noise and, growing like r, puts its minimum
   on a face of the box (``warp``);
 - **trust region**: candidates come from a box of side ``length`` (unit box) around the
@@ -48,7 +49,6 @@ from optimizers.base import AskTellOptimizer, Recommendation, positive_int
 from optimizers.gp_nugget import WARPS, NuggetGP
 from optimizers.rbfbs import select_f1_and_slope
 
-
 _F = TypeVar("_F", bound=Callable[..., Any])
 
 
@@ -89,8 +89,8 @@ class RBFBSPlus(AskTellOptimizer):
     n0 : int or None
         Latin hypercube points of the start (default ``max(12, 2 d + 2)``), rounded up to a
         multiple of q and handed out q at a time.
-    warp : {"rank", "none"}, default "rank"
-        Output warp of the GP.
+    warp : {"yeojohnson", "rank", "none"}, default "yeojohnson"
+        Output warp of the GP (``optimizers.gp_nugget``; the ablation in docs/optimizers.md).
     trust_region : bool, default True
         Candidates in the trust region (False: in the whole box).
     length_init, length_min, length_max : float, default 0.4, 0.025, 1.0
@@ -106,23 +106,34 @@ class RBFBSPlus(AskTellOptimizer):
     name = "rbfbs-plus"
     default_batch_size = 3
 
-    def __init__(self, bounds: Any, seed: int = 0, batch_size: int | None = None,
-                 budget: int | None = None, n0: int | None = None, warp: str = "rank",
-                 trust_region: bool = True, length_init: float = 0.4,
-                 length_min: float = 0.025, length_max: float = 1.0,
-                 success_tolerance: int = 3, n_candidates: int | None = None,
-                 recommend: str = "mean") -> None:
+    def __init__(
+        self,
+        bounds: Any,
+        seed: int = 0,
+        batch_size: int | None = None,
+        budget: int | None = None,
+        n0: int | None = None,
+        warp: str = "yeojohnson",
+        trust_region: bool = True,
+        length_init: float = 0.4,
+        length_min: float = 0.025,
+        length_max: float = 1.0,
+        success_tolerance: int = 3,
+        n_candidates: int | None = None,
+        recommend: str = "mean",
+    ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
-        self.n0 = positive_int(n0 if n0 is not None else max(12, 2 * self.dim + 2), "n0",
-                               minimum=3)
+        self.n0 = positive_int(n0 if n0 is not None else max(12, 2 * self.dim + 2), "n0", minimum=3)
         self.n0 = -(-self.n0 // self.batch_size) * self.batch_size  # whole batches of q
         if warp not in WARPS:
             raise ValueError(f"warp: expected one of {WARPS}, got {warp!r}")
         if recommend not in ("mean", "best_seen"):
             raise ValueError(f"recommend: expected 'mean' or 'best_seen', got {recommend!r}")
         if not 0 < length_min <= length_init <= length_max:
-            raise ValueError(f"length_init: expected 0 < length_min <= length_init <= "
-                             f"length_max, got {length_min}, {length_init}, {length_max}")
+            raise ValueError(
+                f"length_init: expected 0 < length_min <= length_init <= "
+                f"length_max, got {length_min}, {length_init}, {length_max}"
+            )
         self.warp, self.trust_region, self.recommend_mode = warp, bool(trust_region), recommend
         self.length_init, self.length_min = float(length_init), float(length_min)
         self.length_max = float(length_max)
@@ -135,6 +146,7 @@ class RBFBSPlus(AskTellOptimizer):
         self.model: NuggetGP | None = None
         self._model_n = -1
         self._hyper: tuple[float, float] | None = None
+        self._fits = 0
         self._incumbent = -1  # index in X of the best predicted point
         self.length_history: list[float] = []
         self._lhs = np.zeros((0, self.dim))
@@ -150,8 +162,11 @@ class RBFBSPlus(AskTellOptimizer):
         ok = np.isfinite(self.y)
         if ok.sum() < 3:
             return None
-        model = NuggetGP(self.to_unit(self.X[ok]), self.y[ok], warp=self.warp,
-                         start=self._hyper)
+        # warm-started from the last fit; from the default starts every 5th fit, so that a
+        # local optimum of the likelihood is not kept for the whole run
+        self._fits += 1
+        start = self._hyper if self._fits % 5 else None
+        model = NuggetGP(self.to_unit(self.X[ok]), self.y[ok], warp=self.warp, start=start)
         self.model, self._model_n = model, len(self.y)
         self._hyper = (model.lengthscale, model.nugget)
         return model
@@ -177,7 +192,7 @@ class RBFBSPlus(AskTellOptimizer):
             return self.from_unit(self._greedy(U, np.zeros(len(U)), D, q, ["random"] * q))
         centre = self.to_unit(self.X[self._best_predicted(model)])
         cand = self._candidates(centre)
-        f1 = model.predict(cand)
+        f1 = np.asarray(model.predict(cand))
         first = "x_f1" if (q > 1 or self.n_asks % 2 == 1) else "x_s"
         return self.from_unit(self._greedy(cand, f1, D, q, [first] + ["x_s"] * (q - 1)))
 
@@ -193,8 +208,9 @@ class RBFBSPlus(AskTellOptimizer):
         mask[none, self.rng.integers(0, d, size=len(none))] = True
         return np.where(mask, pert, centre)
 
-    def _greedy(self, cand: np.ndarray, f1: np.ndarray, D: np.ndarray, q: int,
-                roles: list[str]) -> np.ndarray:
+    def _greedy(
+        self, cand: np.ndarray, f1: np.ndarray, D: np.ndarray, q: int, roles: list[str]
+    ) -> np.ndarray:
         """The batch: each point x_f1 or the largest-slope point of the front of (f1, f2), with
         f2 counting the points already chosen (eq. 20, 22)."""
         dist = cdist(cand, D).min(axis=1) if len(D) else np.full(len(cand), np.inf)
