@@ -199,7 +199,7 @@ class RBFBSPlus(AskTellOptimizer):
     def _candidates(self, centre: np.ndarray) -> np.ndarray:
         n, d = self.n_candidates, self.dim
         if not self.trust_region:
-            return np.vstack([self.rng.random((n, d)), centre])
+            return self.rng.random((n, d))
         half = self.length / 2.0
         lo, hi = np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
         pert = lo + (hi - lo) * self.rng.random((n, d))
@@ -214,17 +214,26 @@ class RBFBSPlus(AskTellOptimizer):
         """The batch: each point x_f1 or the largest-slope point of the front of (f1, f2), with
         f2 counting the points already chosen (eq. 20, 22)."""
         dist = cdist(cand, D).min(axis=1) if len(D) else np.full(len(cand), np.inf)
-        out, origins = [], []
+        fresh = dist > 1e-9  # an evaluated point is never proposed again
+        cand, f1, dist = cand[fresh], f1[fresh], dist[fresh]
+        out: list[np.ndarray] = []
+        origins: list[str] = []
         for role in roles[:q]:
+            if len(cand) == 0:  # every candidate taken: a uniform point, farthest of 100
+                extra = self.rng.random((100, self.dim))
+                taken = np.vstack([D, *out]) if out else D
+                out.append(extra[int(np.argmax(cdist(extra, taken).min(axis=1)))])
+                origins.append("maximin")
+                continue
             f2 = -dist
             front = pareto_front_2d(f1, f2)
             i_f1, i_s = select_f1_and_slope(f1[front], f2[front])
             pick = front[i_f1] if role == "x_f1" or i_s is None else front[i_s]
-            if dist[pick] <= 1e-9:  # the front's best is an evaluated point: take the farthest
-                pick, role = int(np.argmax(dist)), "maximin"
             out.append(cand[pick])
             origins.append(role)
             dist = np.minimum(dist, np.linalg.norm(cand - cand[pick], axis=1))
+            keep = dist > 1e-9
+            cand, f1, dist = cand[keep], f1[keep], dist[keep]
         self._origins = origins
         return np.array(out)
 
