@@ -219,7 +219,10 @@ class RBFBSPlus(AskTellOptimizer):
         out: list[np.ndarray] = []
         origins: list[str] = []
         for role in roles[:q]:
-            if len(cand) == 0:  # every candidate taken: a uniform point, farthest of 100
+            # chosen points stay in the set with f2 = 0: x_s's slope is measured from the
+            # batch's own x_f1, as eq. (22) measures it from x_f1
+            free = dist > 1e-9
+            if not free.any():  # every candidate taken: a uniform point, farthest of 100
                 extra = self.rng.random((100, self.dim))
                 taken = np.vstack([D, *out]) if out else D
                 out.append(extra[int(np.argmax(cdist(extra, taken).min(axis=1)))])
@@ -229,11 +232,11 @@ class RBFBSPlus(AskTellOptimizer):
             front = pareto_front_2d(f1, f2)
             i_f1, i_s = select_f1_and_slope(f1[front], f2[front])
             pick = front[i_f1] if role == "x_f1" or i_s is None else front[i_s]
+            if not free[pick]:  # the front's best is already in the batch: the next best
+                pick = int(np.flatnonzero(free)[np.argmin(f1[free])])
             out.append(cand[pick])
             origins.append(role)
             dist = np.minimum(dist, np.linalg.norm(cand - cand[pick], axis=1))
-            keep = dist > 1e-9
-            cand, f1, dist = cand[keep], f1[keep], dist[keep]
         self._origins = origins
         return np.array(out)
 
