@@ -13,6 +13,7 @@ evaluated point with the best posterior mean of a GP fitted on every successful 
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -68,7 +69,9 @@ class BoTorchQLogNEI(AskTellOptimizer):
 
     def _initial(self, q: int) -> np.ndarray:
         self._origins = ["sobol"] * q
-        return self._sobol.random(q)
+        with warnings.catch_warnings():  # one sequence drawn q at a time: balanced over the run
+            warnings.simplefilter("ignore", UserWarning)
+            return self._sobol.random(q)
 
     def _ask(self) -> np.ndarray:
         q = int(self.batch_size)

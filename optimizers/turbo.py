@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from typing import Any
 
 import numpy as np
@@ -110,7 +111,9 @@ class TuRBO(AskTellOptimizer):
         ok = np.isfinite(run_y)
         if ok.sum() < self.n_init:
             self._origins = ["sobol"] * q
-            return self.from_unit(self._sobol.random(q))
+            with warnings.catch_warnings():  # one sequence drawn q at a time: balanced over the run
+                warnings.simplefilter("ignore", UserWarning)
+                return self.from_unit(self._sobol.random(q))
         from botorch.generation import MaxPosteriorSampling
         from gpytorch.constraints import Interval
         from gpytorch.kernels import MaternKernel, ScaleKernel
