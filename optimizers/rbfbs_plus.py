@@ -42,6 +42,7 @@ from collections.abc import Callable
 from typing import Any, TypeVar
 
 import numpy as np
+from scipy.optimize import minimize
 from scipy.spatial.distance import cdist
 from scipy.stats import qmc
 
@@ -101,6 +102,8 @@ class RBFBSPlus(AskTellOptimizer):
         Candidates of the infill (default ``min(5000, max(1000, 200 d))``).
     recommend : {"mean", "best_seen"}, default "mean"
         What ``recommend()`` returns.
+    polish : bool, default True
+        Refine x_f1 by L-BFGS-B on the posterior mean inside the region.
     """
 
     name = "rbfbs-plus"
@@ -121,6 +124,7 @@ class RBFBSPlus(AskTellOptimizer):
         success_tolerance: int = 3,
         n_candidates: int | None = None,
         recommend: str = "mean",
+        polish: bool = True,
     ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
         self.n0 = positive_int(n0 if n0 is not None else max(12, 2 * self.dim + 2), "n0", minimum=3)
@@ -135,6 +139,7 @@ class RBFBSPlus(AskTellOptimizer):
                 f"length_max, got {length_min}, {length_init}, {length_max}"
             )
         self.warp, self.trust_region, self.recommend_mode = warp, bool(trust_region), recommend
+        self.polish = bool(polish)
         self.length_init, self.length_min = float(length_init), float(length_min)
         self.length_max = float(length_max)
         self.length = self.length_init
@@ -193,8 +198,30 @@ class RBFBSPlus(AskTellOptimizer):
         centre = self.to_unit(self.X[self._best_predicted(model)])
         cand = self._candidates(centre)
         f1 = np.asarray(model.predict(cand))
+        if self.polish:  # x_f1 as the least posterior mean in the region, not just sampled
+            x = self._polish(model, cand[int(np.argmin(f1))], centre)
+            cand, f1 = np.vstack([cand, x]), np.append(f1, model.predict(x[None])[0])
         first = "x_f1" if (q > 1 or self.n_asks % 2 == 1) else "x_s"
         return self.from_unit(self._greedy(cand, f1, D, q, [first] + ["x_s"] * (q - 1)))
+
+    def _region(self, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if not self.trust_region:
+            return np.zeros(self.dim), np.ones(self.dim)
+        half = self.length / 2.0
+        return np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
+
+    def _polish(self, model: NuggetGP, start: np.ndarray, centre: np.ndarray) -> np.ndarray:
+        """L-BFGS-B on the posterior mean from the best candidate, inside the region (what
+        JADE's x* is to RBFBS, on the smooth GP mean: a local search suffices)."""
+        lo, hi = self._region(centre)
+        res = minimize(
+            lambda u: float(model.predict(u[None])[0]),
+            start,
+            method="L-BFGS-B",
+            bounds=list(zip(lo, hi, strict=True)),
+            options={"maxiter": 50},
+        )
+        return np.clip(res.x, lo, hi)
 
     def _candidates(self, centre: np.ndarray) -> np.ndarray:
         n, d = self.n_candidates, self.dim
