@@ -6,7 +6,8 @@ against distance to the evaluated points ``f2``, with ``x_f1`` and the largest-s
 eq. (22). What it changes, each for a reason the review of RBFBS on TetherNet found (and each
 switchable, for the ablations in docs/optimizers.md):
 
-- **surrogate**: a GP with a nugget on rank-warped values (``optimizers.gp_nugget``) instead of
+- **surrogate**: a GP with a nugget on warped values (Yeo-Johnson by default,
+  ``optimizers.gp_nugget``) instead of
   an exact multiquadric interpolant, which fits the noise and, growing like r, puts its minimum
   on a face of the box (``warp``);
 - **trust region**: candidates come from a box of side ``length`` (unit box) around the
@@ -41,13 +42,13 @@ from collections.abc import Callable
 from typing import Any, TypeVar
 
 import numpy as np
+from scipy.optimize import minimize
 from scipy.spatial.distance import cdist
 from scipy.stats import qmc
 
 from optimizers.base import AskTellOptimizer, Recommendation, positive_int
 from optimizers.gp_nugget import WARPS, NuggetGP
 from optimizers.rbfbs import select_f1_and_slope
-
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -89,8 +90,8 @@ class RBFBSPlus(AskTellOptimizer):
     n0 : int or None
         Latin hypercube points of the start (default ``max(12, 2 d + 2)``), rounded up to a
         multiple of q and handed out q at a time.
-    warp : {"rank", "none"}, default "rank"
-        Output warp of the GP.
+    warp : {"yeojohnson", "rank", "none"}, default "yeojohnson"
+        Output warp of the GP (``optimizers.gp_nugget``; the ablation in docs/optimizers.md).
     trust_region : bool, default True
         Candidates in the trust region (False: in the whole box).
     length_init, length_min, length_max : float, default 0.4, 0.025, 1.0
@@ -101,29 +102,44 @@ class RBFBSPlus(AskTellOptimizer):
         Candidates of the infill (default ``min(5000, max(1000, 200 d))``).
     recommend : {"mean", "best_seen"}, default "mean"
         What ``recommend()`` returns.
+    polish : bool, default True
+        Refine x_f1 by L-BFGS-B on the posterior mean inside the region.
     """
 
     name = "rbfbs-plus"
     default_batch_size = 3
 
-    def __init__(self, bounds: Any, seed: int = 0, batch_size: int | None = None,
-                 budget: int | None = None, n0: int | None = None, warp: str = "rank",
-                 trust_region: bool = True, length_init: float = 0.4,
-                 length_min: float = 0.025, length_max: float = 1.0,
-                 success_tolerance: int = 3, n_candidates: int | None = None,
-                 recommend: str = "mean") -> None:
+    def __init__(
+        self,
+        bounds: Any,
+        seed: int = 0,
+        batch_size: int | None = None,
+        budget: int | None = None,
+        n0: int | None = None,
+        warp: str = "yeojohnson",
+        trust_region: bool = True,
+        length_init: float = 0.4,
+        length_min: float = 0.025,
+        length_max: float = 1.0,
+        success_tolerance: int = 3,
+        n_candidates: int | None = None,
+        recommend: str = "mean",
+        polish: bool = True,
+    ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
-        self.n0 = positive_int(n0 if n0 is not None else max(12, 2 * self.dim + 2), "n0",
-                               minimum=3)
+        self.n0 = positive_int(n0 if n0 is not None else max(12, 2 * self.dim + 2), "n0", minimum=3)
         self.n0 = -(-self.n0 // self.batch_size) * self.batch_size  # whole batches of q
         if warp not in WARPS:
             raise ValueError(f"warp: expected one of {WARPS}, got {warp!r}")
         if recommend not in ("mean", "best_seen"):
             raise ValueError(f"recommend: expected 'mean' or 'best_seen', got {recommend!r}")
         if not 0 < length_min <= length_init <= length_max:
-            raise ValueError(f"length_init: expected 0 < length_min <= length_init <= "
-                             f"length_max, got {length_min}, {length_init}, {length_max}")
+            raise ValueError(
+                f"length_init: expected 0 < length_min <= length_init <= "
+                f"length_max, got {length_min}, {length_init}, {length_max}"
+            )
         self.warp, self.trust_region, self.recommend_mode = warp, bool(trust_region), recommend
+        self.polish = bool(polish)
         self.length_init, self.length_min = float(length_init), float(length_min)
         self.length_max = float(length_max)
         self.length = self.length_init
@@ -135,6 +151,7 @@ class RBFBSPlus(AskTellOptimizer):
         self.model: NuggetGP | None = None
         self._model_n = -1
         self._hyper: tuple[float, float] | None = None
+        self._fits = 0
         self._incumbent = -1  # index in X of the best predicted point
         self.length_history: list[float] = []
         self._lhs = np.zeros((0, self.dim))
@@ -150,8 +167,11 @@ class RBFBSPlus(AskTellOptimizer):
         ok = np.isfinite(self.y)
         if ok.sum() < 3:
             return None
-        model = NuggetGP(self.to_unit(self.X[ok]), self.y[ok], warp=self.warp,
-                         start=self._hyper)
+        # warm-started from the last fit; from the default starts every 5th fit, so that a
+        # local optimum of the likelihood is not kept for the whole run
+        self._fits += 1
+        start = self._hyper if self._fits % 5 else None
+        model = NuggetGP(self.to_unit(self.X[ok]), self.y[ok], warp=self.warp, start=start)
         self.model, self._model_n = model, len(self.y)
         self._hyper = (model.lengthscale, model.nugget)
         return model
@@ -177,14 +197,36 @@ class RBFBSPlus(AskTellOptimizer):
             return self.from_unit(self._greedy(U, np.zeros(len(U)), D, q, ["random"] * q))
         centre = self.to_unit(self.X[self._best_predicted(model)])
         cand = self._candidates(centre)
-        f1 = model.predict(cand)
+        f1 = np.asarray(model.predict(cand))
+        if self.polish:  # x_f1 as the least posterior mean in the region, not just sampled
+            x = self._polish(model, cand[int(np.argmin(f1))], centre)
+            cand, f1 = np.vstack([cand, x]), np.append(f1, model.predict(x[None])[0])
         first = "x_f1" if (q > 1 or self.n_asks % 2 == 1) else "x_s"
         return self.from_unit(self._greedy(cand, f1, D, q, [first] + ["x_s"] * (q - 1)))
+
+    def _region(self, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if not self.trust_region:
+            return np.zeros(self.dim), np.ones(self.dim)
+        half = self.length / 2.0
+        return np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
+
+    def _polish(self, model: NuggetGP, start: np.ndarray, centre: np.ndarray) -> np.ndarray:
+        """L-BFGS-B on the posterior mean from the best candidate, inside the region (what
+        JADE's x* is to RBFBS, on the smooth GP mean: a local search suffices)."""
+        lo, hi = self._region(centre)
+        res = minimize(
+            lambda u: float(model.predict(u[None])[0]),
+            start,
+            method="L-BFGS-B",
+            bounds=list(zip(lo, hi, strict=True)),
+            options={"maxiter": 50},
+        )
+        return np.clip(res.x, lo, hi)
 
     def _candidates(self, centre: np.ndarray) -> np.ndarray:
         n, d = self.n_candidates, self.dim
         if not self.trust_region:
-            return np.vstack([self.rng.random((n, d)), centre])
+            return self.rng.random((n, d))
         half = self.length / 2.0
         lo, hi = np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
         pert = lo + (hi - lo) * self.rng.random((n, d))
@@ -193,19 +235,32 @@ class RBFBSPlus(AskTellOptimizer):
         mask[none, self.rng.integers(0, d, size=len(none))] = True
         return np.where(mask, pert, centre)
 
-    def _greedy(self, cand: np.ndarray, f1: np.ndarray, D: np.ndarray, q: int,
-                roles: list[str]) -> np.ndarray:
+    def _greedy(
+        self, cand: np.ndarray, f1: np.ndarray, D: np.ndarray, q: int, roles: list[str]
+    ) -> np.ndarray:
         """The batch: each point x_f1 or the largest-slope point of the front of (f1, f2), with
         f2 counting the points already chosen (eq. 20, 22)."""
         dist = cdist(cand, D).min(axis=1) if len(D) else np.full(len(cand), np.inf)
-        out, origins = [], []
+        fresh = dist > 1e-9  # an evaluated point is never proposed again
+        cand, f1, dist = cand[fresh], f1[fresh], dist[fresh]
+        out: list[np.ndarray] = []
+        origins: list[str] = []
         for role in roles[:q]:
+            # chosen points stay in the set with f2 = 0: x_s's slope is measured from the
+            # batch's own x_f1, as eq. (22) measures it from x_f1
+            free = dist > 1e-9
+            if not free.any():  # every candidate taken: a uniform point, farthest of 100
+                extra = self.rng.random((100, self.dim))
+                taken = np.vstack([D, *out]) if out else D
+                out.append(extra[int(np.argmax(cdist(extra, taken).min(axis=1)))])
+                origins.append("maximin")
+                continue
             f2 = -dist
             front = pareto_front_2d(f1, f2)
             i_f1, i_s = select_f1_and_slope(f1[front], f2[front])
             pick = front[i_f1] if role == "x_f1" or i_s is None else front[i_s]
-            if dist[pick] <= 1e-9:  # the front's best is an evaluated point: take the farthest
-                pick, role = int(np.argmax(dist)), "maximin"
+            if not free[pick]:  # the front's best is already in the batch: the next best
+                pick = int(np.flatnonzero(free)[np.argmin(f1[free])])
             out.append(cand[pick])
             origins.append(role)
             dist = np.minimum(dist, np.linalg.norm(cand - cand[pick], axis=1))
