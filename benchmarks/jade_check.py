@@ -41,12 +41,19 @@ def run_case(name: str, runs: int) -> dict:
         seconds.append(time.perf_counter() - t0)
         best.append(res.fun)
     best = np.array(best)
-    return {"case": name, "generations": gens, "runs": runs, "mean": float(best.mean()),
-            "std": float(best.std()), "median": float(np.median(best)),
-            "max": float(best.max()), "published_mean": published,
-            "ratio_to_published": float(best.mean() / published),
-            "meets_target": bool(best.mean() <= 10 * published),
-            "median_seconds": float(np.median(seconds))}
+    return {
+        "case": name,
+        "generations": gens,
+        "runs": runs,
+        "mean": float(best.mean()),
+        "std": float(best.std()),
+        "median": float(np.median(best)),
+        "max": float(best.max()),
+        "published_mean": published,
+        "ratio_to_published": float(best.mean() / published),
+        "meets_target": bool(best.mean() <= 10 * published),
+        "median_seconds": float(np.median(seconds)),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -60,8 +67,9 @@ def main(argv: list[str] | None = None) -> int:
     lines = [
         "# JADE alone against the JADE paper",
         "",
-        "Written by `benchmarks/jade_check.py`" + (" --quick" if args.quick else "") +
-        ". `optimizers.jade.jade`, population 100, c = 0.1, p = 0.05, with archive, seeds "
+        "Written by `benchmarks/jade_check.py`"
+        + (" --quick" if args.quick else "")
+        + ". `optimizers.jade.jade`, population 100, c = 0.1, p = 0.05, with archive, seeds "
         f"0..{runs - 1}. Published: Zhang and Sanderson (2009), JADE with archive, mean of 50 "
         "runs. Target: mean <= 10 x published.",
         "",
@@ -74,10 +82,14 @@ def main(argv: list[str] | None = None) -> int:
             f"| {r['case']} | {r['generations']} | {r['runs']} | {r['mean']:.3g} | "
             f"{r['std']:.3g} | {r['median']:.3g} | {r['max']:.3g} | {r['published_mean']:.3g} | "
             f"{r['ratio_to_published']:.3g} | {'yes' if r['meets_target'] else '**no**'} | "
-            f"{r['median_seconds']:.2f} |")
-    lines += ["", "Ackley in double precision: f(0) evaluates to 4.44e-16 (one unit in the last "
-              "place of 20 + e, not 0); values of a few 1e-15 are rounding noise around the "
-              "optimum, which is where the published 4.4e-15 also sits."]
+            f"{r['median_seconds']:.2f} |"
+        )
+    lines += [
+        "",
+        "Ackley in double precision: f(0) evaluates to 4.44e-16 (one unit in the last "
+        "place of 20 + e, not 0); values of a few 1e-15 are rounding noise around the "
+        "optimum, which is where the published 4.4e-15 also sits.",
+    ]
     text = "\n".join(lines) + "\n"
     args.out.mkdir(parents=True, exist_ok=True)
     stem = "jade_check_quick" if args.quick else "jade_check"

@@ -73,8 +73,9 @@ def check_bounds(bounds: Any) -> tuple[np.ndarray, np.ndarray]:
     return lower, upper
 
 
-def check_positive_int(value: Any, field: str, *, minimum: int = 1,
-                       allow_none: bool = False) -> int | None:
+def check_positive_int(
+    value: Any, field: str, *, minimum: int = 1, allow_none: bool = False
+) -> int | None:
     """``value`` as an int >= ``minimum``, or a ``ValueError`` naming ``field``."""
     if value is None and allow_none:
         return None
@@ -120,8 +121,9 @@ class AskTellOptimizer(abc.ABC):
     #: Points per ``ask`` when ``batch_size`` is None.
     default_batch_size: int = 1
 
-    def __init__(self, bounds: Any, seed: int = 0, batch_size: int | None = None,
-                 budget: int | None = None) -> None:
+    def __init__(
+        self, bounds: Any, seed: int = 0, batch_size: int | None = None, budget: int | None = None
+    ) -> None:
         self.lower, self.upper = check_bounds(bounds)
         self.dim = int(self.lower.size)
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
@@ -166,8 +168,9 @@ class AskTellOptimizer(abc.ABC):
         self._origins = []
         X = np.array(self._ask(), dtype=float, copy=True)
         if X.ndim != 2 or X.shape[1] != self.dim or X.shape[0] == 0:
-            raise RuntimeError(f"{self.name}: _ask returned shape {X.shape}, "
-                               f"expected (q, {self.dim})")
+            raise RuntimeError(
+                f"{self.name}: _ask returned shape {X.shape}, expected (q, {self.dim})"
+            )
         if len(self._origins) != X.shape[0]:
             self._origins = [self.name] * X.shape[0]
         self.n_asks += 1
@@ -227,5 +230,7 @@ class AskTellOptimizer(abc.ABC):
         return self.best_seen()
 
     def __repr__(self) -> str:
-        return (f"{type(self).__name__}(name={self.name!r}, dim={self.dim}, seed={self.seed}, "
-                f"batch_size={self.batch_size}, told={len(self._y)})")
+        return (
+            f"{type(self).__name__}(name={self.name!r}, dim={self.dim}, seed={self.seed}, "
+            f"batch_size={self.batch_size}, told={len(self._y)})"
+        )

@@ -44,9 +44,16 @@ class CMAES(AskTellOptimizer):
 
     name = "cmaes"
 
-    def __init__(self, bounds: Any, seed: int = 0, batch_size: int | None = None,
-                 budget: int | None = None, sigma0: float = 0.25, x0: Any = None,
-                 **cma_options: Any) -> None:
+    def __init__(
+        self,
+        bounds: Any,
+        seed: int = 0,
+        batch_size: int | None = None,
+        budget: int | None = None,
+        sigma0: float = 0.25,
+        x0: Any = None,
+        **cma_options: Any,
+    ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
         import cma
 
@@ -71,9 +78,15 @@ class CMAES(AskTellOptimizer):
             x0 = self.rng.random(self.dim)
         if self.dim == 1:  # pycma needs d >= 2: a dummy coordinate, never used
             x0 = np.append(x0, 0.5)
-        opts = {"bounds": [0.0, 1.0], "seed": int(self.rng.integers(1, 2**31 - 1)),
-                "verbose": -9, "verb_disp": 0, "verb_log": 0, "verb_filenameprefix": "",
-                **self.cma_options}
+        opts = {
+            "bounds": [0.0, 1.0],
+            "seed": int(self.rng.integers(1, 2**31 - 1)),
+            "verbose": -9,
+            "verb_disp": 0,
+            "verb_log": 0,
+            "verb_filenameprefix": "",
+            **self.cma_options,
+        }
         if self._popsize is not None:
             opts["popsize"] = int(self._popsize)
         with self._global_rng, warnings.catch_warnings():
@@ -92,7 +105,8 @@ class CMAES(AskTellOptimizer):
             warnings.simplefilter("ignore")
             self._pending = self._es.ask()
         self._origins = [f"restart{self.n_restarts}" if self.n_restarts else "cmaes"] * len(
-            self._pending)
+            self._pending
+        )
         U = np.clip(np.array(self._pending), 0.0, 1.0)[:, : self.dim]
         return self.from_unit(U)
 

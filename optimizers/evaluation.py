@@ -27,8 +27,9 @@ def _as_values(out: Any, n: int) -> np.ndarray:
     except (TypeError, ValueError):
         raise ValueError(f"fun: returned {type(out).__name__}, expected {n} numbers") from None
     if values.shape != (n,):
-        raise ValueError(f"fun: returned {values.size} values for {n} points, "
-                         f"expected an array of shape ({n},)")
+        raise ValueError(
+            f"fun: returned {values.size} values for {n} points, expected an array of shape ({n},)"
+        )
     return values
 
 
@@ -40,8 +41,9 @@ def timed_evaluation(fun: Callable[[np.ndarray], Any], x: np.ndarray) -> tuple[f
     return float(_as_values(out, 1)[0]), seconds
 
 
-def evaluate_batch(fun: Callable[[np.ndarray], Any], X: np.ndarray,
-                   executor: Executor | None = None) -> tuple[np.ndarray, np.ndarray]:
+def evaluate_batch(
+    fun: Callable[[np.ndarray], Any], X: np.ndarray, executor: Executor | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Values and per-point evaluation seconds of the rows of ``X`` (order kept)."""
     X = np.asarray(X, dtype=float)
     n = len(X)
@@ -57,5 +59,7 @@ def evaluate_batch(fun: Callable[[np.ndarray], Any], X: np.ndarray,
         for f in futures:
             f.cancel()
         raise
-    return (np.array([r[0] for r in results], dtype=float),
-            np.array([r[1] for r in results], dtype=float))
+    return (
+        np.array([r[0] for r in results], dtype=float),
+        np.array([r[1] for r in results], dtype=float),
+    )

@@ -67,9 +67,19 @@ class JADE:
         Points to put in the initial population (the rest uniform in the box).
     """
 
-    def __init__(self, lower: Any, upper: Any, rng: np.random.Generator, pop_size: int = 100,
-                 c: float = 0.1, p: float = 0.05, archive: bool = True, mu_cr: float = 0.5,
-                 mu_f: float = 0.5, initial: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        lower: Any,
+        upper: Any,
+        rng: np.random.Generator,
+        pop_size: int = 100,
+        c: float = 0.1,
+        p: float = 0.05,
+        archive: bool = True,
+        mu_cr: float = 0.5,
+        mu_f: float = 0.5,
+        initial: np.ndarray | None = None,
+    ) -> None:
         self.lower, self.upper = (np.asarray(b, dtype=float) for b in (lower, upper))
         self.dim = self.lower.size
         if pop_size < 4:
@@ -166,10 +176,20 @@ class JADEResult:
     mu_f: float
 
 
-def jade(fun: Callable[[np.ndarray], Any], bounds: Any, *, pop_size: int = 100,
-         generations: int = 100, c: float = 0.1, p: float = 0.05, archive: bool = True,
-         seed: int | np.random.Generator | None = 0, initial: np.ndarray | None = None,
-         mu_cr: float = 0.5, mu_f: float = 0.5) -> JADEResult:
+def jade(
+    fun: Callable[[np.ndarray], Any],
+    bounds: Any,
+    *,
+    pop_size: int = 100,
+    generations: int = 100,
+    c: float = 0.1,
+    p: float = 0.05,
+    archive: bool = True,
+    seed: int | np.random.Generator | None = 0,
+    initial: np.ndarray | None = None,
+    mu_cr: float = 0.5,
+    mu_f: float = 0.5,
+) -> JADEResult:
     """Minimise a cheap vectorised ``fun`` ((n, d) -> n values) with JADE.
 
     ``generations`` counts the generations after the initial population, so
@@ -182,15 +202,32 @@ def jade(fun: Callable[[np.ndarray], Any], bounds: Any, *, pop_size: int = 100,
     """
     lower, upper = check_bounds(bounds)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    opt = JADE(lower, upper, rng, pop_size=pop_size, c=c, p=p, archive=archive, mu_cr=mu_cr,
-               mu_f=mu_f, initial=initial)
+    opt = JADE(
+        lower,
+        upper,
+        rng,
+        pop_size=pop_size,
+        c=c,
+        p=p,
+        archive=archive,
+        mu_cr=mu_cr,
+        mu_f=mu_f,
+        initial=initial,
+    )
     opt.tell(fun(opt.ask()))
     for _ in range(int(generations)):
         opt.tell(fun(opt.ask()))
     x, fx = opt.best
-    return JADEResult(x=x, fun=fx, nfev=pop_size * (int(generations) + 1), nit=int(generations),
-                      population=opt.X.copy(), fitness=opt.f.copy(), mu_cr=opt.mu_cr,
-                      mu_f=opt.mu_f)
+    return JADEResult(
+        x=x,
+        fun=fx,
+        nfev=pop_size * (int(generations) + 1),
+        nit=int(generations),
+        population=opt.X.copy(),
+        fitness=opt.f.copy(),
+        mu_cr=opt.mu_cr,
+        mu_f=opt.mu_f,
+    )
 
 
 class JADESearch(AskTellOptimizer):
@@ -212,14 +249,23 @@ class JADESearch(AskTellOptimizer):
 
     name = "jade"
 
-    def __init__(self, bounds: Any, seed: int = 0, batch_size: int | None = None,
-                 budget: int | None = None, pop_size: int = 20, c: float = 0.1,
-                 p: float = 0.05, archive: bool = True) -> None:
+    def __init__(
+        self,
+        bounds: Any,
+        seed: int = 0,
+        batch_size: int | None = None,
+        budget: int | None = None,
+        pop_size: int = 20,
+        c: float = 0.1,
+        p: float = 0.05,
+        archive: bool = True,
+    ) -> None:
         pop = batch_size or pop_size
         self.default_batch_size = pop
         super().__init__(bounds, seed, pop, budget)
-        self._jade = JADE(np.zeros(self.dim), np.ones(self.dim), self.rng, pop_size=pop, c=c,
-                          p=p, archive=archive)
+        self._jade = JADE(
+            np.zeros(self.dim), np.ones(self.dim), self.rng, pop_size=pop, c=c, p=p, archive=archive
+        )
 
     @property
     def min_budget(self) -> int:

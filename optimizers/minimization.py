@@ -17,11 +17,17 @@ from optimizers.registry import get
 from optimizers.result import OptimizeResult, history_frame, make_result
 
 
-def minimize(fun: Callable[[np.ndarray], Any] | Problem, bounds: Any = None,
-             budget: int | None = None, optimizer: str | AskTellOptimizer = "rbfbs",
-             seed: int = 0, batch_size: int | None = None, executor: Executor | None = None,
-             callback: Callable[[pd.DataFrame], Any] | None = None,
-             **options: Any) -> OptimizeResult:
+def minimize(
+    fun: Callable[[np.ndarray], Any] | Problem,
+    bounds: Any = None,
+    budget: int | None = None,
+    optimizer: str | AskTellOptimizer = "rbfbs",
+    seed: int = 0,
+    batch_size: int | None = None,
+    executor: Executor | None = None,
+    callback: Callable[[pd.DataFrame], Any] | None = None,
+    **options: Any,
+) -> OptimizeResult:
     """Minimise ``fun`` over the box ``bounds`` with at most ``budget`` evaluations.
 
     Parameters
@@ -79,8 +85,9 @@ def minimize(fun: Callable[[np.ndarray], Any] | Problem, bounds: Any = None,
         opt = optimizer
         opt.check_budget(budget)
     else:
-        opt = get(optimizer, bounds=bounds, seed=seed, batch_size=batch_size, budget=budget,
-                  **options)
+        opt = get(
+            optimizer, bounds=bounds, seed=seed, batch_size=batch_size, budget=budget, **options
+        )
 
     rows: dict[str, list[Any]] = {c: [] for c in history_frame().columns}
     nfev = nit = 0
@@ -118,7 +125,14 @@ def minimize(fun: Callable[[np.ndarray], Any] | Problem, bounds: Any = None,
             message = "stopped by callback"
             break
 
-    return make_result(optimizer=opt.name, seed=opt.seed, budget=budget,
-                       history=history_frame(rows), nit=nit, message=message,
-                       stopped_ok=stopped_ok, recommendation=opt.recommend(),
-                       wall_seconds=time.perf_counter() - t_start)
+    return make_result(
+        optimizer=opt.name,
+        seed=opt.seed,
+        budget=budget,
+        history=history_frame(rows),
+        nit=nit,
+        message=message,
+        stopped_ok=stopped_ok,
+        recommendation=opt.recommend(),
+        wall_seconds=time.perf_counter() - t_start,
+    )

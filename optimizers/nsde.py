@@ -91,16 +91,26 @@ def survival(F: np.ndarray, n_survive: int) -> np.ndarray:
     return np.concatenate(chosen)
 
 
-def de_rand_1_bin(X: np.ndarray, rng: np.random.Generator, F: float, CR: float,
-                  lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+def de_rand_1_bin(
+    X: np.ndarray,
+    rng: np.random.Generator,
+    F: float,
+    CR: float,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> np.ndarray:
     """One DE/rand/1/bin trial per row of ``X``, repaired into the box."""
     n, d = X.shape
     idx = np.arange(n)
     r = rng.integers(0, n, (n, 3))
     # distinct r1, r2, r3, all different from the target
     while True:
-        clash = ((r == idx[:, None]).any(axis=1) | (r[:, 0] == r[:, 1])
-                 | (r[:, 0] == r[:, 2]) | (r[:, 1] == r[:, 2]))
+        clash = (
+            (r == idx[:, None]).any(axis=1)
+            | (r[:, 0] == r[:, 1])
+            | (r[:, 0] == r[:, 2])
+            | (r[:, 1] == r[:, 2])
+        )
         if not clash.any():
             break
         r[clash] = rng.integers(0, n, (int(clash.sum()), 3))
@@ -122,9 +132,18 @@ class NSDEResult:
     front: np.ndarray  # indices into X of the non-dominated members
 
 
-def nsde(objectives: Callable[[np.ndarray], np.ndarray], lower: np.ndarray, upper: np.ndarray,
-         rng: np.random.Generator, *, pop_size: int = 100, generations: int = 100,
-         F: float = 0.5, CR: float = 0.9, initial: np.ndarray | None = None) -> NSDEResult:
+def nsde(
+    objectives: Callable[[np.ndarray], np.ndarray],
+    lower: np.ndarray,
+    upper: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    pop_size: int = 100,
+    generations: int = 100,
+    F: float = 0.5,
+    CR: float = 0.9,
+    initial: np.ndarray | None = None,
+) -> NSDEResult:
     """Minimise the vectorised ``objectives`` ((n, d) -> (n, m)) with NSGA-II + DE/rand/1/bin.
 
     ``generations`` counts generations after the initial population (uniform in the box, its

@@ -46,9 +46,15 @@ class NSGA2(AskTellOptimizer):
 
     name = "nsga2"
 
-    def __init__(self, bounds: Any, seed: int = 0, batch_size: int | None = None,
-                 budget: int | None = None, pop_size: int | None = None,
-                 **algorithm_kwargs: Any) -> None:
+    def __init__(
+        self,
+        bounds: Any,
+        seed: int = 0,
+        batch_size: int | None = None,
+        budget: int | None = None,
+        pop_size: int | None = None,
+        **algorithm_kwargs: Any,
+    ) -> None:
         from pymoo.algorithms.moo.nsga2 import NSGA2 as PymooNSGA2
         from pymoo.core.problem import Problem as PymooProblem
 
@@ -56,13 +62,15 @@ class NSGA2(AskTellOptimizer):
         self.default_batch_size = pop
         super().__init__(bounds, seed, pop, budget)
         self.pop_size = pop
-        self._problem = PymooProblem(n_var=self.dim, n_obj=1, n_ieq_constr=1,
-                                     xl=np.zeros(self.dim), xu=np.ones(self.dim))
+        self._problem = PymooProblem(
+            n_var=self.dim, n_obj=1, n_ieq_constr=1, xl=np.zeros(self.dim), xu=np.ones(self.dim)
+        )
         self._algorithm = PymooNSGA2(pop_size=pop, **algorithm_kwargs)
         # pymoo draws from its own Generator, seeded here (it never touches np.random)
         seed_int = int(np.random.SeedSequence(self.seed).generate_state(1)[0])
-        self._algorithm.setup(self._problem, termination=("n_gen", 10**9), seed=seed_int,
-                              verbose=False)
+        self._algorithm.setup(
+            self._problem, termination=("n_gen", 10**9), seed=seed_int, verbose=False
+        )
         self._pending = None
 
     @property

@@ -75,17 +75,28 @@ class PPO(AskTellOptimizer):
     name = "ppo"
     default_batch_size = 8
 
-    def __init__(self, bounds: Any, seed: int = 0, batch_size: int | None = None,
-                 budget: int | None = None, n_steps: int = 32, minibatch_size: int = 16,
-                 n_epochs: int = 10, learning_rate: float = 1e-3, sigma0: float = 0.25,
-                 x0: Any = None, policy_kwargs: dict | None = None,
-                 **ppo_kwargs: Any) -> None:
+    def __init__(
+        self,
+        bounds: Any,
+        seed: int = 0,
+        batch_size: int | None = None,
+        budget: int | None = None,
+        n_steps: int = 32,
+        minibatch_size: int = 16,
+        n_epochs: int = 10,
+        learning_rate: float = 1e-3,
+        sigma0: float = 0.25,
+        x0: Any = None,
+        policy_kwargs: dict | None = None,
+        **ppo_kwargs: Any,
+    ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
         self.n_steps = check_positive_int(n_steps, "n_steps", minimum=2)
         self.minibatch_size = check_positive_int(minibatch_size, "minibatch_size")
         if self.n_steps % self.minibatch_size:
-            raise ValueError(f"minibatch_size: must divide n_steps={self.n_steps}, "
-                             f"got {minibatch_size}")
+            raise ValueError(
+                f"minibatch_size: must divide n_steps={self.n_steps}, got {minibatch_size}"
+            )
         import gymnasium
         import stable_baselines3
         import torch
@@ -104,12 +115,22 @@ class PPO(AskTellOptimizer):
         u0 = self.rng.random(self.dim) if x0 is None else self.to_unit(x0)
         with self._global_rng:
             self.model = stable_baselines3.PPO(
-                "MlpPolicy", self._env, n_steps=self.n_steps, batch_size=self.minibatch_size,
-                n_epochs=n_epochs, learning_rate=learning_rate, seed=seed_int, verbose=0,
-                device="cpu", policy_kwargs=kwargs, **ppo_kwargs)
+                "MlpPolicy",
+                self._env,
+                n_steps=self.n_steps,
+                batch_size=self.minibatch_size,
+                n_epochs=n_epochs,
+                learning_rate=learning_rate,
+                seed=seed_int,
+                verbose=0,
+                device="cpu",
+                policy_kwargs=kwargs,
+                **ppo_kwargs,
+            )
             with torch.no_grad():  # the policy mean starts at x0 (in [-1, 1] coordinates)
                 self.model.policy.action_net.bias.copy_(
-                    torch.as_tensor(2.0 * np.clip(u0, 0.0, 1.0) - 1.0, dtype=torch.float32))
+                    torch.as_tensor(2.0 * np.clip(u0, 0.0, 1.0) - 1.0, dtype=torch.float32)
+                )
             self.model._setup_learn(total_timesteps=max(budget or 10**6, 1))
         self._obs = np.zeros((1, 1), dtype=np.float32)
         self._pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -145,17 +166,25 @@ class PPO(AskTellOptimizer):
         buf = self.model.rollout_buffer
         start = np.ones(1, dtype=np.float32)
         for i in range(len(y)):  # a batch cut by the budget adds only its evaluated rows
-            buf.add(self._obs, actions[i:i + 1], rewards[i:i + 1].astype(np.float32), start,
-                    values[i:i + 1], log_probs[i:i + 1])
+            buf.add(
+                self._obs,
+                actions[i : i + 1],
+                rewards[i : i + 1].astype(np.float32),
+                start,
+                values[i : i + 1],
+                log_probs[i : i + 1],
+            )
         self.model.num_timesteps += len(y)
         self._pending = None
         if buf.full:
             with self._global_rng:
                 last_values = self._torch.zeros((1, 1))
-                buf.compute_returns_and_advantage(last_values=last_values,
-                                                  dones=np.ones(1, dtype=bool))
+                buf.compute_returns_and_advantage(
+                    last_values=last_values, dones=np.ones(1, dtype=bool)
+                )
                 self.model._update_current_progress_remaining(
-                    self.model.num_timesteps, self.model._total_timesteps)
+                    self.model.num_timesteps, self.model._total_timesteps
+                )
                 self.model.train()
                 buf.reset()
             self.n_updates += 1
@@ -164,8 +193,9 @@ class PPO(AskTellOptimizer):
         """The final policy's mean design (deterministic action)."""
         with self._global_rng:
             action, _ = self.model.predict(self._obs, deterministic=True)
-        x = np.clip(self._policy_to_design(np.asarray(action).reshape(1, -1))[0],
-                    self.lower, self.upper)
+        x = np.clip(
+            self._policy_to_design(np.asarray(action).reshape(1, -1))[0], self.lower, self.upper
+        )
         hit = np.flatnonzero(np.all(self.X == x, axis=1)) if len(self.X) else []
         f = float(self.y[hit[0]]) if len(hit) else float("nan")
         return Recommendation(x, f)

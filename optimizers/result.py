@@ -17,7 +17,13 @@ from optimizers.base import Recommendation
 #: of that batch) split evenly over the batch's rows, so the column sums to the run's total;
 #: ``origin`` where the optimiser says the point came from (e.g. ``lhs``, ``x_f1``).
 HISTORY_COLUMNS: tuple[str, ...] = (
-    "eval_index", "batch_index", "x", "f", "failed", "eval_seconds", "optimizer_seconds",
+    "eval_index",
+    "batch_index",
+    "x",
+    "f",
+    "failed",
+    "eval_seconds",
+    "optimizer_seconds",
     "origin",
 )
 
@@ -26,10 +32,16 @@ def history_frame(rows: dict[str, list[Any]] | None = None) -> pd.DataFrame:
     """A history DataFrame with the canonical columns and dtypes (empty if ``rows`` is None)."""
     rows = rows or {c: [] for c in HISTORY_COLUMNS}
     frame = pd.DataFrame({c: rows[c] for c in HISTORY_COLUMNS})
-    return frame.astype({
-        "eval_index": "int64", "batch_index": "int64", "f": "float64", "failed": "bool",
-        "eval_seconds": "float64", "optimizer_seconds": "float64",
-    })
+    return frame.astype(
+        {
+            "eval_index": "int64",
+            "batch_index": "int64",
+            "f": "float64",
+            "failed": "bool",
+            "eval_seconds": "float64",
+            "optimizer_seconds": "float64",
+        }
+    )
 
 
 class OptimizeResult(dict):
@@ -79,9 +91,18 @@ class OptimizeResult(dict):
         return list(self.keys())
 
 
-def make_result(*, optimizer: str, seed: int, budget: int, history: pd.DataFrame, nit: int,
-                message: str, stopped_ok: bool, recommendation: Recommendation,
-                wall_seconds: float) -> OptimizeResult:
+def make_result(
+    *,
+    optimizer: str,
+    seed: int,
+    budget: int,
+    history: pd.DataFrame,
+    nit: int,
+    message: str,
+    stopped_ok: bool,
+    recommendation: Recommendation,
+    wall_seconds: float,
+) -> OptimizeResult:
     f = history["f"].to_numpy(dtype=float)
     ok = np.isfinite(f)
     if ok.any():
@@ -92,9 +113,18 @@ def make_result(*, optimizer: str, seed: int, budget: int, history: pd.DataFrame
         x, fun = np.full(d, np.nan), float("inf")
         message = f"{message}; every evaluation failed" if len(f) else message
     return OptimizeResult(
-        x=x, fun=fun, nfev=int(len(history)), nit=int(nit), success=bool(stopped_ok and ok.any()),
-        message=message, history=history, recommendation=recommendation, optimizer=optimizer,
-        seed=seed, budget=budget,
+        x=x,
+        fun=fun,
+        nfev=int(len(history)),
+        nit=int(nit),
+        success=bool(stopped_ok and ok.any()),
+        message=message,
+        history=history,
+        recommendation=recommendation,
+        optimizer=optimizer,
+        seed=seed,
+        budget=budget,
         optimizer_seconds=float(history["optimizer_seconds"].sum()),
-        eval_seconds=float(history["eval_seconds"].sum()), wall_seconds=float(wall_seconds),
+        eval_seconds=float(history["eval_seconds"].sum()),
+        wall_seconds=float(wall_seconds),
     )

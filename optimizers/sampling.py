@@ -50,9 +50,15 @@ class LatinHypercubeSearch(AskTellOptimizer):
     name = "lhs"
     default_batch_size = 1
 
-    def __init__(self, bounds: Any, seed: int = 0, batch_size: int | None = None,
-                 budget: int | None = None, block_size: int = 100,
-                 scramble: bool = True) -> None:
+    def __init__(
+        self,
+        bounds: Any,
+        seed: int = 0,
+        batch_size: int | None = None,
+        budget: int | None = None,
+        block_size: int = 100,
+        scramble: bool = True,
+    ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
         self.block_size = int(block_size)
         self._sampler = qmc.LatinHypercube(d=self.dim, scramble=scramble, rng=self.rng)
@@ -62,5 +68,5 @@ class LatinHypercubeSearch(AskTellOptimizer):
         while len(self._pool) < self.batch_size:
             n = self.budget if (self.budget and self.n_asks == 0) else self.block_size
             self._pool = np.vstack([self._pool, self._sampler.random(max(n, self.batch_size))])
-        U, self._pool = self._pool[: self.batch_size], self._pool[self.batch_size:]
+        U, self._pool = self._pool[: self.batch_size], self._pool[self.batch_size :]
         return self.from_unit(U)

@@ -243,9 +243,7 @@ def main(argv: list[str] | None = None) -> int:
     load_before = os.getloadavg()[0]
     res = measure(args.preset, args.repeats, args.batch, args.seed, args.stiff_dt)
     res["load_average"] = {"before": load_before, "after": os.getloadavg()[0]}
-    command = "python -m studies.sim_speed " + " ".join(
-        argv if argv is not None else sys.argv[1:]
-    )
+    command = "python -m studies.sim_speed " + " ".join(argv if argv is not None else sys.argv[1:])
     write_text_atomic(args.out, markdown(res, args.preset, command.strip()))
     write_json_atomic(args.out.with_suffix(".json"), {"command": command.strip(), **res})
     print(markdown(res, args.preset, command.strip()))

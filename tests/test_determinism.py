@@ -34,9 +34,12 @@ def test_runs_may_differ_in_drag_and_gravity_within_one_batch(x_star):
     from tethernet_gym.simulation import simulate_launches
 
     base = tg.get_preset("chen2019").replace(snapshot_interval=0.0, t_max=2.0)
-    configs = [base, base.replace(air_density=1.2, pilot_drag_area=2e-3),
-               base.replace(gravity_model="uniform", gravity_vector=(0.0, -9.81, 0.0)),
-               base.replace(seed=7)]
+    configs = [
+        base,
+        base.replace(air_density=1.2, pilot_drag_area=2e-3),
+        base.replace(gravity_model="uniform", gravity_vector=(0.0, -9.81, 0.0)),
+        base.replace(seed=7),
+    ]
     batch = simulate_launches([x_star] * len(configs), configs)
     for cfg, run in zip(configs, batch, strict=True):
         alone = tg.simulate(x_star, cfg)

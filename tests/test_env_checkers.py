@@ -1,7 +1,8 @@
 """Gymnasium's and Stable-Baselines3's environment checkers on every registered TetherNet env.
 
 The one message the checkers emit is their advice to normalise a Box action space to [-1, 1]:
-docs/interfaces.md fixes ``action_space = Box(design_bounds())`` in stiffness units, [0, 10], and the
+docs/interfaces.md fixes ``action_space = Box(design_bounds())`` in stiffness units, [0, 10],
+and the
 PPO baseline meets the advice with ``RescaleAction``. Every other warning fails these tests.
 """
 

@@ -55,7 +55,6 @@ _CHEN2019 = NetConfig(
 )
 
 
-
 @dataclass(frozen=True)
 class Material:
     """A line material: effective (braided) Young's modulus and fibre density."""
@@ -136,9 +135,14 @@ _PRESETS: dict[str, NetConfig] = {
     # third of it). Diagonal lines of EA 5.2e5 N would need about 3 mm of Dyneema, heavier
     # than the whole net's 0.21 kg: the paper's peak force cannot come from a net this light.
     # (Damping times: what zeta = 0.159 gave these stiffer lines, as for chen2019.)
-    "chen2019-stiff": _CHEN2019.replace(diagonal_EA=5.2e5, riser_EA=1.88e5, dt=2.0e-5,
-                                        diagonal_damping_time=2.47e-5,
-                                        riser_damping_time=7.48e-5, name="chen2019-stiff"),
+    "chen2019-stiff": _CHEN2019.replace(
+        diagonal_EA=5.2e5,
+        riser_EA=1.88e5,
+        dt=2.0e-5,
+        diagonal_damping_time=2.47e-5,
+        riser_damping_time=7.48e-5,
+        name="chen2019-stiff",
+    ),
     # The chen2019-v1 net with 6 knots a side: same size, masses, threads and bands, 8x fewer
     # degrees of freedom; for tests and quick experiments, not for numbers to publish.
     "chen2019-coarse": _CHEN2019.replace(n_knots=6, name="chen2019-coarse"),

@@ -1,6 +1,7 @@
 """The deployment as a fitting problem, made robust to its chaos.
 
-Which data. The deployment is chaotic (docs/reconstruction.md section 3). Measured, a 1e-9 change of any
+Which data. The deployment is chaotic (docs/reconstruction.md section 3). Measured, a 1e-9
+change of any
 parameter (or a 1e-12 m nudge of the folded net) grows to millimetres by 0.35 s and
 saturates at about a centimetre of the pilots' positions by 0.45 s; a millimetre of folding
 imperfection saturates by 0.3 s. After the net is fully open (the peak of the expanded-area

@@ -33,11 +33,16 @@ class LaunchDistribution:
     stiffness_spread: float = 0.2
 
     def __post_init__(self) -> None:
-        for name, hi in (("speed_spread", 1.0), ("stiffness_spread", 1.0),
-                         ("angle_spread_deg", 90.0)):
+        for name, hi in (
+            ("speed_spread", 1.0),
+            ("stiffness_spread", 1.0),
+            ("angle_spread_deg", 90.0),
+        ):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
-                math.isfinite(v) and 0 <= v < hi
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, (int, float))
+                or not (math.isfinite(v) and 0 <= v < hi)
             ):
                 raise ValueError(f"{name}={v!r}: expected a number in [0, {hi:g})")
 
@@ -49,8 +54,9 @@ class LaunchDistribution:
         v0 = nominal.launch_speed
         a0 = nominal.launch_angle_deg
         speed = float(rng.uniform(v0 * (1 - self.speed_spread), v0 * (1 + self.speed_spread)))
-        angle = float(rng.uniform(max(0.0, a0 - self.angle_spread_deg),
-                                  min(90.0, a0 + self.angle_spread_deg)))
+        angle = float(
+            rng.uniform(max(0.0, a0 - self.angle_spread_deg), min(90.0, a0 + self.angle_spread_deg))
+        )
         scale = float(rng.uniform(1 - self.stiffness_spread, 1 + self.stiffness_spread))
         seed = int(rng.integers(0, _SEED_LIMIT))
         return LaunchConditions(speed, angle, scale, seed)

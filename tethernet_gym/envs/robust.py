@@ -18,7 +18,8 @@ from tethernet_gym.envs.tethernet import (
 from tethernet_gym.simulation import Deployment
 
 #: Standard deviation of the knot start noise (m) of every launch unless ``start_noise`` is
-#: given: 0.1 mm, the ensemble noise of docs/reconstruction.md section 3 (chaos then spreads the runs).
+#: given: 0.1 mm, the ensemble noise of docs/reconstruction.md section 3 (chaos then spreads
+#: the runs).
 ROBUST_START_NOISE = 1.0e-4
 
 
@@ -113,8 +114,10 @@ class TetherNetRobustEnv(TetherNetEnv):
         stiffness_spread: float = 0.2,
         **kwargs: Any,
     ) -> None:
-        if isinstance(n_launches, bool) or not isinstance(n_launches, (int, np.integer)) or (
-            n_launches < 1
+        if (
+            isinstance(n_launches, bool)
+            or not isinstance(n_launches, (int, np.integer))
+            or (n_launches < 1)
         ):
             raise ValueError(f"n_launches={n_launches!r}: expected an integer >= 1")
         self.n_launches = int(n_launches)
@@ -126,12 +129,17 @@ class TetherNetRobustEnv(TetherNetEnv):
         return self.distribution.max_stiffness_scale
 
     def draw_episode(self, rng: np.random.Generator) -> Episode:
-        launches = tuple(self.distribution.sample(rng, self.nominal)
-                         for _ in range(self.n_launches))
+        launches = tuple(
+            self.distribution.sample(rng, self.nominal) for _ in range(self.n_launches)
+        )
         return Episode(self.nominal, launches)
 
     def summarise(
-        self, design: np.ndarray, clipped: bool, episode: Episode, runs: list[Deployment],
+        self,
+        design: np.ndarray,
+        clipped: bool,
+        episode: Episode,
+        runs: list[Deployment],
         cost: EvaluationCost,
     ) -> tuple[float, dict[str, Any]]:
         de = np.array([safe_de(r) for r in runs])
