@@ -13,15 +13,19 @@ from typing import Any
 
 import numpy as np
 
-from optimizers.base import AskTellOptimizer, Recommendation
+from optimizers.base import AskTellOptimizer, Recommendation, positive_int
 from optimizers.global_rng import PrivateGlobalRNG
 
 
 class CMAES(AskTellOptimizer):
     """pycma ``CMAEvolutionStrategy`` on the expensive objective.
 
-    Each ``ask`` is one CMA-ES generation; ``batch_size``, when given, sets the population
-    (pycma's default ``4 + 3 ln d`` otherwise). Failed evaluations are ranked worst of their
+    A CMA-ES generation of ``popsize`` points (pycma's default ``4 + 3 ln d`` unless given) is
+    handed out ``batch_size`` points per ``ask`` and told to pycma once all its points are
+    back, so that every optimiser of a benchmark's batch track can ask for the same q (pycma
+    needs at least two points a generation: q = 1 hands a generation out one point at a time).
+    Without ``popsize``, a ``batch_size`` of 2 or more is the population, as before. Failed
+    evaluations are ranked worst of their
     generation (CMA-ES uses ranks only, so no number from them enters the update). When
     pycma's own stopping criteria fire before the budget is spent, CMA-ES restarts from a new
     random ``x0`` with the same ``sigma0`` and population (a plain restart, no population
@@ -38,6 +42,9 @@ class CMAES(AskTellOptimizer):
         Initial step size in the unit box (a quarter of the box).
     x0 : array or None, default None
         Start point in problem units; None = uniform random from the seed.
+    popsize : int or None, default None
+        Points per generation; None = ``batch_size`` when it is 2 or more, else pycma's
+        default.
     **cma_options
         Further pycma options (``cma.CMAOptions``), e.g. ``CMA_diagonal=True``.
     """
@@ -52,6 +59,7 @@ class CMAES(AskTellOptimizer):
         budget: int | None = None,
         sigma0: float = 0.25,
         x0: Any = None,
+        popsize: int | None = None,
         **cma_options: Any,
     ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
@@ -67,11 +75,17 @@ class CMAES(AskTellOptimizer):
         seeds = np.random.SeedSequence(self.seed).generate_state(2)
         # pycma samples from np.random (global): give it a private stream
         self._global_rng = PrivateGlobalRNG(int(seeds[0]))
-        self._popsize = batch_size
+        if popsize is not None:
+            self._popsize: int | None = positive_int(popsize, "popsize", minimum=2)
+        else:
+            self._popsize = batch_size if batch_size is not None and batch_size >= 2 else None
         self.n_restarts = 0
         self._es = self._new_strategy(self._x0)
-        self.batch_size = int(self._es.popsize)
+        self.batch_size = int(batch_size) if batch_size is not None else int(self._es.popsize)
+        # the generation being handed out, how many of its points were asked, and their values
         self._pending: list[np.ndarray] | None = None
+        self._handed = 0
+        self._values: list[float] = []
 
     def _new_strategy(self, x0: np.ndarray | None):
         if x0 is None:
@@ -98,24 +112,31 @@ class CMAES(AskTellOptimizer):
         return int(4 + 3 * np.log(max(self.dim, 2)))
 
     def _ask(self) -> np.ndarray:
-        if self._es.stop():
-            self.n_restarts += 1
-            self._es = self._new_strategy(None)
-        with self._global_rng, warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            self._pending = self._es.ask()
-        self._origins = [f"restart{self.n_restarts}" if self.n_restarts else "cmaes"] * len(
-            self._pending
-        )
-        U = np.clip(np.array(self._pending), 0.0, 1.0)[:, : self.dim]
+        if self._pending is None or self._handed >= len(self._pending):
+            if self._es.stop():
+                self.n_restarts += 1
+                self._es = self._new_strategy(None)
+            with self._global_rng, warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                self._pending = self._es.ask()
+            self._handed = 0
+            self._values = []
+        chunk = self._pending[self._handed : self._handed + self.batch_size]
+        self._handed += len(chunk)
+        self._origins = [f"restart{self.n_restarts}" if self.n_restarts else "cmaes"] * len(chunk)
+        U = np.clip(np.array(chunk), 0.0, 1.0)[:, : self.dim]
         return self.from_unit(U)
 
     def _tell(self, X: np.ndarray, y: np.ndarray, failed: np.ndarray) -> None:
-        if self._pending is None or len(y) < len(self._pending):
-            return  # a generation cut short by the budget
-        values = y.copy()
+        if self._pending is None:
+            return
+        self._values.extend(float(v) for v in y)
+        if len(self._values) < len(self._pending):
+            return  # the rest of the generation is still out (or cut short by the budget)
+        values = np.array(self._values[: len(self._pending)])
+        failed = ~np.isfinite(values)
         if failed.any():
-            finite = y[~failed]
+            finite = values[~failed]
             worst = float(finite.max()) if finite.size else 0.0
             step = 1.0 + abs(worst)
             values[failed] = worst + step * (1.0 + np.arange(int(failed.sum())))
@@ -123,6 +144,7 @@ class CMAES(AskTellOptimizer):
             warnings.simplefilter("ignore")
             self._es.tell(self._pending, values.tolist())
         self._pending = None
+        self._values = []
 
     def recommend(self) -> Recommendation:
         mean = np.clip(np.asarray(self._es.result.xfavorite, dtype=float), 0.0, 1.0)[: self.dim]
