@@ -25,8 +25,8 @@ class CMAES(AskTellOptimizer):
     back, so that every optimiser of a benchmark's batch track can ask for the same q (pycma
     needs at least two points a generation: q = 1 hands a generation out one point at a time).
     Without ``popsize``, a ``batch_size`` of 2 or more is the population, as before. Failed
-    evaluations are ranked worst of their
-    generation (CMA-ES uses ranks only, so no number from them enters the update). When
+    evaluations are ranked worst of their generation (CMA-ES uses ranks only, so no number
+    from them enters the update). When
     pycma's own stopping criteria fire before the budget is spent, CMA-ES restarts from a new
     random ``x0`` with the same ``sigma0`` and population (a plain restart, no population
     increase). A generation cut short by the budget is recorded but not told to pycma.
