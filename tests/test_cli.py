@@ -230,6 +230,9 @@ def test_allow_large_sets_the_limit_variable(capsys, monkeypatch):
     code, _, err = _main(capsys, "simulate", *SHORT, "--allow-large", "--json")
     assert code == 0, err
     assert seen == ["1"]
+    # for that command only: a leaked variable lifted the limits of every later test in the
+    # same worker (CI hung in test_limits on a 2e10-step deployment)
+    assert "TETHERNET_ALLOW_LARGE" not in os.environ
 
 
 def test_help_returns_status_in_process(capsys):

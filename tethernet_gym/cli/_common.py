@@ -117,6 +117,9 @@ def run_command(
     """Run a subcommand and turn what it raises into an exit status and one stderr line:
     ``ValueError`` (bad input, ``UsageError`` and ``DesignError`` included) -> 2, a closed
     output pipe -> 0 quietly, anything else -> 1. ``TETHERNET_DEBUG=1`` adds the traceback."""
+    # --allow-large lifts the limits for this command only: a caller in the same process (a
+    # test, a notebook) must not inherit it
+    allow_large_before = os.environ.get(ALLOW_LARGE_ENV)
     try:
         status = int(func(args) or 0)
         sys.stdout.flush()
@@ -134,6 +137,11 @@ def run_command(
         _debug_traceback()
         print(f"{prog}: failed: {type(exc).__name__}: {one_line(exc)}", file=sys.stderr)
         return EXIT_FAILURE
+    finally:
+        if allow_large_before is None:
+            os.environ.pop(ALLOW_LARGE_ENV, None)
+        else:
+            os.environ[ALLOW_LARGE_ENV] = allow_large_before
 
 
 def _debug_traceback() -> None:
