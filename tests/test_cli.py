@@ -202,7 +202,7 @@ def test_model_design_given_as_text_is_refused(capsys, tmp_path):
     )
     code, out, err = _main(capsys, "simulate", "--model", str(model), "--set", "t_max=0.05")
     assert code == 2 and out == ""
-    _one_error_line(err, str(model), "design", "'1'")
+    _one_error_line(err, str(model), "design", "'123'")
 
 
 def test_design_outside_the_box_warns_and_runs_as_given(capsys):

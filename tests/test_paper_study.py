@@ -163,6 +163,7 @@ def test_sweep_points_respect_the_physics():
     pts = ps.sweep_values(
         ps.Settings(
             preset="chen2019-v1",  # a = 0.894: the +20 % level meets the cap at a = 1
+            robust_seeds=0,  # the robust problem is on chen2019 only
             sweep_levels=(-0.2, 0.2),
             sweep_parameters=("band_start_ratio", "stitch_lag"),
         )
