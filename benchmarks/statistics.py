@@ -27,6 +27,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 from scipy import stats
+from statsmodels.stats.multitest import multipletests
 
 from benchmarks.summary import CELL, value_column, with_track
 
@@ -35,7 +36,6 @@ POWER = 0.8
 
 def holm(p_values: Sequence[float]) -> np.ndarray:
     """Holm's step-down adjusted p-values (statsmodels' ``multipletests``)."""
-    from statsmodels.stats.multitest import multipletests
 
     p = np.asarray(p_values, dtype=float)
     if p.size == 0:
