@@ -150,6 +150,8 @@ def _run_benchmark(
     finished = store.finished_run_ids()
     all_specs = config.runs(digest)
     todo = [s for s in all_specs if s.run_id not in finished]
+    if todo:
+        _announce_compile(config.problems)
     bar = Progress(len(all_specs), len(all_specs) - len(todo), config.max_budget, progress)
     for note in notes:
         bar.write(f"tethernet-bench: {note}")
@@ -163,25 +165,13 @@ def _run_benchmark(
             last[0] = time.perf_counter()
 
     try:
-        if client is not None:
-            # The scheduler already moves a task off a worker that dies; the retries on top
-            # cover runs that raise, and KilledWorker.
+        if client is not None or workers > 1:
+            # On Dask the scheduler already moves a task off a worker that dies; the retries
+            # on top cover runs that raise, and KilledWorker.
             _run_on_executors(
                 todo,
                 out,
-                lambda: DaskExecutor(client),
-                retries,
-                store,
-                bar,
-                on_done,
-                failures,
-                token,
-            )
-        elif workers > 1:
-            _run_on_executors(
-                todo,
-                out,
-                lambda: process_pool(workers),
+                lambda: DaskExecutor(client) if client is not None else process_pool(workers),
                 retries,
                 store,
                 bar,
@@ -221,6 +211,18 @@ def _run_benchmark(
         summary=summary,
         notes=notes,
     )
+
+
+def _announce_compile(names: Any) -> None:
+    """Compile the simulator's kernels here, once, with a line saying so, before any worker
+    starts: on a fresh install workers would otherwise sit silent at 0 % while numba compiles
+    (each then loads the kernels from numba's on-disk cache)."""
+    if not any(str(name).startswith("tethernet") for name in names):
+        return
+    from tethernet_gym.compile_notice import warm_up
+
+    for use in ("simulate", "batch"):
+        warm_up("tethernet-bench", use)
 
 
 def _describe(exc: BaseException) -> str:

@@ -214,3 +214,21 @@ def test_a_run_reports_compile_time_apart_from_its_evaluations(tmp_path):
     runs = Store(tmp_path).runs().sort_values("seed")
     assert runs["compile_seconds"].iloc[0] > 0 and runs["compile_seconds"].iloc[1] == 0
     assert (runs["n_evals"] == 5).all()
+
+
+@pytest.mark.slow
+def test_the_runner_says_when_the_kernels_compile_before_the_workers_start(tmp_path):
+    """A fresh clone's quick start sat at 0 % for 45 s while its workers compiled in silence
+    (issue 16): on an empty numba cache the runner compiles first, with one line before and
+    one with the time, and the progress bar starts after it. Slow: a cold compile of the
+    deployment and batch kernels (about a minute)."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    argv = [sys.executable, "-m", "benchmarks", "run", "--problems", "tethernet-chen2019-coarse"]
+    argv += ["--optimizers", "random", "--budgets", "2", "--seeds", "2", "--heldout-k", "1"]
+    argv += ["--workers", "2", "--out", str(tmp_path / "b")]
+    r = subprocess.run(argv, capture_output=True, text=True, timeout=900, env=env)
+    assert r.returncode == 0, r.stderr
+    notice = r.stderr.find("compiling the simulator's numba kernels")
+    assert notice >= 0 and "kernels compiled in" in r.stderr
+    bar = r.stderr.find("%|")  # tqdm's first render
+    assert bar == -1 or notice < bar, r.stderr
