@@ -144,15 +144,17 @@ def execute_run(
         budget=spec.budget,
         **dict(spec.options),
     )
-    eval_seconds = 0.0
+    eval_seconds = recommend_seconds = 0.0
     records: list[dict[str, Any]] = []
 
     def callback(rows: pd.DataFrame) -> None:
-        nonlocal eval_seconds
+        nonlocal eval_seconds, recommend_seconds
         _check_lock(store, lock_token)
         q = len(rows)
         info, objective.pending[:q] = objective.pending[:q], []
+        tic = time.perf_counter()
         recommended = [float(v) for v in np.asarray(opt.recommend().x, dtype=float)]
+        recommend_seconds += time.perf_counter() - tic
         now = time.time()
         batch = []
         for row, (cached, entry) in zip(rows.to_dict("records"), info, strict=True):
@@ -231,6 +233,7 @@ def execute_run(
         "cache_hits": int(objective.hits),
         "eval_seconds": float(eval_seconds),
         "optimizer_seconds": float(result.optimizer_seconds),
+        "recommend_seconds": float(recommend_seconds),
         "compile_seconds": float(compile_seconds),
         "heldout_seconds": float(heldout_seconds),
         "wall_seconds": float(result.wall_seconds),

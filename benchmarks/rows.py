@@ -70,6 +70,7 @@ RUN_COLUMNS: tuple[str, ...] = (
     "cache_hits",
     "eval_seconds",
     "optimizer_seconds",
+    "recommend_seconds",
     "compile_seconds",
     "heldout_seconds",
     "wall_seconds",
