@@ -1,28 +1,35 @@
-"""The committed benchmarks, ``results/benchmark/`` and ``results/benchmark-robust/``.
+"""The committed benchmarks under ``results/``, on the benchmark's second protocol.
 
-    python -m studies.run_committed                 # run (resumable), report, summarise
-    python -m studies.run_committed --suite robust  # tethernetrobust-v0 into benchmark-robust
-    python -m studies.run_committed --report-only   # rebuild report and README.md only
-    python -m studies.run_committed --quick --out /tmp/rehearsal   # a 2-minute rehearsal
+    python -m studies.run_committed                      # tethernet-v0: results/benchmark
+    python -m studies.run_committed --suite functions    # results/benchmark-functions
+    python -m studies.run_committed --suite robust       # results/benchmark-robust
+    python -m studies.run_committed --report-only        # rebuild report and README.md only
+    python -m studies.run_committed --quick --out /tmp/rehearsal   # a few-minute rehearsal
 
-It is exactly::
+Each suite is one ``tethernet-bench run`` (the exact command is printed into the suite's
+README.md) followed by ``tethernet-bench report``: every optimiser at the same batch size in
+each track (q = 1 and q = 4), 20 seeds, each run's recommendation scored on a held-out set of
+start-noise seeds shared by every optimiser (common random numbers), Holm-corrected Mann-Whitney
+tests and the power line. The library versions the runs used go to ``versions.json``.
 
-    tethernet-bench run --problems tethernet-v0,ellipsoid-10d,rosenbrock-10d,ackley-10d,\
-griewank-10d,rastrigin-10d --optimizers rbfbs,nsga2,cmaes,ppo,random,optuna-tpe \
---budgets 50,100,200 --seeds 10 --workers 2 --out results/benchmark
-    tethernet-bench report results/benchmark
-
-followed by ``results/benchmark/README.md``: the TetherNet-v0 budget table, its convergence
-figure and one sentence per budget naming the winner and how sure the tests are. Killed, it
-resumes where it stopped when started again (every evaluation is in the store). On a shared
-machine run it in the background at low priority:
-``nohup nice -n 10 python -m studies.run_committed > results/benchmark.log 2>&1 &``.
+The cost sets the scope (the protocol says: cut budgets or problems, never seeds, when a suite
+would pass two hours on the 2-core reference machine). A TetherNet-v0 evaluation costs about
+0.1 s, a GP optimiser's ask 0.5-1 s at q = 1; measured on a 1-seed pilot of every optimiser,
+the tethernet-v0 suite at 50 evaluations costs about 70 minutes with two workers, each further
+budget doubling (100, 200) would double it, and tethernetrobust-v0 costs 4.4 times as much per
+evaluation. So the main suite is tethernet-v0 at 50 evaluations with K = 16 held-out seeds,
+the test functions run at q = 4 only, and the robust suite is defined but not part of the
+committed results (run it with ``--suite robust``: about four hours here). Killed, a suite
+resumes where it stopped when started again; on a shared machine run it at low priority:
+``nohup nice -n 5 python -m studies.run_committed > benchmark.log 2>&1 &``.
 """
 
 from __future__ import annotations
 
 import json
+import shlex
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,21 +37,24 @@ import pandas as pd
 
 from benchmarks import cli
 from benchmarks.store import write_text_atomic
+from benchmarks.tables import budget_pivot, markdown_table
 from tethernet_gym.cli._common import ArgumentParser
 
-#: Relative to the current directory (run from the checkout), never inside the package.
-OUT = Path("results") / "benchmark"
-PROBLEMS = (
-    "tethernet-v0",
-    "ellipsoid-10d",
-    "rosenbrock-10d",
-    "ackley-10d",
-    "griewank-10d",
-    "rastrigin-10d",
+#: every optimiser of the optimiser issue (the paper's RBFBS, its peers, the project's own)
+OPTIMIZERS = (
+    "rbfbs",
+    "rbfbs-plus",
+    "botorch-qlognei",
+    "turbo",
+    "pysot-dycors",
+    "optuna-gp",
+    "optuna-tpe",
+    "nsga2",
+    "cmaes",
+    "ppo",
+    "random",
 )
-OPTIMIZERS = ("rbfbs", "nsga2", "cmaes", "ppo", "random", "optuna-tpe")
-BUDGETS = (50, 100, 200)
-SEEDS = 10
+SEEDS = 20
 
 
 @dataclass(frozen=True)
@@ -53,142 +63,162 @@ class Suite:
 
     out: Path
     problems: tuple[str, ...]
-    optimizers: tuple[str, ...]
     budgets: tuple[int, ...]
-    seeds: int
+    batch_sizes: tuple[int, ...]
+    heldout_k: int
     title: str
+    optimizers: tuple[str, ...] = OPTIMIZERS
+    seeds: int = SEEDS
 
 
 SUITES = {
     "main": Suite(
-        OUT, PROBLEMS, OPTIMIZERS, BUDGETS, SEEDS, "TetherNet-v0 and the 10-D test functions"
+        Path("results") / "benchmark",
+        ("tethernet-v0",),
+        (50,),
+        (1, 4),
+        16,
+        "TetherNet-v0, the paper's problem (one deployment an evaluation)",
     ),
-    # the ensemble objective costs 8 deployments an evaluation: smaller budgets, and PPO (last
-    # or near it on tethernet-v0) left out; 10 seeds, the fewest with which Holm's correction
-    # over 10 pairs can still find a difference
+    "functions": Suite(
+        Path("results") / "benchmark-functions",
+        ("ellipsoid-10d", "noisy-ellipsoid-10d"),
+        (50,),
+        (4,),
+        16,
+        "a noiseless and a noisy 10-D test function",
+    ),
     "robust": Suite(
         Path("results") / "benchmark-robust",
         ("tethernetrobust-v0",),
-        ("rbfbs", "nsga2", "cmaes", "random", "optuna-tpe"),
-        (50, 100),
-        10,
+        (50,),
+        (1, 4),
+        16,
         "tethernetrobust-v0, the mean de over 8 launches shared by every design",
     ),
 }
 
 
-def run_arguments(
-    out: Path, workers: int, quick: bool = False, suite: Suite = SUITES["main"]
-) -> list[str]:
-    problems, budgets, seeds = suite.problems, suite.budgets, suite.seeds
-    if quick:  # every optimiser and a problem of each kind, tiny: checks the pipeline
-        problems, budgets, seeds = ("tethernet-v0", "ellipsoid-3d"), (15, 30), 2
+def run_arguments(out: Path, workers: int, suite: Suite, quick: bool = False) -> list[str]:
+    problems, budgets, seeds, opts = suite.problems, suite.budgets, suite.seeds, suite.optimizers
+    if quick:  # a problem of the suite, tiny: checks the pipeline, not the optimisers
+        problems, budgets, seeds = problems[:1], (12,), 2
+        opts = ("rbfbs", "random", "cmaes")
     return [
         "run",
         "--problems",
         ",".join(problems),
         "--optimizers",
-        ",".join(suite.optimizers),
+        ",".join(opts),
         "--budgets",
         ",".join(map(str, budgets)),
+        "--batch-sizes",
+        ",".join(map(str, suite.batch_sizes)),
         "--seeds",
         str(seeds),
+        "--heldout-k",
+        str(suite.heldout_k),
         "--workers",
         str(workers),
+        "--no-progress",
         "--out",
         str(out),
     ]
 
 
-def write_summary(out: Path, suite: Suite = SUITES["main"], command: str = "") -> str:
-    """``out/README.md``: the TetherNet result in a few lines, with its figure."""
-    from benchmarks import report
+def write_versions(out: Path) -> dict[str, str]:
+    """``out/versions.json``: the library versions of the optimisers this process imports."""
+    import optimizers
 
+    versions = {"python": sys.version.split()[0], **optimizers.versions()}
+    write_text_atomic(out / "versions.json", json.dumps(versions, indent=2) + "\n")
+    return versions
+
+
+def write_summary(out: Path, suite: Suite, command: str, elapsed: float | None = None) -> str:
+    """``out/README.md``: per problem and batch track the held-out table, the verdicts and the
+    power line, from the report's tables (``tethernet-bench report`` writes them)."""
     tables = out / "tables"
     budget = pd.read_csv(tables / "budget_table.csv")
     winners = pd.read_csv(tables / "winners.csv")
     runs = pd.read_csv(out / "runs.csv")
     config = json.loads((out / "config.json").read_text())
-    run_config = config.get("config", {})
-    problems = run_config.get("problems", list(suite.problems))
-    tn = next((p for p in problems if p.startswith("tethernet")), "tethernet-v0")
+    versions_file = out / "versions.json"
+    versions = json.loads(versions_file.read_text()) if versions_file.exists() else {}
+    cfg = config.get("config", {})
     lines = [
         f"# Committed benchmark: {suite.title}",
         "",
-        f"Produced by `{command or 'python -m studies.run_committed'}` "
-        "(see docs/benchmarks.md), "
-        f"tethernet-gym {config.get('package_version', '')}, fingerprint "
-        f"`{config['fingerprint'][:16]}`. Every evaluation is in `evaluations.parquet`; "
-        "`index.html` has every table and figure.",
+        f"Produced by `{command}`, which runs `tethernet-bench "
+        + shlex.join(run_arguments(Path(str(out)), 2, suite))
+        + f"` and `tethernet-bench report {out}`. tethernet-gym "
+        f"{config.get('package_version', '')}, configuration fingerprint "
+        f"`{config['fingerprint'][:16]}`; every evaluation is in `evaluations.parquet`, every "
+        "table and figure in `index.html` and `report.md`; `summary.csv` has one row per "
+        "(problem, optimizer, batch_size, seed, budget) with `best_seen_f` (the best value the "
+        "run saw) and `heldout_f` (its recommendation on the held-out set), both the value "
+        "minimised.",
+        "",
+        f"Protocol: {len(cfg.get('optimizers', []))} optimisers, {cfg.get('seeds')} seeds, "
+        f"budgets {cfg.get('budgets')}, batch tracks q = {cfg.get('batch_sizes')} (every "
+        "optimiser at the same q; TPE proposes q points with the constant liar, the GP "
+        "methods with their q-acquisition), held-out K = "
+        f"{cfg.get('heldout', {}).get('k')} start-noise seeds (seed "
+        f"{cfg.get('heldout', {}).get('seed')}) shared by every run. Tables rank the held-out "
+        "score; significance is a two-sided Mann-Whitney U test per pair with Holm's "
+        "correction over all pairs of a (problem, track, budget) cell.",
         "",
     ]
-    if tn in set(budget["problem"]):
-        part = runs[runs["problem"] == tn]
+    for (problem, q), part in budget.groupby(["problem", "batch_size"], sort=True):
+        quantity = str(part["quantity"].iloc[0])
+        lines += [f"## {problem}, batch size {int(q)}: {quantity}, median [q25, q75]", ""]
+        lines += [markdown_table(budget_pivot(budget, problem, int(q))), ""]
+        cell = winners[(winners["problem"] == problem) & (winners["batch_size"] == q)]
+        lines += [f"- {s}" for s in cell.sort_values("budget")["sentence"]]
+        lines += [""]
+        figure = out / "figures" / f"convergence_{problem}.png"
+        if figure.exists():
+            lines += [f"![convergence on {problem}](figures/{figure.name})", ""]
+    seconds = runs[["eval_seconds", "optimizer_seconds", "heldout_seconds"]].sum()
+    extra = runs["recommend_seconds"].sum() if "recommend_seconds" in runs else float("nan")
+    lines += [
+        "## Cost",
+        "",
+        f"{len(runs)} runs, {int(runs['n_evals'].sum())} evaluations. Summed over the runs: "
+        f"evaluations {seconds['eval_seconds'] / 60:.0f} min, the optimisers' own time "
+        f"{seconds['optimizer_seconds'] / 60:.0f} min, their recommend() "
+        f"{extra / 60:.0f} min, held-out scoring {seconds['heldout_seconds'] / 60:.0f} min."
+        + (
+            f" The invocation that finished the suite took {elapsed / 60:.0f} min of wall time"
+            " with two workers on the 2-core machine, shared with other work."
+            if elapsed is not None
+            else ""
+        ),
+        "",
+        "Median optimiser time of a run (s), by optimiser and track:",
+        "",
+        markdown_table(
+            runs.pivot_table(
+                index="optimizer",
+                columns="track_batch_size",
+                values="optimizer_seconds",
+                aggfunc="median",
+            )
+            .rename(columns=lambda q: f"q = {q}")
+            .reset_index()
+        ),
+        "",
+    ]
+    if versions:
         lines += [
-            f"## {tn}: best -de (m) found, median [q25, q75] over the seeds",
+            "## Library versions (`versions.json`)",
             "",
-            report.markdown_table(report.budget_pivot(budget, tn)),
-            "",
-            "(The value minimised is -de, so lower is better; * marks the lowest median.)",
-            "",
-            f"![convergence on {tn}](figures/convergence_{tn}.png)",
-            "",
-            "## Who wins, and how sure the tests are",
-            "",
-        ]
-        mine = winners[winners["problem"] == tn].sort_values("budget")
-        lines += [
-            one_sentence(
-                mine,
-                len(run_config.get("optimizers", suite.optimizers)),
-                int(run_config.get("seeds", suite.seeds)),
-            ),
-            "",
-        ]
-        lines += [f"- {s}" for s in mine["sentence"]]
-        lines += [
-            "",
-            f"{len(part)} runs, {int(part['n_evals'].sum())} evaluations; median "
-            f"wall time of a run {part['wall_seconds'].median():.0f} s, of which the "
-            f"optimiser's own time {part['optimizer_seconds'].median():.1f} s.",
-            "",
-        ]
-    others = winners[winners["problem"] != tn]
-    if len(others):
-        lines += [
-            "## The 10-D test functions",
-            "",
-            report.markdown_table(
-                others[["problem", "budget", "best", "median", "beats", "not_beaten"]]
-            ),
+            ", ".join(f"{k} {v}" for k, v in versions.items()),
             "",
         ]
     text = "\n".join(lines)
     write_text_atomic(out / "README.md", text)
     return text
-
-
-def one_sentence(
-    winners: pd.DataFrame, n_optimizers: int = len(OPTIMIZERS), seeds: int = SEEDS
-) -> str:
-    """Who has the lowest median at each budget and whom it beats, in one sentence."""
-    parts = []
-    for row in winners.itertuples(index=False):
-        beats = str(row.beats) if isinstance(row.beats, str) else ""
-        tied = str(row.not_beaten) if isinstance(row.not_beaten, str) else ""
-        if tied and beats:
-            sure = f"significantly better than {beats}, not than {tied}"
-        elif beats:
-            sure = "significantly better than every other optimiser"
-        else:
-            sure = f"not significantly better than any other ({tied})"
-        parts.append(f"{row.best} at {row.budget} evaluations ({sure})")
-    pairs = n_optimizers * (n_optimizers - 1) // 2
-    return (
-        "Lowest median: " + "; ".join(parts) + ". Significant means p < 0.05 after Holm's "
-        f"correction over the {pairs} pairs of a two-sided Mann-Whitney U test on {seeds} "
-        "seeds each."
-    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -199,7 +229,8 @@ def main(argv: list[str] | None = None) -> int:
         "--suite",
         choices=sorted(SUITES),
         default="main",
-        help="main: results/benchmark; robust: results/benchmark-robust",
+        help="main: results/benchmark; functions: results/benchmark-functions; robust: "
+        "results/benchmark-robust",
     )
     parser.add_argument("--out", type=Path, default=None, help="default: the suite's folder")
     parser.add_argument("--workers", type=int, default=2, help="process pool size (default 2)")
@@ -211,25 +242,29 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--quick",
         action="store_true",
-        help="a rehearsal: tethernet-v0 and ellipsoid-3d, budgets 15,30, 2 "
-        "seeds (give --out: not the committed results)",
+        help="a rehearsal: the suite's first problem, 3 optimisers, budget 12, 2 seeds "
+        "(give --out: not the committed results)",
     )
     args = parser.parse_args(argv)
     suite = SUITES[args.suite]
     out = args.out or suite.out
     if args.quick and out.resolve() in {s.out.resolve() for s in SUITES.values()}:
         parser.error("--quick needs --out elsewhere than the committed results")
+    elapsed = None
     if not args.report_only:
-        code = cli.main(run_arguments(out, args.workers, args.quick, suite))
+        tic = time.perf_counter()
+        code = cli.main(run_arguments(out, args.workers, suite, args.quick))
         if code != 0:
             return code
+        elapsed = time.perf_counter() - tic
+        write_versions(out)
     code = cli.main(["report", str(out)])
     if code != 0:
         return code
     command = "python -m studies.run_committed" + (
         f" --suite {args.suite}" if args.suite != "main" else ""
     )
-    print(write_summary(out, suite, command))
+    print(write_summary(out, suite, command, elapsed))
     return 0
 
 
