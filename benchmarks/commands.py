@@ -200,7 +200,10 @@ def problems(args: argparse.Namespace) -> int:
     problems = listing()
     if args.measure:
         for entry in problems:
-            entry["seconds"] = _seconds_per_evaluation(entry["name"])
+            try:
+                entry["seconds"] = _seconds_per_evaluation(entry["name"])
+            except ValueError as exc:  # a problem that refuses to build is listed, not fatal
+                entry["refused"] = str(exc)
     payload: dict[str, Any] = {
         "problems": problems,
         "test_functions": [f"{f}-dD" for f in FUNCTIONS] + [f"noisy-{f}-dD" for f in FUNCTIONS],
@@ -214,6 +217,8 @@ def problems(args: argparse.Namespace) -> int:
     print(f"{'name':<{width}}  {'dim':>4}  cost of one evaluation; held-out score")
     for p in problems:
         cost = f"{p['cost']}, {p['seconds']:.3g} s" if "seconds" in p else p["cost"]
+        if "refused" in p:
+            cost = f"{p['cost']}, refused: {p['refused']}"
         print(f"{p['name']:<{width}}  {p['dim']:>4}  {cost}; {p['heldout']}")
     print(
         f"\ntest functions, any dimension d from 1 to {MAX_DIM} (e.g. ellipsoid-10d): "

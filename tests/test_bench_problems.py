@@ -120,3 +120,14 @@ def test_problems_lists_name_dimension_cost_and_heldout(capsys):
     assert listed["tethernetrobust-v0"]["cost"].startswith("8 deployments")
     assert listed["noisy-ellipsoid-10d"]["heldout"] == "the noise-free value"
     assert listed["tethernet-v0"]["value"].startswith("-de (m)")
+
+
+def test_every_listed_problem_builds():
+    """``tethernetrobust-chen2019-v2-xstar`` was listed but refused to build (its preset's
+    step exceeded the stability bound under the robust launch scatter), so every run on it
+    failed and ``problems --measure`` aborted: every problem the listing offers must build."""
+    from benchmarks.problems import get_spec, listing
+
+    for entry in listing():
+        problem = get_spec(entry["name"]).build()
+        assert problem.dim == entry["dim"], entry["name"]

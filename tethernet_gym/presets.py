@@ -128,7 +128,10 @@ _PRESETS: dict[str, NetConfig] = {
         stiffness_unit=_CHEN2019.stiffness_unit,
         band_start_ratio=_CHEN2019.band_start_ratio,
         band_end_ratio=_CHEN2019.band_end_ratio,
-        dt=3.0e-5,  # the heavy stitch damping on light knots: stable to 3.4e-5 s at x = 10
+        # the heavy stitch damping on light knots: stable to 3.4e-5 s at x = 10, to 2.92e-5 s
+        # with the robust problem's stiffest launch scatter (3e-5 made that problem refuse
+        # every design; the figures in docs/parameters.md were computed at 3e-5)
+        dt=2.8e-5,
     ),
     # chen2019-v1 with diagonal lines and risers ten times stiffer, at a five times smaller time
     # step: its uncontrolled peak force lands on the paper's 566 N (v1 gives about a
