@@ -6,10 +6,13 @@ against distance to the evaluated points ``f2``, with ``x_f1`` and the largest-s
 eq. (22). What it changes, each for a reason the review of RBFBS on TetherNet found (and each
 switchable, for the ablations in docs/optimizers.md):
 
-- **surrogate**: a GP with a nugget on warped values (Yeo-Johnson by default,
-  ``optimizers.gp_nugget``) instead of
-  an exact multiquadric interpolant, which fits the noise and, growing like r, puts its minimum
-  on a face of the box (``warp``);
+- **surrogate**: a multiquadric (RBFBS's basis and form) with a smoothing chosen by
+  leave-one-out cross-validation over a grid that includes 0, on warped values (Yeo-Johnson
+  by default), instead of the exact interpolant, which fits the noise; noiseless data select
+  interpolation, noisy data a positive smoothing (``optimizers.rbfbs_plus_surrogate``;
+  ``surrogate="gp"``: the GP with a nugget of ``optimizers.gp_nugget``, whose constant mean
+  keeps its minimum next to the data on a sparsely sampled bowl; ``"auto"``: the one of the
+  two with the lower leave-one-out error) (``surrogate``, ``warp``);
 - **trust region**: candidates come from a box of side ``length`` (unit box) around the
   evaluated point with the best *predicted* value, not the luckiest observation. The side
   doubles after ``success_tolerance`` successes in a row and halves after
@@ -24,10 +27,11 @@ switchable, for the ablations in docs/optimizers.md):
   each next point is the largest-slope point of the front *recomputed with the points already
   chosen counted in f2*, so a batch cannot collapse onto one place; with ``q = 1`` the
   iterations alternate ``x_f1`` and ``x_s``;
-- **recommendation**: the evaluated point with the best posterior mean (``recommend``), not the
-  best observation (``recommend="best_seen"`` restores RBFBS's output).
+- **recommendation**: the evaluated point with the best model value (smoothed, or the GP's
+  posterior mean) (``recommend``), not the best observation (``recommend="best_seen"``
+  restores RBFBS's output).
 
-Failed evaluations stay out of the GP and in D for ``f2`` (never re-proposed), as in RBFBS.
+Failed evaluations stay out of the surrogate and in D for ``f2`` (never re-proposed), as in RBFBS.
 
 The linear algebra runs on one BLAS thread (``threadpoolctl``, when installed): on this shared
 2-core machine a 200 x 200 Cholesky took 72 ms on OpenBLAS's two threads and 1.5 ms on one.
@@ -49,8 +53,10 @@ from scipy.stats import qmc
 from optimizers.base import AskTellOptimizer, Recommendation, positive_int
 from optimizers.gp_nugget import WARPS, NuggetGP
 from optimizers.rbfbs import select_f1_and_slope
+from optimizers.rbfbs_plus_surrogate import SURROGATES, SmoothingMultiquadric, fit_surrogate
 
 _F = TypeVar("_F", bound=Callable[..., Any])
+Surrogate = NuggetGP | SmoothingMultiquadric
 
 
 def single_blas_thread(fn: _F) -> _F:
@@ -81,7 +87,7 @@ def pareto_front_2d(f1: np.ndarray, f2: np.ndarray) -> np.ndarray:
 
 
 class RBFBSPlus(AskTellOptimizer):
-    """RBFBS with a smoothing GP, a trust region, spread batches and a posterior-mean output.
+    """RBFBS with a smoothing surrogate, a trust region, spread batches and a model-based output.
 
     Parameters
     ----------
@@ -91,7 +97,10 @@ class RBFBSPlus(AskTellOptimizer):
         Latin hypercube points of the start (default ``max(12, 2 d + 2)``), rounded up to a
         multiple of q and handed out q at a time.
     warp : {"yeojohnson", "rank", "none"}, default "yeojohnson"
-        Output warp of the GP (``optimizers.gp_nugget``; the ablation in docs/optimizers.md).
+        Output warp of the surrogate (``optimizers.gp_nugget``; ablation in docs/optimizers.md).
+    surrogate : {"rbf", "gp", "auto"}, default "rbf"
+        Smoothing multiquadric, nugget GP, or the one of lower leave-one-out error
+        (``optimizers.rbfbs_plus_surrogate``).
     trust_region : bool, default True
         Candidates in the trust region (False: in the whole box).
     length_init, length_min, length_max : float, default 0.4, 0.025, 1.0
@@ -103,7 +112,7 @@ class RBFBSPlus(AskTellOptimizer):
     recommend : {"mean", "best_seen"}, default "mean"
         What ``recommend()`` returns.
     polish : bool, default True
-        Refine x_f1 by L-BFGS-B on the posterior mean inside the region.
+        Refine x_f1 by L-BFGS-B on the surrogate inside the region.
     """
 
     name = "rbfbs-plus"
@@ -125,12 +134,16 @@ class RBFBSPlus(AskTellOptimizer):
         n_candidates: int | None = None,
         recommend: str = "mean",
         polish: bool = True,
+        surrogate: str = "rbf",
     ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
         self.n0 = positive_int(n0 if n0 is not None else max(12, 2 * self.dim + 2), "n0", minimum=3)
         self.n0 = -(-self.n0 // self.batch_size) * self.batch_size  # whole batches of q
         if warp not in WARPS:
             raise ValueError(f"warp: expected one of {WARPS}, got {warp!r}")
+        if surrogate not in SURROGATES:
+            raise ValueError(f"surrogate: expected one of {SURROGATES}, got {surrogate!r}")
+        self.surrogate = surrogate
         if recommend not in ("mean", "best_seen"):
             raise ValueError(f"recommend: expected 'mean' or 'best_seen', got {recommend!r}")
         if not 0 < length_min <= length_init <= length_max:
@@ -148,7 +161,9 @@ class RBFBSPlus(AskTellOptimizer):
         n_cand = n_candidates if n_candidates is not None else min(5000, max(1000, 200 * self.dim))
         self.n_candidates = positive_int(n_cand, "n_candidates")
         self._successes = self._failures = 0
-        self.model: NuggetGP | None = None
+        self.model: Surrogate | None = None
+        self.gp: NuggetGP | None = None
+        self.surrogate_history: list[str] = []  # which surrogate each fit used
         self._model_n = -1
         self._hyper: tuple[float, float] | None = None
         self._fits = 0
@@ -161,7 +176,7 @@ class RBFBSPlus(AskTellOptimizer):
         return self.n0
 
     # -- the model --------------------------------------------------------------------------------
-    def _fit(self) -> NuggetGP | None:
+    def _fit(self) -> Surrogate | None:
         if self._model_n == len(self.y):
             return self.model
         ok = np.isfinite(self.y)
@@ -171,12 +186,16 @@ class RBFBSPlus(AskTellOptimizer):
         # local optimum of the likelihood is not kept for the whole run
         self._fits += 1
         start = self._hyper if self._fits % 5 else None
-        model = NuggetGP(self.to_unit(self.X[ok]), self.y[ok], warp=self.warp, start=start)
-        self.model, self._model_n = model, len(self.y)
-        self._hyper = (model.lengthscale, model.nugget)
+        model, gp, chosen = fit_surrogate(
+            self.to_unit(self.X[ok]), self.y[ok], self.warp, self.surrogate, start
+        )
+        self.model, self.gp, self._model_n = model, gp, len(self.y)
+        self.surrogate_history.append(chosen)
+        if gp is not None:
+            self._hyper = (gp.lengthscale, gp.nugget)
         return model
 
-    def _best_predicted(self, model: NuggetGP) -> int:
+    def _best_predicted(self, model: Surrogate) -> int:
         idx = np.flatnonzero(np.isfinite(self.y))
         return int(idx[np.argmin(model.predict(self.to_unit(self.X[idx])))])
 
@@ -198,7 +217,7 @@ class RBFBSPlus(AskTellOptimizer):
         centre = self.to_unit(self.X[self._best_predicted(model)])
         cand = self._candidates(centre)
         f1 = np.asarray(model.predict(cand))
-        if self.polish:  # x_f1 as the least posterior mean in the region, not just sampled
+        if self.polish:  # x_f1 as the least model value in the region, not just sampled
             x = self._polish(model, cand[int(np.argmin(f1))], centre)
             cand, f1 = np.vstack([cand, x]), np.append(f1, model.predict(x[None])[0])
         first = "x_f1" if (q > 1 or self.n_asks % 2 == 1) else "x_s"
@@ -210,9 +229,9 @@ class RBFBSPlus(AskTellOptimizer):
         half = self.length / 2.0
         return np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
 
-    def _polish(self, model: NuggetGP, start: np.ndarray, centre: np.ndarray) -> np.ndarray:
-        """L-BFGS-B on the posterior mean from the best candidate, inside the region (what
-        JADE's x* is to RBFBS, on the smooth GP mean: a local search suffices)."""
+    def _polish(self, model: Surrogate, start: np.ndarray, centre: np.ndarray) -> np.ndarray:
+        """L-BFGS-B on the surrogate from the best candidate, inside the region (what
+        JADE's x* is to RBFBS, on a smooth surrogate a local search suffices)."""
         lo, hi = self._region(centre)
         res = minimize(
             lambda u: float(model.predict(u[None])[0]),
@@ -290,7 +309,8 @@ class RBFBSPlus(AskTellOptimizer):
 
     @single_blas_thread
     def recommend(self) -> Recommendation:
-        """The evaluated point with the best posterior mean (``recommend="mean"``)."""
+        """The evaluated point with the best model value (``recommend="mean"``: the smoothed
+        value, or the GP's posterior mean), not the luckiest observation."""
         model = self._fit() if self.recommend_mode == "mean" else None
         if model is None:
             return self.best_seen()

@@ -1,0 +1,119 @@
+"""The surrogate of ``rbfbs-plus``: a nugget GP or a smoothing multiquadric, chosen by
+leave-one-out cross-validation.
+
+Why a multiquadric: a GP with a constant mean reverts to that mean away from the data, so on a
+smooth bowl sampled by a sparse design (24 Latin hypercube points in 10-D) its posterior mean is
+least next to the best point seen; RBFBS's multiquadric grows like r and extrapolates the bowl.
+On the noiseless 10-D Ellipsoid (30 Latin hypercube points, 8 designs) the minimiser of the GP
+mean had a median true value of 153, this smoothing multiquadric's 33 (docs/optimizers.md).
+Why the smoothing: an exact interpolant fits the noise (a lucky observation becomes a spike
+that the search and the recommendation chase). It is chosen by leave-one-out error over a grid
+that includes 0 (exact interpolation), so noiseless data select interpolation and noisy data a
+positive smoothing. ``fit_surrogate(..., "auto")`` compares it with the GP by the same
+criterion (an option: on the noiseless 10-D Ellipsoid the leave-one-out error mostly prefers
+the GP, whose minimiser is the worse one: it measures interpolation at the data, not
+extrapolation).
+
+``SmoothingMultiquadric``: RBFBS's multiquadric in the paper's form (``optimizers.rbf``:
+``s(u) = sum_i w_i sqrt(c^2 + ||u - u_i||^2) + mean(z)``, no tail, so with positive total
+weight it extrapolates a bowl) with a ridge: ``(Phi - lambda c I) w = z - mean(z)``. The ridge
+is subtracted because the multiquadric matrix is negative definite on zero-sum weights (one
+positive eigenvalue), so ``-lambda`` moves the others away from zero. The leave-one-out
+residual of point i is ``w_i / (A^-1)_ii`` (Rippa 1999; the mean held fixed), one inverse per
+``lambda``; hand-written because scipy's ``RBFInterpolator`` gives no leave-one-out error and
+insists on a polynomial tail. The GP's leave-one-out residual is the same formula on its kernel
+matrix (the GLS mean held fixed).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import cho_solve
+from scipy.spatial.distance import cdist
+
+from optimizers.gp_nugget import NuggetGP, warp_values
+
+#: The multiquadric's smoothing grid, relative to the kernel's scale ``c`` (0 = interpolation).
+SMOOTHING_GRID = (0.0, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
+SURROGATES = ("auto", "gp", "rbf")
+
+
+class SmoothingMultiquadric:
+    """Multiquadric with a constant tail and the smoothing of least leave-one-out error.
+
+    Parameters
+    ----------
+    U, y : arrays (n, d) and (n,)
+        Points (unit box) and finite values.
+    warp : str
+        Output warp (``optimizers.gp_nugget.warp_values``).
+    c : float, default 0.8
+        Shape parameter (RBFBS's, unit box).
+    """
+
+    def __init__(self, U: np.ndarray, y: np.ndarray, warp: str = "yeojohnson", c: float = 0.8):
+        self.U = np.asarray(U, dtype=float)
+        n = len(self.U)
+        if n < 3:
+            raise ValueError(f"U: a smoothing multiquadric needs at least 3 points, got {n}")
+        self.c = float(c)
+        self.z = warp_values(y, warp)
+        self.b = float(np.mean(self.z))
+        Phi = np.sqrt(self.c**2 + cdist(self.U, self.U, "sqeuclidean"))
+        rhs = self.z - self.b
+        best: tuple[float, float, np.ndarray] | None = None
+        for lam in SMOOTHING_GRID:
+            # the ridge is subtracted: the multiquadric matrix is negative definite on the
+            # weights of zero sum, so -lambda moves its eigenvalues away from 0
+            A = Phi - lam * self.c * np.eye(n)
+            try:
+                Ainv = np.linalg.inv(A)
+            except np.linalg.LinAlgError:
+                continue
+            sol = Ainv @ rhs
+            diag = np.diag(Ainv)
+            if not (np.all(np.isfinite(sol)) and np.all(np.abs(diag) > 1e-300)):
+                continue
+            loo = float(np.mean((sol / diag) ** 2))
+            if np.isfinite(loo) and (best is None or loo < best[0]):
+                best = (loo, lam, sol)
+        if best is None:
+            raise np.linalg.LinAlgError("no smoothing of the grid gave a finite fit")
+        self.loo_mse, self.smoothing, self.w = best
+
+    def predict(self, V: np.ndarray) -> np.ndarray:
+        """The fitted surface (warped units) at ``V``."""
+        V = np.asarray(V, dtype=float).reshape(-1, self.U.shape[1])
+        return np.sqrt(self.c**2 + cdist(V, self.U, "sqeuclidean")) @ self.w + self.b
+
+
+def gp_loo_mse(gp: NuggetGP) -> float:
+    """Mean squared leave-one-out residual of a fitted ``NuggetGP`` (warped units)."""
+    Kinv = cho_solve(gp._cho, np.eye(len(gp.z)))
+    return float(np.mean((gp._alpha / np.diag(Kinv)) ** 2))
+
+
+def fit_surrogate(
+    U: np.ndarray,
+    y: np.ndarray,
+    warp: str,
+    surrogate: str = "rbf",
+    start: tuple[float, float] | None = None,
+) -> tuple[NuggetGP | SmoothingMultiquadric, NuggetGP | None, str]:
+    """``(model, gp, chosen)``: the model that predicts, the GP when one was fitted (its
+    hyperparameters warm-start the next fit) and which model predicts (``"gp"`` or ``"rbf"``);
+    ``surrogate="auto"`` fits both and keeps the one of lower leave-one-out error."""
+    if surrogate not in SURROGATES:
+        raise ValueError(f"surrogate: expected one of {SURROGATES}, got {surrogate!r}")
+    rbf: SmoothingMultiquadric | None = None
+    if surrogate != "gp" and len(U) >= 3:
+        try:
+            rbf = SmoothingMultiquadric(U, y, warp=warp)
+        except np.linalg.LinAlgError:  # no smoothing of the grid solved: the GP instead
+            rbf = None
+    if surrogate == "rbf" and rbf is not None:
+        return rbf, None, "rbf"
+    gp = NuggetGP(U, y, warp=warp, start=start)
+    if rbf is not None and rbf.loo_mse < gp_loo_mse(gp):
+        return rbf, gp, "rbf"
+    return gp, gp, "gp"
