@@ -52,7 +52,7 @@ from scipy.stats import qmc
 
 from optimizers.base import AskTellOptimizer, Recommendation, positive_int
 from optimizers.gp_nugget import WARPS, NuggetGP
-from optimizers.rbfbs import select_f1_and_slope
+from optimizers.rbfbs import RBFBS, select_f1_and_slope
 from optimizers.rbfbs_plus_surrogate import SURROGATES, SmoothingMultiquadric, fit_surrogate
 
 _F = TypeVar("_F", bound=Callable[..., Any])
@@ -116,7 +116,7 @@ class RBFBSPlus(AskTellOptimizer):
     """
 
     name = "rbfbs-plus"
-    default_batch_size = 3
+    default_batch_size = RBFBS.default_batch_size  # a batch of RBFBS's size, 3 unless told
 
     def __init__(
         self,
