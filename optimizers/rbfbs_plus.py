@@ -6,13 +6,13 @@ against distance to the evaluated points ``f2``, with ``x_f1`` and the largest-s
 eq. (22). What it changes, each for a reason the review of RBFBS on TetherNet found (and each
 switchable, for the ablations in docs/optimizers.md):
 
-- **surrogate**: a multiquadric (RBFBS's basis and form) with a smoothing chosen by
-  leave-one-out cross-validation over a grid that includes 0, on warped values (Yeo-Johnson
-  by default), instead of the exact interpolant, which fits the noise; noiseless data select
-  interpolation, noisy data a positive smoothing (``optimizers.rbfbs_plus_surrogate``;
-  ``surrogate="gp"``: the GP with a nugget of ``optimizers.gp_nugget``, whose constant mean
-  keeps its minimum next to the data on a sparsely sampled bowl; ``"auto"``: the one of the
-  two with the lower leave-one-out error) (``surrogate``, ``warp``);
+- **surrogate**: chosen on every fit by leave-one-out cross-validation of a multiquadric
+  (RBFBS's basis and form) with a ridge, over a grid of smoothings that includes 0: when it
+  selects (near-)interpolation, the data are interpolable and the multiquadric is the model
+  (it extrapolates a bowl, where a GP's constant mean keeps the minimum next to the data);
+  otherwise the data are noisy and a GP with a nugget on the warped values (Yeo-Johnson by
+  default, ``optimizers.gp_nugget``) smooths them, instead of RBFBS's exact interpolant,
+  which fits the noise (``optimizers.rbfbs_plus_surrogate``; ``surrogate``, ``warp``);
 - **trust region**: candidates come from a box of side ``length`` (unit box) around the
   evaluated point with the best *predicted* value, not the luckiest observation. The side
   doubles after ``success_tolerance`` successes in a row and halves after
@@ -98,9 +98,10 @@ class RBFBSPlus(AskTellOptimizer):
         multiple of q and handed out q at a time.
     warp : {"yeojohnson", "rank", "none"}, default "yeojohnson"
         Output warp of the surrogate (``optimizers.gp_nugget``; ablation in docs/optimizers.md).
-    surrogate : {"rbf", "gp", "auto"}, default "rbf"
-        Smoothing multiquadric, nugget GP, or the one of lower leave-one-out error
-        (``optimizers.rbfbs_plus_surrogate``).
+    surrogate : {"auto", "rbf", "gp", "loo"}, default "auto"
+        ``"auto"``: the smoothing multiquadric when cross-validation selects interpolation,
+        else the nugget GP; ``"rbf"``, ``"gp"``: always that one; ``"loo"``: the one of lower
+        leave-one-out error (``optimizers.rbfbs_plus_surrogate``).
     trust_region : bool, default True
         Candidates in the trust region (False: in the whole box).
     length_init, length_min, length_max : float, default 0.4, 0.025, 1.0
@@ -134,7 +135,7 @@ class RBFBSPlus(AskTellOptimizer):
         n_candidates: int | None = None,
         recommend: str = "mean",
         polish: bool = True,
-        surrogate: str = "rbf",
+        surrogate: str = "auto",
     ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
         self.n0 = positive_int(n0 if n0 is not None else max(12, 2 * self.dim + 2), "n0", minimum=3)

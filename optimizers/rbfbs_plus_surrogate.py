@@ -1,18 +1,19 @@
-"""The surrogate of ``rbfbs-plus``: a nugget GP or a smoothing multiquadric, chosen by
-leave-one-out cross-validation.
+"""The surrogate of ``rbfbs-plus``: a smoothing multiquadric when the data are interpolable,
+a nugget GP when they are noisy, told apart by leave-one-out cross-validation.
 
 Why a multiquadric: a GP with a constant mean reverts to that mean away from the data, so on a
 smooth bowl sampled by a sparse design (24 Latin hypercube points in 10-D) its posterior mean is
 least next to the best point seen; RBFBS's multiquadric grows like r and extrapolates the bowl.
 On the noiseless 10-D Ellipsoid (30 Latin hypercube points, 8 designs) the minimiser of the GP
 mean had a median true value of 153, this smoothing multiquadric's 33 (docs/optimizers.md).
-Why the smoothing: an exact interpolant fits the noise (a lucky observation becomes a spike
-that the search and the recommendation chase). It is chosen by leave-one-out error over a grid
-that includes 0 (exact interpolation), so noiseless data select interpolation and noisy data a
-positive smoothing. ``fit_surrogate(..., "auto")`` compares it with the GP by the same
-criterion (an option: on the noiseless 10-D Ellipsoid the leave-one-out error mostly prefers
-the GP, whose minimiser is the worse one: it measures interpolation at the data, not
-extrapolation).
+Why not always: on TetherNet-v0 (chaotic, start noise) the multiquadric variant lost about 9 m
+of held-out de at q = 4 to the GP (docs/optimizers.md). Leave-one-out error over a grid of
+smoothings that includes 0 tells the two cases apart: noiseless data select 0 (exact
+interpolation), noisy data a positive smoothing. ``fit_surrogate(..., "auto")`` (the default)
+uses the multiquadric when the selected smoothing is at most ``INTERPOLABLE`` and the GP with its
+nugget otherwise. ``"loo"`` compares the two models' leave-one-out errors instead (an option: on
+the noiseless 10-D Ellipsoid it mostly prefers the GP, whose minimiser is the worse one, because
+it measures interpolation at the data, not extrapolation).
 
 ``SmoothingMultiquadric``: RBFBS's multiquadric in the paper's form (``optimizers.rbf``:
 ``s(u) = sum_i w_i sqrt(c^2 + ||u - u_i||^2) + mean(z)``, no tail, so with positive total
@@ -35,7 +36,10 @@ from optimizers.gp_nugget import NuggetGP, warp_values
 
 #: The multiquadric's smoothing grid, relative to the kernel's scale ``c`` (0 = interpolation).
 SMOOTHING_GRID = (0.0, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
-SURROGATES = ("auto", "gp", "rbf")
+SURROGATES = ("auto", "rbf", "gp", "loo")
+#: ``"auto"`` takes the multiquadric when its cross-validated smoothing is at most this (relative
+#: to c): the data are interpolable as far as the design can tell
+INTERPOLABLE = 1e-6
 
 
 class SmoothingMultiquadric:
@@ -97,12 +101,15 @@ def fit_surrogate(
     U: np.ndarray,
     y: np.ndarray,
     warp: str,
-    surrogate: str = "rbf",
+    surrogate: str = "auto",
     start: tuple[float, float] | None = None,
 ) -> tuple[NuggetGP | SmoothingMultiquadric, NuggetGP | None, str]:
     """``(model, gp, chosen)``: the model that predicts, the GP when one was fitted (its
-    hyperparameters warm-start the next fit) and which model predicts (``"gp"`` or ``"rbf"``);
-    ``surrogate="auto"`` fits both and keeps the one of lower leave-one-out error."""
+    hyperparameters warm-start the next fit) and which model predicts (``"gp"`` or ``"rbf"``).
+
+    ``"auto"``: the multiquadric when leave-one-out selects (near-)interpolation (smoothing at
+    most ``INTERPOLABLE``), else the GP with its nugget; ``"loo"``: the one of the two with the
+    lower leave-one-out error; ``"rbf"``, ``"gp"``: that one."""
     if surrogate not in SURROGATES:
         raise ValueError(f"surrogate: expected one of {SURROGATES}, got {surrogate!r}")
     rbf: SmoothingMultiquadric | None = None
@@ -111,9 +118,11 @@ def fit_surrogate(
             rbf = SmoothingMultiquadric(U, y, warp=warp)
         except np.linalg.LinAlgError:  # no smoothing of the grid solved: the GP instead
             rbf = None
-    if surrogate == "rbf" and rbf is not None:
+    if rbf is not None and (
+        surrogate == "rbf" or (surrogate == "auto" and rbf.smoothing <= INTERPOLABLE)
+    ):
         return rbf, None, "rbf"
     gp = NuggetGP(U, y, warp=warp, start=start)
-    if rbf is not None and rbf.loo_mse < gp_loo_mse(gp):
+    if surrogate == "loo" and rbf is not None and rbf.loo_mse < gp_loo_mse(gp):
         return rbf, gp, "rbf"
     return gp, gp, "gp"

@@ -75,6 +75,19 @@ def test_smoothing_is_zero_on_noiseless_data_and_positive_on_noisy_data():
     assert np.max(np.abs(noisy.predict(U) - warp_values(y, "yeojohnson"))) > 0.05
 
 
+def test_auto_interpolates_noiseless_data_and_smooths_noisy_data_with_the_gp():
+    """The default choice: the multiquadric on a noiseless quadratic (selected smoothing 0), the
+    nugget GP on the same points with noise of 20 % of the spread (positive smoothing). A rule
+    that ignored the cross-validation, or a grid without 0, fails one of the two."""
+    U = _design(3, 30)
+    f = _bowl(U)
+    model, gp, chosen = fit_surrogate(U, f, "yeojohnson", "auto")
+    assert chosen == "rbf" and isinstance(model, SmoothingMultiquadric) and gp is None
+    y = f + 0.2 * np.std(f) * np.random.default_rng(1).standard_normal(len(f))
+    model, gp, chosen = fit_surrogate(U, y, "yeojohnson", "auto")
+    assert chosen == "gp" and isinstance(model, NuggetGP) and gp is model
+
+
 def test_multiquadric_minimiser_beats_the_gp_mean_on_a_sparse_bowl():
     """The reason for the default: on the noiseless 10-D Ellipsoid sampled by 30 Latin
     hypercube points, the minimiser of the smoothing multiquadric (from the best-predicted
@@ -113,11 +126,12 @@ def _run(surrogate: str, seed: int, fname: str = "ellipsoid-10d", q: int = 4) ->
 
 
 @pytest.mark.slow
-def test_rbf_surrogate_improves_on_the_gp_on_the_noiseless_10d_ellipsoid():
-    """At 50 evaluations and q = 4 on the noiseless 10-D Ellipsoid the default (smoothing
-    multiquadric) recommends a better point than the GP variant, median of 10 seeds (the
-    seed-to-seed spread is a factor 3, so fewer seeds cannot tell; about 40 s)."""
-    rbf = np.median([_run("rbf", s) for s in range(10)])
+def test_default_surrogate_improves_on_the_gp_on_the_noiseless_10d_ellipsoid():
+    """At 50 evaluations and q = 4 on the noiseless 10-D Ellipsoid the default (``"auto"``: the
+    smoothing multiquadric on these interpolable data) recommends a better point than the GP
+    variant, median of 10 seeds (the seed-to-seed spread is a factor 3, so fewer seeds cannot
+    tell; about 40 s)."""
+    rbf = np.median([_run("auto", s) for s in range(10)])
     gp = np.median([_run("gp", s) for s in range(10)])
     assert rbf < gp
 
