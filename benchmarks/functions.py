@@ -2,7 +2,7 @@
 
 Named ``NAME-dD`` (``ellipsoid-10d``, ``rosenbrock-20d``, ...) and built by ``get_function``.
 Domains are those of the surrogate-assisted optimisation literature (e.g. GPEME, Liu et al.
-2014), whose published 20-D numbers ``benchmarks/published_comparison.py`` compares against:
+2014), whose published 20-D numbers ``studies/published_comparison.py`` compares against:
 
 | name | f(x) | domain | minimum |
 |---|---|---|---|

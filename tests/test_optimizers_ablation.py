@@ -4,7 +4,7 @@ seed shared by every variant (common random numbers)."""
 import numpy as np
 
 from benchmarks.functions import get_function
-from benchmarks.optimizer_ablation import box_sd, make_problem, run_one, summarise
+from studies.optimizer_ablation import box_sd, make_problem, run_one, summarise
 
 
 def test_noisy_problem_is_noisy_and_scored_without_noise():

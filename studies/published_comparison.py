@@ -12,27 +12,31 @@ Every run is written on its own, atomically (temporary file, then ``os.replace``
 not repeated, so the script resumes after being killed. The tables are rebuilt from the run
 files at the end (``--report-only`` rebuilds them without running anything).
 
-    python -m benchmarks.published_comparison               # full: 2 workers, background
-    python -m benchmarks.published_comparison --quick       # 5-D, 80 evaluations, 2 seeds
+    python -m studies.published_comparison --out results/optimizers   # full: 2 workers
+    python -m studies.published_comparison --quick --out DIR   # 5-D, 80 evaluations, 2 seeds
 
-Writes ``OUT/published_comparison.md`` and ``.csv`` (``OUT`` = results/optimizers, or
-results/optimizers/quick with ``--quick``).
+Writes ``OUT/published_comparison.md`` and ``.csv`` (``OUT`` = ``--out``, default
+results/optimizers relative to the current directory, or ``OUT/quick`` with ``--quick``).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import multiprocessing
 import os
 import sys
-import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
+
+import optimizers
+from benchmarks.functions import get_function
+from tethernet_gym.cli._common import ArgumentParser, positive_int
+from tethernet_gym.io import write_csv_atomic, write_text_atomic
 
 #: Published medians at 20-D, 500 evaluations (GPEME paper, Table of its comparison).
 PUBLISHED = {
@@ -42,15 +46,11 @@ PUBLISHED = {
     "griewank": {"GPEME": 1.17, "CMA-ES": 50.9},
 }
 FAMILIES = tuple(PUBLISHED)
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _run_one(optimizer: str, problem: str, seed: int, budget: int, path: str) -> str:
     """One run, written atomically to ``path``; module-level so that it pickles."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    import optimizers
-    from benchmarks.functions import get_function
-
     fun = get_function(problem)
     t0 = time.perf_counter()
     res = optimizers.minimize(fun, budget=budget, optimizer=optimizer, seed=seed)
@@ -70,18 +70,8 @@ def _run_one(optimizer: str, problem: str, seed: int, budget: int, path: str) ->
         "max_batch_optimizer_seconds": float(per_batch.max()),
         "best_so_far": trace.tolist(),
     }
-    _atomic_write(Path(path), json.dumps(record))
+    write_text_atomic(Path(path), json.dumps(record))
     return path
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
 
 
 def _load_runs(out: Path) -> list[dict]:
@@ -143,8 +133,6 @@ def _verdict(table: Any, label: str, opt_name: str) -> list[str]:
 
 
 def write_report(out: Path, dim: int, budget: int) -> str:
-    import pandas as pd
-
     runs = [r for r in _load_runs(out) if r["budget"] == budget]
     if not runs:
         return "no runs yet"
@@ -172,13 +160,13 @@ def write_report(out: Path, dim: int, budget: int) -> str:
             row["beats_GPEME"] = bool(row["median"] < PUBLISHED[family]["GPEME"])
         rows.append(row)
     table = pd.DataFrame(rows).sort_values(["optimizer", "problem"])
-    table.to_csv(out / "published_comparison.csv", index=False)
+    write_csv_atomic(table, out / "published_comparison.csv")
 
     lines = [
         "# RBFBS at the GPEME protocol",
         "",
         f"{dim}-D, {budget} evaluations per run, best value found (median over seeds). "
-        "Written by `benchmarks/published_comparison.py`"
+        "Written by `python -m studies.published_comparison`"
         + (" --quick (not the published protocol)." if dim != 20 or budget != 500 else "."),
         "Published numbers: median of 30 runs, from the GPEME paper (Liu et al., IEEE TEVC "
         "2014). `cmaes` is our pycma baseline (sigma0 = 1/4 of the box, random x0), run as a "
@@ -201,21 +189,23 @@ def write_report(out: Path, dim: int, budget: int) -> str:
     for label, opt_name in (("RBFBS", "rbfbs"), ("RBFBS-plus", "rbfbs-plus")):
         lines += _verdict(table, label, opt_name)
     text = "\n".join(lines) + "\n"
-    _atomic_write(out / "published_comparison.md", text)
+    write_text_atomic(out / "published_comparison.md", text)
     return text
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 (default 10)")
+    parser = ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seeds", type=positive_int, default=10, help="seeds 0..N-1 (default 10)")
     parser.add_argument("--optimizers", default="rbfbs,rbfbs-plus,cmaes")
-    parser.add_argument("--workers", type=int, default=2, help="process pool size (default 2)")
+    parser.add_argument(
+        "--workers", type=positive_int, default=2, help="process pool size (default 2)"
+    )
     parser.add_argument(
         "--quick",
         action="store_true",
         help="5-D, 80 evaluations, 2 seeds, into OUT/quick: a smoke test",
     )
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "optimizers")
+    parser.add_argument("--out", type=Path, default=Path("results/optimizers"))
     parser.add_argument("--report-only", action="store_true")
     parser.add_argument("--nice", type=int, default=10, help="niceness of the workers")
     args = parser.parse_args(argv)

@@ -1,4 +1,4 @@
-"""The optimisers' own time per batch (not the objective's), written to results/optimizers/.
+"""The optimisers' own time per batch (not the objective's), written under ``--out``.
 
 RBFBS targets (issue 4): at most 0.5 s per iteration (three points) with 200 evaluated points
 in 5-D, at most 2 s with 500 points in 20-D, on this machine. The state is real: RBFBS is run
@@ -7,9 +7,9 @@ RBF fit, NSGA-II 100 x 100, JADE 100 x 100, batch assembly) is timed ``--repeats
 one warm-up call, on the same state, and the median is reported, with a breakdown by stage.
 A second table gives every optimiser's median time per batch on a 5-D problem.
 
-    python -m benchmarks.optimizer_overhead            # writes results/optimizers/overhead.md
-    python -m benchmarks.optimizer_overhead --quick    # fewer repeats, no peer table
-    python -m benchmarks.optimizer_overhead --iterations --out DIR   # every optimiser, below
+    python -m studies.optimizer_overhead --out results/optimizers   # OUT/overhead.md
+    python -m studies.optimizer_overhead --quick --out DIR   # fewer repeats, no peer table
+    python -m studies.optimizer_overhead --iterations --out DIR   # every optimiser, below
 
 ``--iterations`` times one iteration (``ask`` plus the ``tell`` of its q = 4 points) of every
 installed optimiser at 200 evaluated points in 5-D and 500 in 20-D (``ITERATION_CASES``; issue
@@ -24,7 +24,6 @@ The machine is shared (2 cores); the table records the load average at the start
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import sys
@@ -32,8 +31,16 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.distance import cdist
 
-ROOT = Path(__file__).resolve().parents[1]
+import optimizers
+from benchmarks.functions import get_function
+from optimizers.jade import jade
+from optimizers.nsde import nsde
+from optimizers.rbf import RBFSurrogate
+from tethernet_gym.cli._common import ArgumentParser, positive_int
+from tethernet_gym.io import write_json_atomic, write_text_atomic
+
 CASES = ((5, 200, 0.5), (20, 500, 2.0))  # dimension, evaluated points, target seconds
 
 
@@ -48,13 +55,6 @@ def _median_time(fn, repeats: int) -> tuple[float, list[float]]:
 
 
 def rbfbs_case(dim: int, n_points: int, repeats: int, seed: int = 0) -> dict:
-    from scipy.spatial.distance import cdist
-
-    import optimizers
-    from benchmarks.functions import get_function
-    from optimizers.jade import jade
-    from optimizers.nsde import nsde
-    from optimizers.rbf import RBFSurrogate
 
     fun = get_function(f"ellipsoid-{dim}d")
     opt = optimizers.get("rbfbs", bounds=fun.bounds, seed=seed)
@@ -87,8 +87,6 @@ def rbfbs_case(dim: int, n_points: int, repeats: int, seed: int = 0) -> dict:
 
 
 def peers_table(dim: int, budget: int, seed: int = 0) -> list[dict]:
-    import optimizers
-    from benchmarks.functions import get_function
 
     fun = get_function(f"ellipsoid-{dim}d")
     rows: list[dict] = []
@@ -129,8 +127,6 @@ def iteration_time(
     seed: int = 0,
 ) -> dict:
     """Median seconds of one ``ask`` + ``tell`` of ``name`` with ``n_points`` told (5 repeats)."""
-    import optimizers
-    from benchmarks.functions import get_function
 
     fun = get_function(f"ellipsoid-{dim}d")
     row: dict = {"optimizer": name, "dim": dim, "n_points": n_points, "q": q}
@@ -163,7 +159,6 @@ def iteration_time(
 
 
 def iterations_main(args: argparse.Namespace) -> int:
-    import optimizers
 
     names = [r["name"] for r in optimizers.describe() if r["installed"] and r["name"] != "ppo"]
     if args.optimizers:
@@ -180,7 +175,7 @@ def iterations_main(args: argparse.Namespace) -> int:
     lines = [
         "# Time per iteration of every optimiser (q = 4)",
         "",
-        f"`python -m benchmarks.optimizer_overhead --iterations --repeats {args.repeats}`. "
+        f"`python -m studies.optimizer_overhead --iterations --repeats {args.repeats}`. "
         f"{os.cpu_count()} cores, shared; load average {load0[0]:.1f} at the start, "
         f"{load1[0]:.1f} at the end. Median of {args.repeats} iterations (ask + tell of "
         "4 points) after a warm-up.",
@@ -200,9 +195,6 @@ def iterations_main(args: argparse.Namespace) -> int:
             f"{r['median_s']:.3f} | {', '.join(f'{t:.2f}' for t in r['times_s'])} |"
         )
     text = "\n".join(lines) + "\n"
-    from tethernet_gym.io import write_json_atomic, write_text_atomic
-
-    args.out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(args.out / "iteration.md", text)
     write_json_atomic(args.out / "iteration.json", {"rows": rows, "load": [load0, load1]})
     print(text)
@@ -210,10 +202,10 @@ def iterations_main(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--repeats", type=int, default=7)
+    parser = ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--repeats", type=positive_int, default=7)
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "optimizers")
+    parser.add_argument("--out", type=Path, default=Path("results/optimizers"))
     parser.add_argument(
         "--iterations",
         action="store_true",
@@ -240,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
     lines = [
         "# Optimiser overhead",
         "",
-        "Written by `benchmarks/optimizer_overhead.py`"
+        "Written by `python -m studies.optimizer_overhead`"
         + (" --quick" if args.quick else "")
         + f". Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"shared; load average {load0[0]:.1f} at the start, {load1[0]:.1f} at the end.",
@@ -283,11 +275,10 @@ def main(argv: list[str] | None = None) -> int:
                 f"{r['median_s_per_point']:.4f} | {r['total_s']:.2f} |"
             )
     text = "\n".join(lines) + "\n"
-    args.out.mkdir(parents=True, exist_ok=True)
     name = "overhead_quick" if args.quick else "overhead"
-    (args.out / f"{name}.md").write_text(text)
-    (args.out / f"{name}.json").write_text(
-        json.dumps({"rbfbs": cases, "peers": peers, "load": [load0, load1]}, indent=1)
+    write_text_atomic(args.out / f"{name}.md", text)
+    write_json_atomic(
+        args.out / f"{name}.json", {"rbfbs": cases, "peers": peers, "load": [load0, load1]}
     )
     print(text)
     return 0 if all(r["meets_target"] for r in cases) else 1

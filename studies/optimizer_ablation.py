@@ -16,7 +16,7 @@ problem for every seed, at one batch size, and its recommendation is scored at e
 checkpoint. The result is a JSON of every run and a Markdown table (median and IQR of the
 score per problem, variant and budget), written atomically to ``--out``.
 
-    python -m benchmarks.optimizer_ablation --study rbfbs-form --seeds 5 --out results/ablations
+    python -m studies.optimizer_ablation --study rbfbs-form --seeds 5 --out results/ablations
 
 Studies: see ``STUDIES``. Common random numbers: seed s of every variant sees the same noise
 stream (the noise generator is seeded from the problem and the seed, not from the variant).
@@ -24,7 +24,6 @@ stream (the noise generator is seeded from the problem and the seed, not from th
 
 from __future__ import annotations
 
-import argparse
 import json
 import re
 import sys
@@ -37,7 +36,10 @@ import numpy as np
 from scipy.stats import qmc
 
 import optimizers
+import tethernet_gym
 from benchmarks.functions import get_function
+from tethernet_gym.cli._common import ArgumentParser, positive_int
+from tethernet_gym.io import write_text_atomic
 
 HELDOUT = 8
 _NOISY = re.compile(r"^([a-z]+-\d+d)~([0-9.]+)$")
@@ -66,20 +68,14 @@ class TetherNetHeldout:
     """-de of ``tethernet-v0`` (start noise seed 0) and its held-out score over seeds 1..K."""
 
     def __init__(self, k: int = HELDOUT) -> None:
-        import tethernet_gym
-
         self.k = k
         self.bounds = tethernet_gym.design_bounds()
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
-        import tethernet_gym
-
         runs = tethernet_gym.simulate_batch(np.asarray(X, dtype=float))
         return np.array([-float(r.metrics["de"]) for r in runs])
 
     def score(self, x: np.ndarray) -> float:
-        import tethernet_gym
-
         x = np.asarray(x, dtype=float)
         runs = [tethernet_gym.simulate(x, seed=s + 1) for s in range(self.k)]
         return float(-np.mean([r.metrics["de"] for r in runs]))
@@ -244,10 +240,10 @@ def run_study(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--study", required=True, choices=sorted(STUDIES))
-    ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--batch-size", type=int, default=3)
+    ap.add_argument("--seeds", type=positive_int, default=5)
+    ap.add_argument("--batch-size", type=positive_int, default=3)
     ap.add_argument("--problems", nargs="*", help="override the study's problems")
     ap.add_argument("--variants", nargs="*", help="run only these variants (labels)")
     ap.add_argument("--out", type=Path, default=Path("results/ablations"))
@@ -258,11 +254,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.variants:
         variants = [v for v in variants if v[0] in args.variants]
     runs = run_study(problems, variants, budgets, range(args.seeds), args.batch_size)
-    from tethernet_gym.io import write_text_atomic
-
-    args.out.mkdir(parents=True, exist_ok=True)
     header = (
-        f"# Ablation `{args.study}`\n\n`python -m benchmarks.optimizer_ablation --study "
+        f"# Ablation `{args.study}`\n\n`python -m studies.optimizer_ablation --study "
         f"{args.study} --seeds {args.seeds} --batch-size {args.batch_size}`\n"
     )
     write_text_atomic(args.out / f"{args.study}{args.tag}.md", header + summarise(runs, budgets))

@@ -5,21 +5,23 @@
 with archive; the paper averages 50 runs. Target (issue 4): our mean at or below 10 times the
 published mean.
 
-    python -m benchmarks.jade_check            # 50 runs each -> results/optimizers/jade_check.md
-    python -m benchmarks.jade_check --quick    # 5 runs each
+    python -m studies.jade_check --out results/optimizers   # 50 runs each: OUT/jade_check.md
+    python -m studies.jade_check --quick --out DIR   # 5 runs each: OUT/jade_check_quick.md
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+from benchmarks import functions
+from optimizers.jade import jade
+from tethernet_gym.cli._common import ArgumentParser, positive_int
+from tethernet_gym.io import write_json_atomic, write_text_atomic
+
 #: name -> (function name in benchmarks.functions, half-width, generations, published mean)
 CASES = {
     "sphere-30d": ("sphere", 100.0, 1500, 1.3e-54),
@@ -28,9 +30,6 @@ CASES = {
 
 
 def run_case(name: str, runs: int) -> dict:
-    from benchmarks import functions
-    from optimizers.jade import jade
-
     fname, half, gens, published = CASES[name]
     fun = getattr(functions, fname)
     bounds = (np.full(30, -half), np.full(30, half))
@@ -57,17 +56,17 @@ def run_case(name: str, runs: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--runs", type=int, default=50)
+    parser = ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--runs", type=positive_int, default=50)
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "optimizers")
+    parser.add_argument("--out", type=Path, default=Path("results/optimizers"))
     args = parser.parse_args(argv)
     runs = 5 if args.quick else args.runs
     rows = [run_case(name, runs) for name in CASES]
     lines = [
         "# JADE alone against the JADE paper",
         "",
-        "Written by `benchmarks/jade_check.py`"
+        "Written by `python -m studies.jade_check`"
         + (" --quick" if args.quick else "")
         + ". `optimizers.jade.jade`, population 100, c = 0.1, p = 0.05, with archive, seeds "
         f"0..{runs - 1}. Published: Zhang and Sanderson (2009), JADE with archive, mean of 50 "
@@ -91,10 +90,9 @@ def main(argv: list[str] | None = None) -> int:
         "optimum, which is where the published 4.4e-15 also sits.",
     ]
     text = "\n".join(lines) + "\n"
-    args.out.mkdir(parents=True, exist_ok=True)
     stem = "jade_check_quick" if args.quick else "jade_check"
-    (args.out / f"{stem}.md").write_text(text)
-    (args.out / f"{stem}.json").write_text(json.dumps(rows, indent=1))
+    write_text_atomic(args.out / f"{stem}.md", text)
+    write_json_atomic(args.out / f"{stem}.json", rows)
     print(text)
     return 0 if all(r["meets_target"] for r in rows) else 1
 
