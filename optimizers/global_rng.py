@@ -41,7 +41,7 @@ class PrivateGlobalRNG:
         self._set(outer)
 
     def _get(self) -> tuple[Any, ...]:
-        states = (np.random.get_state(), random.getstate())  # noqa: NPY002
+        states: tuple[Any, ...] = (np.random.get_state(), random.getstate())  # noqa: NPY002
         if self._torch is not None:
             states += (self._torch.get_rng_state(),)
         return states

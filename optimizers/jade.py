@@ -106,6 +106,7 @@ class JADE:
                 X[:m] = self._initial[:m]
             self._pending_init = X
             return X.copy()
+        assert self.f is not None  # set with X by the first tell
         rng = self.rng
         cr = np.clip(rng.normal(self.mu_cr, 0.1, n), 0.0, 1.0)
         F = self.mu_f + 0.1 * rng.standard_cauchy(n)
@@ -141,6 +142,7 @@ class JADE:
         if self.X is None:
             self.X, self.f = self._pending_init, f
             return
+        assert self.f is not None and self._trial is not None  # an ask came first
         U, cr, F = self._trial
         win = f < self.f  # the paper keeps the parent when f(x) <= f(u)
         if win.any():
@@ -158,6 +160,7 @@ class JADE:
 
     @property
     def best(self) -> tuple[np.ndarray, float]:
+        assert self.X is not None and self.f is not None, "best: no generation told yet"
         i = int(np.argmin(self.f))
         return self.X[i].copy(), float(self.f[i])
 
@@ -218,6 +221,7 @@ def jade(
     for _ in range(int(generations)):
         opt.tell(fun(opt.ask()))
     x, fx = opt.best
+    assert opt.X is not None and opt.f is not None  # opt.best checked them
     return JADEResult(
         x=x,
         fun=fx,

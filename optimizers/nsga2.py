@@ -71,7 +71,7 @@ class NSGA2(AskTellOptimizer):
         self._algorithm.setup(
             self._problem, termination=("n_gen", 10**9), seed=seed_int, verbose=False
         )
-        self._pending = None
+        self._pending: Any = None  # the pymoo Population of the last ask
 
     @property
     def min_budget(self) -> int:

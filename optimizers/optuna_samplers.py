@@ -39,7 +39,9 @@ class _OptunaSearch(AskTellOptimizer):
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         self._optuna = optuna
         self._names = [f"x{i}" for i in range(self.dim)]
-        self._dists = {n: optuna.distributions.FloatDistribution(0.0, 1.0) for n in self._names}
+        self._dists: dict[str, Any] = {
+            n: optuna.distributions.FloatDistribution(0.0, 1.0) for n in self._names
+        }
         seed_int = int(np.random.SeedSequence(self.seed).generate_state(1)[0])
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # ExperimentalWarning of some samplers

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from optimizers.base import AskTellOptimizer, Recommendation, check_positive_int
+from optimizers.base import AskTellOptimizer, Recommendation, positive_int
 from optimizers.global_rng import PrivateGlobalRNG
 from optimizers.problems import Problem, ProblemEnv
 
@@ -91,8 +91,8 @@ class PPO(AskTellOptimizer):
         **ppo_kwargs: Any,
     ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
-        self.n_steps = check_positive_int(n_steps, "n_steps", minimum=2)
-        self.minibatch_size = check_positive_int(minibatch_size, "minibatch_size")
+        self.n_steps = positive_int(n_steps, "n_steps", minimum=2)
+        self.minibatch_size = positive_int(minibatch_size, "minibatch_size")
         if self.n_steps % self.minibatch_size:
             raise ValueError(
                 f"minibatch_size: must divide n_steps={self.n_steps}, got {minibatch_size}"
@@ -128,12 +128,12 @@ class PPO(AskTellOptimizer):
                 **ppo_kwargs,
             )
             with torch.no_grad():  # the policy mean starts at x0 (in [-1, 1] coordinates)
-                self.model.policy.action_net.bias.copy_(
-                    torch.as_tensor(2.0 * np.clip(u0, 0.0, 1.0) - 1.0, dtype=torch.float32)
-                )
+                bias: Any = self.model.policy.action_net.bias  # a torch Parameter
+                bias.copy_(torch.as_tensor(2.0 * np.clip(u0, 0.0, 1.0) - 1.0, dtype=torch.float32))
             self.model._setup_learn(total_timesteps=max(budget or 10**6, 1))
         self._obs = np.zeros((1, 1), dtype=np.float32)
-        self._pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        # (actions, values, log-probabilities): an array and two torch tensors
+        self._pending: tuple[np.ndarray, Any, Any] | None = None
         self.n_updates = 0
 
     def _policy_to_design(self, actions: np.ndarray) -> np.ndarray:
@@ -161,6 +161,7 @@ class PPO(AskTellOptimizer):
         return np.where(np.isfinite(y), r, worst)
 
     def _tell(self, X: np.ndarray, y: np.ndarray, failed: np.ndarray) -> None:
+        assert self._pending is not None  # the base class tells only what was asked
         actions, values, log_probs = self._pending
         rewards = self._rewards(y)
         buf = self.model.rollout_buffer
@@ -196,6 +197,8 @@ class PPO(AskTellOptimizer):
         x = np.clip(
             self._policy_to_design(np.asarray(action).reshape(1, -1))[0], self.lower, self.upper
         )
-        hit = np.flatnonzero(np.all(self.X == x, axis=1)) if len(self.X) else []
+        hit: np.ndarray | list[int] = (
+            np.flatnonzero(np.all(self.X == x, axis=1)) if len(self.X) else []
+        )
         f = float(self.y[hit[0]]) if len(hit) else float("nan")
         return Recommendation(x, f)

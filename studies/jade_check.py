@@ -33,13 +33,14 @@ def run_case(name: str, runs: int) -> dict:
     fname, half, gens, published = CASES[name]
     fun = getattr(functions, fname)
     bounds = (np.full(30, -half), np.full(30, half))
-    best, seconds = [], []
+    values: list[float] = []
+    seconds: list[float] = []
     for seed in range(runs):
         t0 = time.perf_counter()
         res = jade(fun, bounds, pop_size=100, generations=gens, seed=seed)
         seconds.append(time.perf_counter() - t0)
-        best.append(res.fun)
-    best = np.array(best)
+        values.append(res.fun)
+    best = np.array(values)
     return {
         "case": name,
         "generations": gens,

@@ -29,6 +29,7 @@ import platform
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.spatial.distance import cdist
@@ -57,7 +58,7 @@ def _median_time(fn, repeats: int) -> tuple[float, list[float]]:
 def rbfbs_case(dim: int, n_points: int, repeats: int, seed: int = 0) -> dict:
 
     fun = get_function(f"ellipsoid-{dim}d")
-    opt = optimizers.get("rbfbs", bounds=fun.bounds, seed=seed)
+    opt: Any = optimizers.get("rbfbs", bounds=fun.bounds, seed=seed)  # an RBFBS: .c, .to_unit
     while len(opt.y) < n_points:  # a real run's state
         X = opt.ask()[: n_points - len(opt.y)]
         opt.tell(X, fun(X))
