@@ -146,6 +146,15 @@ def execute_run(
     )
     eval_seconds = 0.0
     records: list[dict[str, Any]] = []
+    # the run's identity, the first columns of every evaluation row and of the run's marker
+    identity = {
+        "run_id": spec.run_id,
+        "problem": spec.problem.name,
+        "optimizer": spec.optimizer,
+        "seed": spec.seed,
+        "optimizer_seed": spec.optimizer_seed,
+        "track_batch_size": spec.batch_size,
+    }
 
     def callback(rows: pd.DataFrame) -> None:
         nonlocal eval_seconds
@@ -159,12 +168,7 @@ def execute_run(
             eval_seconds += entry["eval_seconds"]
             batch.append(
                 {
-                    "run_id": spec.run_id,
-                    "problem": spec.problem.name,
-                    "optimizer": spec.optimizer,
-                    "seed": spec.seed,
-                    "optimizer_seed": spec.optimizer_seed,
-                    "track_batch_size": spec.batch_size,
+                    **identity,
                     "eval_index": int(row["eval_index"]),
                     "batch_index": int(row["batch_index"]),
                     "batch_size": q,
@@ -215,12 +219,7 @@ def execute_run(
     history = result.history
     recommended = result.recommendation
     marker = {
-        "run_id": spec.run_id,
-        "problem": spec.problem.name,
-        "optimizer": spec.optimizer,
-        "seed": spec.seed,
-        "optimizer_seed": spec.optimizer_seed,
-        "track_batch_size": spec.batch_size,
+        **identity,
         "budget": spec.budget,
         "n_evals": int(result.nfev),
         "n_failed": int(history["failed"].sum()),

@@ -115,6 +115,11 @@ def plot_final(summary: pd.DataFrame, problem: str, path: Path, value: str = "he
     return _save(fig, path)
 
 
+def _staircase(ax: Any, x: Any, fraction: Any, color: Any, label: str) -> None:
+    """One optimiser's fraction solved as a staircase (the ECDF and the data profile)."""
+    ax.step(x, fraction, where="post", color=color, label=label, lw=1.6)
+
+
 def plot_ecdf(ecdf: pd.DataFrame, problem: str, path: Path) -> Path:
     """Runtime ECDF (fraction of (run, target) pairs solved) against evaluations."""
     plt = _pyplot()
@@ -122,14 +127,7 @@ def plot_ecdf(ecdf: pd.DataFrame, problem: str, path: Path) -> Path:
     colors = _colors(list(data["optimizer"].unique()))
     fig, ax = plt.subplots(figsize=(6, 4))
     for optimizer, part in data.groupby("optimizer", sort=True):
-        ax.step(
-            part["evaluations"],
-            part["fraction"],
-            where="post",
-            color=colors[optimizer],
-            label=optimizer,
-            lw=1.6,
-        )
+        _staircase(ax, part["evaluations"], part["fraction"], colors[optimizer], optimizer)
     ax.set_xscale("log")
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("evaluations")
@@ -148,14 +146,7 @@ def plot_data_profile(profile: pd.DataFrame, path: Path) -> Path:
     fig, axes = plt.subplots(1, len(taus), figsize=(5.2 * len(taus), 3.9), squeeze=False)
     for ax, tau in zip(axes[0], taus, strict=True):
         for optimizer, part in profile[profile["tau"] == tau].groupby("optimizer", sort=True):
-            ax.step(
-                part["kappa"],
-                part["fraction"],
-                where="post",
-                color=colors[optimizer],
-                label=optimizer,
-                lw=1.6,
-            )
+            _staircase(ax, part["kappa"], part["fraction"], colors[optimizer], optimizer)
         ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel("budget in simplex gradients, evaluations / (d + 1)")
         ax.set_title(f"data profile, tau = {tau:g}", fontsize=10)

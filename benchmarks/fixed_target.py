@@ -81,6 +81,20 @@ def targets(
     return pd.DataFrame(rows, columns=["problem", "level", "target", "f_hi", "f_ref", "scale"])
 
 
+#: Columns of ``runtimes``: one row per run and target.
+RUNTIME_COLUMNS = (
+    "problem",
+    "optimizer",
+    "seed",
+    "run_id",
+    "level",
+    "target",
+    "runtime",
+    "solved",
+    "budget",
+)
+
+
 def runtimes(evaluations: pd.DataFrame, target_table: pd.DataFrame) -> pd.DataFrame:
     """For every run and target: the evaluations it needed (``runtime``, NaN when not reached),
     ``solved``, and the run's length ``budget`` (where an unsolved run is censored)."""
@@ -112,20 +126,7 @@ def runtimes(evaluations: pd.DataFrame, target_table: pd.DataFrame) -> pd.DataFr
                     "budget": n,
                 }
             )
-    return pd.DataFrame(
-        rows,
-        columns=[
-            "problem",
-            "optimizer",
-            "seed",
-            "run_id",
-            "level",
-            "target",
-            "runtime",
-            "solved",
-            "budget",
-        ],
-    )
+    return pd.DataFrame(rows, columns=list(RUNTIME_COLUMNS))
 
 
 def fixed_target_table(runtime_frame: pd.DataFrame) -> pd.DataFrame:

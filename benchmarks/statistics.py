@@ -192,6 +192,22 @@ def significance_warnings(summary: pd.DataFrame, alpha: float = 0.05) -> list[st
     return messages
 
 
+#: Columns of ``winners``: one row per problem, batch size and budget.
+WINNER_COLUMNS = (
+    "problem",
+    "batch_size",
+    "budget",
+    "best",
+    "median",
+    "runs",
+    "beats",
+    "not_beaten",
+    "significant_vs_all",
+    "detectable_difference",
+    "sentence",
+)
+
+
 def winners(
     summary: pd.DataFrame,
     tests: pd.DataFrame | None = None,
@@ -255,22 +271,7 @@ def winners(
                 ),
             }
         )
-    return pd.DataFrame(
-        rows,
-        columns=[
-            "problem",
-            "batch_size",
-            "budget",
-            "best",
-            "median",
-            "runs",
-            "beats",
-            "not_beaten",
-            "significant_vs_all",
-            "detectable_difference",
-            "sentence",
-        ],
-    )
+    return pd.DataFrame(rows, columns=list(WINNER_COLUMNS))
 
 
 def _verdict(

@@ -16,19 +16,12 @@ from collections.abc import Sequence
 import numpy as np
 
 import tethernet_gym as tg
+from studies.paper_values import FITTED_METRICS
 from tethernet_gym import kernels as K
 from tethernet_gym.simulation import simulate_launches
 
-METRIC_KEYS = (
-    "de",
-    "flight_distance",
-    "max_tension",
-    "max_tension_distance",
-    "rebound_pilot_vxy",
-    "final_pilot_vz",
-    "w_max",
-    "broken_fraction",
-)
+#: The calibration's metrics and the fraction of broken stitches.
+METRIC_KEYS = (*FITTED_METRICS, "broken_fraction")
 
 
 def phase_peaks(samples: np.ndarray) -> dict:
