@@ -5,13 +5,17 @@
 # from the system (--system-site-packages); each study then runs in quick mode from a copy of
 # studies/ alone, so that tethernet_gym, optimizers and benchmarks come from site-packages.
 # Afterwards every file changed under the venv or the copy is listed: there must be none
-# besides Python's and numba's caches (__pycache__), which the script lists apart.
+# besides Python's and numba's caches (__pycache__), which the script lists apart. Every study
+# script in studies/ is run (a test in tests/test_architecture.py keeps this list complete);
+# the helpers they import (ensembles, paper_values, ...) are not scripts. A study whose exit
+# status 1 is a verdict (a target not met at these tiny sizes) is run with `verdict`.
+# The paper study is skipped when SKIP_PAPER_STUDY=1 (its quick form takes 10-40 min).
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 venv="${1:-/tmp/tethernet-installed}"
 out="${2:-/tmp/x}"
 work="$(mktemp -d)"
-rm -rf "$venv" "$out"
+rm -rf "$venv" "$out" "$out.logs"
 python3 -m venv --system-site-packages "$venv"
 "$venv/bin/pip" install --quiet --no-deps "$repo" 2>&1 | grep -v "^WARNING: Location" || true
 cp -r "$repo/studies" "$work/studies"
@@ -21,14 +25,31 @@ py="$venv/bin/python"
 stamp="$work/.stamp"
 touch "$stamp"
 sleep 1
-run() { echo "+ python -m studies.$*"; "$py" -m "studies.$@" > "$out.$1.log" 2>&1 || {
-    echo "FAILED: see $out.$1.log"; tail -5 "$out.$1.log"; exit 1; }; }
+log="$out.logs"
+mkdir -p "$log"
+# run NAME ARGS...: exit status 0 required; verdict NAME ARGS...: 0 or 1 (the study's verdict)
+run() { echo "+ python -m studies.$*"; "$py" -m "studies.$@" > "$log/$1.log" 2>&1 || {
+    echo "FAILED: see $log/$1.log"; tail -5 "$log/$1.log"; exit 1; }; }
+verdict() { echo "+ python -m studies.$*"; local rc=0; "$py" -m "studies.$@" > "$log/$1.log" 2>&1 \
+    || rc=$?; if [ "$rc" -gt 1 ]; then echo "FAILED ($rc): see $log/$1.log"; tail -5 "$log/$1.log"
+    exit 1; fi; [ "$rc" -eq 0 ] || echo "  (exit 1: its verdict, a target not met at this size)"; }
 run parameter_table --out "$out/parameter_table"
 run chen2019_targets --members 2 --out "$out/chen2019_targets"
 run calibrate_chen2019 --budget 3 --members 1 --t-max 3 --out "$out/calibrate_chen2019"
+run calibrate_chen2019_v2 --budget 2 --popsize 2 --members 1 --t-max 3 --out "$out/calibrate_chen2019_v2"
+run chen2019_v2_physics --members 1 --out "$out/chen2019_v2_physics"
+run chen2019_v2_targets --members 1 --opt-budget 2 --opt-members 1 --ledger-seeds 1 --out "$out/chen2019_v2_targets"
 run vector_env_speed --num-envs 2 --repeats 1 --out "$out/vector_env_speed"
+run sim_speed --repeats 1 --batch 2 --out "$out/sim_speed/sim_speed.md"
+verdict mts_check --members 1 --out "$out/mts_check"
+run refinement_report --members 1 --out "$out/refinement_report"
+verdict jade_check --runs 1 --out "$out/jade_check"
+verdict optimizer_overhead --iterations --optimizers random --repeats 1 --out "$out/optimizer_overhead"
+run published_comparison --quick --optimizers random,rbfbs --seeds 1 --workers 1 --out "$out/published_comparison"
+run optimizer_ablation --study rbfbs-form --seeds 1 --problems sphere-3d --variants "paper form, unit c" --out "$out/optimizer_ablation"
+run discrepancy_eval --quick --no-single-call --workers 1 --out "$out/discrepancy_eval"
 run run_committed --quick --workers 2 --out "$out/run_committed"
-run paper_study --quick --workers 2 --out "$out/paper_study"
+[ "${SKIP_PAPER_STUDY:-0}" = 1 ] || run paper_study --quick --workers 2 --out "$out/paper_study"
 echo "files written under $out:"
 find "$out" -type f | sed "s#^$out/##" | cut -d/ -f1 | sort | uniq -c
 echo "files changed outside $out (venv and the studies' copy), caches apart:"

@@ -17,6 +17,7 @@ would form a cycle with its own ``__init__``.
 from __future__ import annotations
 
 import ast
+import re
 import warnings
 from pathlib import Path
 
@@ -141,18 +142,11 @@ def _path_through(members: list[str], graph: dict[str, set[str]], component: set
     raise AssertionError(f"no cycle through {start}")  # unreachable for a component
 
 
-#: Study scripts still in benchmarks/ that other branches move to studies/ (issue 11); each
-#: entry is a module allowed, for now, to import studies. Remove it when the script has moved.
-KNOWN_STUDY_SCRIPTS: dict[str, str] = {}  # benchmarks/ modules allowed to import studies (none)
-
-
-def _violations(
-    graph: dict[str, set[str]], source: str, forbidden: tuple[str, ...], allowed=frozenset()
-) -> list[str]:
+def _violations(graph: dict[str, set[str]], source: str, forbidden: tuple[str, ...]) -> list[str]:
     return sorted(
         f"{m} imports {t}"
         for m, targets in graph.items()
-        if (m == source or m.startswith(source + ".")) and m not in allowed
+        if m == source or m.startswith(source + ".")
         for t in targets
         if t.split(".")[0] in forbidden
     )
@@ -173,7 +167,7 @@ def test_optimizers_know_nothing_of_the_net_or_the_benchmark(graph):
 def test_the_simulator_knows_nothing_of_the_benchmark(graph):
     """Fails if tethernet_gym/ imports benchmarks or studies, or benchmarks/ imports studies."""
     assert _violations(graph, "tethernet_gym", ("benchmarks", "studies")) == []
-    assert _violations(graph, "benchmarks", ("studies",), set(KNOWN_STUDY_SCRIPTS)) == []
+    assert _violations(graph, "benchmarks", ("studies",)) == []
 
 
 def test_no_import_cycle(graph):
@@ -186,6 +180,33 @@ def test_no_import_cycle(graph):
         warnings.warn(
             f"known cycle {sorted(component)} is gone: remove it from KNOWN_CYCLES", stacklevel=1
         )
+
+
+def _scripts(package: str) -> set[str]:
+    """Modules of ``package`` run as ``python -m``: a ``__main__`` guard or a ``__main__.py``."""
+    found = set()
+    for path in sorted((ROOT / package).rglob("*.py")):
+        rel = path.relative_to(ROOT / package)
+        if path.name == "__main__.py":
+            found.add(".".join(rel.parent.parts) or "__main__")
+        elif 'if __name__ == "__main__"' in path.read_text():
+            found.add(".".join(rel.with_suffix("").parts))
+    return found
+
+
+def test_the_suite_holds_no_study_scripts():
+    """benchmarks/ runs only as ``tethernet-bench`` (``benchmarks.cli``, ``python -m
+    benchmarks``); fails, naming it, if a one-off script lands there instead of in studies/."""
+    assert _scripts("benchmarks") == {"__main__", "cli"}
+
+
+def test_every_study_script_is_in_the_install_check():
+    """.ci/install_writes.sh runs every study script from a non-editable install with --out;
+    fails naming a study that the check would not run (a new one added without its line)."""
+    text = (ROOT / ".ci" / "install_writes.sh").read_text()
+    listed = set(re.findall(r"^(?:\[.*\] \|\| )?(?:run|verdict) (\w+)", text, re.MULTILINE))
+    assert _scripts("studies") - listed == set()
+    assert listed - _scripts("studies") == set()
 
 
 # -- the checker itself, on made-up sources: it must see what the rules are about ------------
