@@ -1,0 +1,164 @@
+"""Convergence order of the integrator on the real net, damping on, one rate and sub-cycled.
+
+Richardson-style: the same run at dt, dt/2 and dt/4 gives the order
+log2(|q(dt) - q(dt/2)| / |q(dt/2) - q(dt/4)|) without an exact solution. The state q is
+every node's position and velocity at a fixed time (max norm over nodes and components).
+
+Two regimes of the deployment are told apart:
+
+- A Kelvin-Voigt line that comes taut while stretching has a force jump c dl/dt at that
+  instant; an explicit step that does not locate the instant is first order there whatever
+  the velocity it gives the damper (``test_snap.py`` shows it on one tether). The deployment
+  from launch has such onsets within 0.2 s (the risers, then the mesh), so its damped state
+  converges at order 1.0 (``test_damped_deployment_converges_at_first_order_at_onsets``).
+- The integrator's own order is measured on the chen2019 net pre-stretched by 2 %,
+  expanding at 20 /s (each damper's force 8-35 % of its line's elastic force) with a seeded 0.2 m/s
+  jitter on every node: no line comes taut during the window (asserted from the stored
+  tensions), so the force is Lipschitz in the state and second order is the bar.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from tethernet_gym import kernels as K
+from tethernet_gym.kernel_inputs import distance_weights, launch_state, net_arrays, prepare
+from tethernet_gym.presets import resolve_config
+from tethernet_gym.topology import net_topology
+
+UNDAMPED = dict(thread_damping_time=0.0, diagonal_damping_time=0.0, riser_damping_time=0.0)
+
+
+def _state_at(preset, dt, t_end, refine, taut=True, plan_dt=None, **overrides):
+    """Positions, velocities and stored tensions (every step) at ``t_end`` after
+    ``refine`` times more steps of dt / ``refine``, the time-step plan (fast elements and
+    substeps) fixed by ``plan_dt`` so that every refinement runs the same scheme."""
+    cfg = resolve_config(
+        preset, dict(dt=plan_dt or dt, t_max=t_end, snapshot_interval=0.0, **overrides)
+    )
+    topo = net_topology(cfg)
+    inp = prepare(cfg, np.zeros((1, cfg.design_length)))
+    if taut:
+        pos = topo.flat_positions * 1.02
+        vel = 20.0 * topo.flat_positions
+        vel += np.random.default_rng(1).normal(0.0, 0.2, vel.shape)
+    else:
+        pos, vel = launch_state(cfg, topo)
+    steps = int(round(t_end / dt)) * refine
+    p = inp.params[0].copy()
+    p[K.P_DT] = dt / refine
+    p[K.P_MAX_STEPS] = steps
+    p[K.P_SAMPLE_EVERY] = steps
+    p[K.P_SNAPSHOT_EVERY] = 1 if taut else 0
+    p[K.P_FIELD_EVERY] *= refine
+    p[K.P_SPEED_LIMIT] = 1e9  # the expanding net's pilots move at 240 m/s
+    p[K.P_W_END] = -1.0
+    n_snap = steps + 2 if taut else 0
+    tensions = np.zeros((n_snap, topo.n_elements))
+    summary = np.zeros(K.N_SUMMARY)
+    K.run_deployment(
+        pos,
+        vel,
+        topo.masses,
+        inp.drag_factor[0],
+        *net_arrays(topo, inp.plan),
+        inp.s_rest[0],
+        inp.s_break[0],
+        inp.s_k[0],
+        inp.s_c[0],
+        topo.pilots,
+        topo.corners,
+        distance_weights(cfg, topo),
+        p,
+        inp.field_matrix[0],
+        inp.field_accel[0],
+        np.zeros((4, K.N_COLUMNS)),
+        np.zeros((n_snap, topo.n_nodes, 3)),
+        tensions,
+        np.zeros((n_snap, topo.n_bands), np.int64),
+        summary,
+    )
+    assert summary[K.S_STEPS] == steps and summary[K.S_END_CODE] == K.END_T_MAX
+    return pos, vel, tensions[: int(summary[K.S_N_SNAPSHOTS])], inp.plan
+
+
+def _orders(preset, dt, t_end, **kw):
+    """(position order, velocity order, the three runs)."""
+    runs = [_state_at(preset, dt, t_end, m, **kw) for m in (1, 2, 4)]
+    out = []
+    for q in (0, 1):
+        d1 = np.abs(runs[0][q] - runs[1][q]).max()
+        d2 = np.abs(runs[1][q] - runs[2][q]).max()
+        out.append(math.log2(d1 / d2))
+    return out[0], out[1], runs
+
+
+def _onsets(tensions):
+    """Lines that come taut between two stored steps (the force jump that costs an order)."""
+    return int(((tensions[:-1] <= 0.0) & (tensions[1:] > 0.0)).sum())
+
+
+def test_damped_taut_net_is_second_order_at_one_rate():
+    """chen2019 (every element at one rate), 2.5 ms from the pre-stretched state: measured
+    order 2.00 (positions) and 2.02 (velocities). The half-step velocity in the dampers
+    (``damping_predictor=False``, the earlier scheme) lags them by dt / 2 and gives 1.01
+    and 1.01, which the bound fails: the control below shows that the test can tell."""
+    po, vo, runs = _orders("chen2019", 1e-5, 2.5e-3)
+    assert all(_onsets(r[2]) == 0 for r in runs)
+    assert runs[0][3].substeps == 1 and runs[0][3].n_fast == 0
+    assert min(po, vo) >= 1.9, (po, vo)
+    po, vo, _ = _orders("chen2019", 1e-5, 2.5e-3, damping_predictor=False)
+    assert 0.8 <= min(po, vo) and max(po, vo) <= 1.3, (po, vo)
+
+
+def test_undamped_taut_net_is_second_order_sub_cycled():
+    """chen2019-stiff with its 18 stiff diagonal segments sub-cycled five times inside the
+    outer step (the plan of dt = 2e-4 s), run at outer dt = 2e-5 s and finer, no damping:
+    r-RESPA is second order (measured 2.00 and 2.00). A wrong half kick, a lost drift of
+    the slow nodes or fast forces stepped at the outer step would show order 1 or none."""
+    po, vo, runs = _orders("chen2019-stiff", 2e-5, 6e-4, plan_dt=2e-4, **UNDAMPED)
+    assert runs[0][3].substeps == 5 and runs[0][3].n_fast == 18
+    assert all(_onsets(r[2]) == 0 for r in runs)
+    assert min(po, vo) >= 1.9, (po, vo)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the fast dampers see the r-RESPA velocity, which carries the slow half kick "
+    "ahead of time (up to (dt/2) a_slow): positions converge at order -0.6 then 0.6, "
+    "tending to 1. The fix (docs/notes.md, engine) changes sub-cycled outputs, so it "
+    "waits for the benchmark",
+)
+def test_damped_taut_net_is_second_order_sub_cycled():
+    """As above with the preset's damping on. Inside the outer step the fast nodes'
+    velocity includes the slow half kick not yet due (+(dt/2) a_slow at the start,
+    -(dt/2) a_slow at the end), and the fast dampers are evaluated at the end of each
+    substep only, so the error does not average out: a bias of order dt in the damping
+    impulse, first order overall. Measured: positions -0.57, velocities 1.92 from outer
+    dt = 2e-5 s; 0.59 and 1.83 from 1e-5 s (both tending to 1); with the slow kick's lead
+    taken out of the predicted velocity (the fix in docs/notes.md) 2.00 and 2.02."""
+    po, vo, runs = _orders("chen2019-stiff", 2e-5, 6e-4, plan_dt=2e-4)
+    assert all(_onsets(r[2]) == 0 for r in runs)
+    assert min(po, vo) >= 1.9, (po, vo)
+
+
+def test_damped_sub_cycled_half_step_velocity_is_first_order():
+    """The control for the sub-cycled case: without the predictor the damped r-RESPA run
+    is first order (measured 0.92 and 1.15). Fails if the sub-cycled run stops converging."""
+    po, vo, _ = _orders("chen2019-stiff", 2e-5, 6e-4, plan_dt=2e-4, damping_predictor=False)
+    assert 0.8 <= min(po, vo) and max(po, vo) <= 1.3, (po, vo)
+
+
+def test_damped_deployment_converges_at_first_order_at_onsets():
+    """The real deployment from launch (x = 0, chen2019), 0.18 s in: the risers have
+    snapped (peak 317 N) and the mesh is coming taut. Measured orders 1.00 and 0.98 from
+    dt = 5e-6 s (positions 1.01 at 0.2 s, 1.04 at 0.25 s), and 2.03 and 2.02 with the
+    threads' damping off: the first order is the Kelvin-Voigt onset jump (module
+    docstring), not the integrator. Fails if the deployment stops converging (order below
+    0.9) or if an onset fix makes it second order (then this test should become the 1.9
+    bar); the undamped half fails if the integrator itself loses an order on the snaps."""
+    po, vo, _ = _orders("chen2019", 5e-6, 0.18, taut=False)
+    assert 0.9 <= min(po, vo) and max(po, vo) <= 1.3, (po, vo)
+    po, vo, _ = _orders("chen2019", 5e-6, 0.18, taut=False, **UNDAMPED)
+    assert min(po, vo) >= 1.9, (po, vo)
