@@ -11,9 +11,10 @@ segment halved), two ways:
   linear density per mesh line (EA and mass per unit width kept), diagonals and risers as
   they were, every damping time kept (Kelvin-Voigt times do not depend on the mesh).
 
-Both refined nets run at dt / 2 (their lightest knots weigh a quarter). Ensemble means
+Both refined nets run at dt / 2 (their lightest knots weigh a quarter); the coarse net at
+dt / 2 as well tells the time step's part of each shift from the mesh's. Ensemble means
 +- sd over start-noise seeds 0 .. members-1 of de, w_max, the peak force and the rebound
-speed, and each mean's shift in standard errors; a report, not a test. Writes
+speed, and each mean's shift in per cent and in standard errors; a report, not a test. Writes
 ``refinement.json`` and ``refinement.md`` into ``--out``.
 """
 
@@ -48,6 +49,7 @@ def variants() -> dict[str, tg.NetConfig]:
     )
     return {
         "n_knots = 10": base,
+        "n_knots = 10, dt / 2": base.replace(dt=base.dt / 2),
         "n_knots = 19, same lines": base.replace(n_knots=19, dt=base.dt / 2),
         "n_knots = 19, same membrane": explicit.replace(
             n_knots=19,
@@ -70,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         "",
         f"`python -m studies.refinement_report --members {args.members}`; "
         f"{args.members}-member start-noise ensembles, mean +- sd; shift in standard "
-        "errors of the difference against n_knots = 10.",
+        "errors of the difference against n_knots = 10 (per cent, standard errors).",
         "",
         "| net | " + " | ".join(METRICS) + " |",
         "|---|" + "---|" * len(METRICS),
@@ -81,9 +83,10 @@ def main(argv: list[str] | None = None) -> int:
             a, b = np.array(r[k]), np.array(ref[k])
             se = np.hypot(a.std(ddof=1), b.std(ddof=1)) / np.sqrt(len(a))
             shift = (a.mean() - b.mean()) / se if se > 0 else 0.0
+            pct = 100.0 * (a.mean() / b.mean() - 1.0)
             cells.append(
                 f"{a.mean():.3f} +- {a.std(ddof=1):.3f}"
-                + ("" if r is ref else f" ({shift:+.1f} se)")
+                + ("" if r is ref else f" ({pct:+.1f} %, {shift:+.1f} se)")
             )
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     write_json_atomic(args.out / "refinement.json", res)
