@@ -36,6 +36,7 @@ from tethernet_gym.kernels_geometry import (
     forward_distance,
     pilot_velocities,
 )
+from tethernet_gym.kernels_kick import kick_predict, predict
 from tethernet_gym.kernels_record import store_snapshot, write_sample
 from tethernet_gym.kernels_substep import sub_cycle
 
@@ -174,6 +175,8 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
         vel[i, 0] += a * force[i, 0] + h * a_field[i, 0]
         vel[i, 1] += a * force[i, 1] + h * a_field[i, 1]
         vel[i, 2] += a * force[i, 2] + h * a_field[i, 2]
+    if not has_fast:  # the predictor comes with each kick (kernels_kick)
+        predict(vel, v_pred, force, a_field, inv_mass, hp)
 
     while True:
         # -- v(n) for reports and the divergence check, amortised over 64 steps ------------
@@ -226,6 +229,8 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
             work_field += field_work(pos, pos_ref, a_field, mass)
             pos_ref[:] = pos
             field(pos, field_matrix, field_accel, a_field)
+            if not has_fast:
+                predict(vel, v_pred, force, a_field, inv_mass, hp)
 
         # -- fast elements: velocity Verlet at dt / substeps on their own nodes ------------
         peak = 0.0
@@ -263,12 +268,10 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
                 for c in range(3):
                     pos[i, c] += dt * vel[i, c]
                     v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
-        else:  # every node: a contiguous loop the compiler vectorises
+        else:  # every node, its predictor already made by the kick
             for i in range(n):
-                ap = hp * inv_mass[i]
                 for c in range(3):
                     pos[i, c] += dt * vel[i, c]
-                    v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
         p_diss_old = p_diss
         p_drag_old = p_drag
         t_slow, p_diss, released, p_drag, n_brk = slow_forces(
@@ -348,11 +351,14 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
         if not math.isnan(t_inward):
             rebound_vxy = max(rebound_vxy, vxy)
 
-        for i in range(n):
-            a = dt * inv_mass[i]
-            vel[i, 0] += a * force[i, 0] + dt * a_field[i, 0]
-            vel[i, 1] += a * force[i, 1] + dt * a_field[i, 1]
-            vel[i, 2] += a * force[i, 2] + dt * a_field[i, 2]
+        if has_fast:
+            for i in range(n):
+                a = dt * inv_mass[i]
+                vel[i, 0] += a * force[i, 0] + dt * a_field[i, 0]
+                vel[i, 1] += a * force[i, 1] + dt * a_field[i, 1]
+                vel[i, 2] += a * force[i, 2] + dt * a_field[i, 2]
+        else:
+            kick_predict(vel, v_pred, force, a_field, inv_mass, dt, hp)
 
     vel[:] = v_now  # hand back v(n), not the leapfrog velocity
     if has_field:
