@@ -15,8 +15,9 @@ tests and the power line. The library versions the runs used go to ``versions.js
 The cost sets the scope (the protocol says: cut budgets or problems, never seeds, when a suite
 would pass two hours on the 2-core reference machine). A TetherNet-v0 evaluation costs about
 0.1 s, a GP optimiser's ask 0.5-1 s at q = 1; measured on a 1-seed pilot of every optimiser,
-the tethernet-v0 suite at 50 evaluations costs about 70 minutes with two workers, each further
-budget doubling (100, 200) would double it, and tethernetrobust-v0 costs 4.4 times as much per
+the tethernet-v0 suite at 50 evaluations costs about 70 minutes with two workers on a quiet
+machine (the committed run took 99 on a shared one), each further budget (100, 200) would
+double it, and tethernetrobust-v0 costs 4.4 times as much per
 evaluation. So the main suite is tethernet-v0 at 50 evaluations with K = 16 held-out seeds,
 the test functions run at q = 4 only, and the robust suite is defined but not part of the
 committed results (run it with ``--suite robust``: about four hours here). Killed, a suite
@@ -29,7 +30,6 @@ from __future__ import annotations
 import json
 import shlex
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -135,7 +135,7 @@ def write_versions(out: Path) -> dict[str, str]:
     return versions
 
 
-def write_summary(out: Path, suite: Suite, command: str, elapsed: float | None = None) -> str:
+def write_summary(out: Path, suite: Suite, command: str) -> str:
     """``out/README.md``: per problem and batch track the held-out table, the verdicts and the
     power line, from the report's tables (``tethernet-bench report`` writes them)."""
     tables = out / "tables"
@@ -176,24 +176,26 @@ def write_summary(out: Path, suite: Suite, command: str, elapsed: float | None =
         cell = winners[(winners["problem"] == problem) & (winners["batch_size"] == q)]
         lines += [f"- {s}" for s in cell.sort_values("budget")["sentence"]]
         lines += [""]
-        figure = out / "figures" / f"convergence_{problem}.png"
+        figure = out / "figures" / f"convergence_{problem}_q{int(q)}.png"
         if figure.exists():
             lines += [f"![convergence on {problem}](figures/{figure.name})", ""]
     seconds = runs[["eval_seconds", "optimizer_seconds", "heldout_seconds"]].sum()
     extra = runs["recommend_seconds"].sum() if "recommend_seconds" in runs else float("nan")
+    times = pd.read_parquet(out / "evaluations.parquet", columns=["started_at", "finished_at"])
+    first, last = (
+        pd.Timestamp(times["started_at"].min(), unit="s"),
+        pd.Timestamp(times["finished_at"].max(), unit="s"),
+    )
     lines += [
         "## Cost",
         "",
         f"{len(runs)} runs, {int(runs['n_evals'].sum())} evaluations. Summed over the runs: "
         f"evaluations {seconds['eval_seconds'] / 60:.0f} min, the optimisers' own time "
         f"{seconds['optimizer_seconds'] / 60:.0f} min, their recommend() "
-        f"{extra / 60:.0f} min, held-out scoring {seconds['heldout_seconds'] / 60:.0f} min."
-        + (
-            f" The invocation that finished the suite took {elapsed / 60:.0f} min of wall time"
-            " with two workers on the 2-core machine, shared with other work."
-            if elapsed is not None
-            else ""
-        ),
+        f"{extra / 60:.0f} min, held-out scoring {seconds['heldout_seconds'] / 60:.0f} min. "
+        f"From the first evaluation to the last: {(last - first).total_seconds() / 60:.0f} "
+        f"min of wall time ({first:%Y-%m-%d %H:%M} to {last:%H:%M} UTC, two workers on a "
+        "2-core machine shared with other work, so the times are upper bounds).",
         "",
         "Median optimiser time of a run (s), by optimiser and track:",
         "",
@@ -250,13 +252,10 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out or suite.out
     if args.quick and out.resolve() in {s.out.resolve() for s in SUITES.values()}:
         parser.error("--quick needs --out elsewhere than the committed results")
-    elapsed = None
     if not args.report_only:
-        tic = time.perf_counter()
         code = cli.main(run_arguments(out, args.workers, suite, args.quick))
         if code != 0:
             return code
-        elapsed = time.perf_counter() - tic
         write_versions(out)
     code = cli.main(["report", str(out)])
     if code != 0:
@@ -264,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m studies.run_committed" + (
         f" --suite {args.suite}" if args.suite != "main" else ""
     )
-    print(write_summary(out, suite, command, elapsed))
+    print(write_summary(out, suite, command))
     return 0
 
 
