@@ -176,7 +176,9 @@ def iterations_main(args: argparse.Namespace) -> int:
     lines = [
         "# Time per iteration of every optimiser (q = 4)",
         "",
-        f"`python -m studies.optimizer_overhead --iterations --repeats {args.repeats}`. "
+        f"`python -m studies.optimizer_overhead --iterations --repeats {args.repeats}"
+        + (f" --optimizers {' '.join(args.optimizers)}" if args.optimizers else "")
+        + "`. "
         f"{os.cpu_count()} cores, shared; load average {load0[0]:.1f} at the start, "
         f"{load1[0]:.1f} at the end. Median of {args.repeats} iterations (ask + tell of "
         "4 points) after a warm-up.",
