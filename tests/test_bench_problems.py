@@ -131,3 +131,21 @@ def test_every_listed_problem_builds():
     for entry in listing():
         problem = get_spec(entry["name"]).build()
         assert problem.dim == entry["dim"], entry["name"]
+
+
+def test_measure_lists_a_problem_that_refuses_instead_of_aborting(capsys, monkeypatch):
+    """``problems --measure`` stopped at the first problem that refused to build (exit 2, no
+    listing): a refusal is now a row of the listing, the others are still measured."""
+    from benchmarks import commands
+    from benchmarks.cli import main
+
+    def seconds(name):
+        if name == "tethernet-v0":
+            raise ValueError("dt: the time step exceeds the stability bound")
+        return 0.5
+
+    monkeypatch.setattr(commands, "_seconds_per_evaluation", seconds)
+    assert main(["problems", "--measure"]) == 0
+    lines = {line.split()[0]: line for line in capsys.readouterr().out.splitlines() if line}
+    assert "refused: dt: the time step exceeds" in lines["tethernet-v0"]
+    assert "0.5 s" in lines["tethernetrobust-v0"]

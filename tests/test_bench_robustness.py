@@ -232,3 +232,13 @@ def test_the_runner_says_when_the_kernels_compile_before_the_workers_start(tmp_p
     assert notice >= 0 and "kernels compiled in" in r.stderr
     bar = r.stderr.find("%|")  # tqdm's first render
     assert bar == -1 or notice < bar, r.stderr
+
+
+def test_recommend_time_is_reported_apart(tmp_path):
+    """``recommend()`` ran after every round untimed (14 min of the committed run): its time
+    is ``runs.csv``'s ``recommend_seconds``, apart from the optimiser's ask/tell time."""
+    run_benchmark(BenchmarkConfig.create("sphere-2d", "rbfbs", "12", 1), tmp_path, progress=False)
+    runs = Store(tmp_path).runs()
+    assert "recommend_seconds" in runs.columns
+    assert (runs["recommend_seconds"] > 0).all()
+    assert (runs["recommend_seconds"] < runs["wall_seconds"]).all()
