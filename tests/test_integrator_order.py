@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from tethernet_gym import kernels as K
-from tethernet_gym.kernel_inputs import distance_weights, launch_state, net_arrays, prepare
+from tethernet_gym.kernel_inputs import kernel_net, launch_state, prepare
 from tethernet_gym.presets import resolve_config
 from tethernet_gym.topology import net_topology
 
@@ -57,28 +57,15 @@ def _state_at(preset, dt, t_end, refine, taut=True, plan_dt=None, **overrides):
     n_snap = steps + 2 if taut else 0
     tensions = np.zeros((n_snap, topo.n_elements))
     summary = np.zeros(K.N_SUMMARY)
-    K.run_deployment(
-        pos,
-        vel,
-        topo.masses,
-        inp.drag_factor[0],
-        *net_arrays(topo, inp.plan),
-        inp.s_rest[0],
-        inp.s_break[0],
-        inp.s_k[0],
-        inp.s_c[0],
-        topo.pilots,
-        topo.corners,
-        distance_weights(cfg, topo),
-        p,
-        inp.field_matrix[0],
-        inp.field_accel[0],
+    launch = K.run_of(inp.launches(), 0)._replace(pos=pos, vel=vel, params=p)
+    record = K.Record(
         np.zeros((4, K.N_COLUMNS)),
         np.zeros((n_snap, topo.n_nodes, 3)),
         tensions,
         np.zeros((n_snap, topo.n_bands), np.int64),
         summary,
     )
+    K.run_deployment(kernel_net(cfg, topo, inp.plan), launch, record)
     assert summary[K.S_STEPS] == steps and summary[K.S_END_CODE] == K.END_T_MAX
     return pos, vel, tensions[: int(summary[K.S_N_SNAPSHOTS])], inp.plan
 

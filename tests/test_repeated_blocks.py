@@ -81,3 +81,23 @@ def test_reformatting_does_not_hide_a_copy(tmp_path):
         LOGIC.replace("out = 0.0", "out = 0.0  # start\n\n"), "    "
     )
     assert _labels(tmp_path, LOGIC, other) == ["logic"]
+
+
+CALL = """
+def step(state, net):
+    return advance(
+        state.pos,
+        state.vel,
+        net.mass,
+        net.nodes,
+        net.rest,
+        net.stiffness,
+    )
+"""
+
+
+def test_a_repeated_argument_list_is_logic(tmp_path):
+    """A long call repeated with the same arguments is logic, not excused as a declaration:
+    the kernels' twenty-argument calls were reported so until they took grouped arrays (fails
+    if the scan let a call's argument list pass as data or a signature)."""
+    assert _labels(tmp_path, CALL) == ["logic"]

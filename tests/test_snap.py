@@ -36,34 +36,40 @@ def _run(mass, pos, vel, nodes, rest, k, c, dt, t_max, substeps=1, n_slow=None, 
     quad = np.array([0, 1, 0, 1], dtype=np.int64)
     summary = np.zeros(K.N_SUMMARY)
     pos, vel = pos.copy(), vel.copy()
-    K.run_deployment(
-        pos,
-        vel,
-        mass,
-        np.zeros(n),
-        nodes.astype(np.int64),
-        rest,
-        k,
-        c,
-        fast,
-        slow,
-        np.zeros((0, 2), np.int64),
-        np.zeros((0, 1)),
-        np.zeros((0, 1)),
-        np.zeros((0, 1)),
-        np.zeros((0, 1)),
-        quad,
-        quad,
-        mass / mass.sum(),
-        p,
-        np.zeros((3, 3)),
-        np.zeros(3),
-        np.zeros((4, K.N_COLUMNS)),
-        np.zeros((0, n, 3)),
-        np.zeros((0, n_el)),
-        np.zeros((0, 0), np.int64),
-        summary,
+    no_bands = np.zeros((0, 1))
+    net = K.Net(
+        mass=mass,
+        e_nodes=nodes.astype(np.int64),
+        e_rest=rest,
+        e_k=k,
+        e_c=c,
+        fast_nodes=fast,
+        slow_nodes=slow,
+        b_nodes=np.zeros((0, 2), np.int64),
+        pilots=quad,
+        corners=quad,
+        dist_weight=mass / mass.sum(),
     )
+    launch = K.Launch(
+        pos=pos,
+        vel=vel,
+        drag_factor=np.zeros(n),
+        s_rest=no_bands,
+        s_break=no_bands,
+        s_k=no_bands,
+        s_c=no_bands,
+        params=p,
+        field_matrix=np.zeros((3, 3)),
+        field_accel=np.zeros(3),
+    )
+    record = K.Record(
+        samples=np.zeros((4, K.N_COLUMNS)),
+        snap_pos=np.zeros((0, n, 3)),
+        snap_tension=np.zeros((0, n_el)),
+        snap_broken=np.zeros((0, 0), np.int64),
+        summary=summary,
+    )
+    K.run_deployment(net, launch, record)
     return summary, vel
 
 

@@ -122,12 +122,28 @@ class KernelInputs:
     snapshot_every: int
     plan: TimeStepPlan
 
+    def launches(self) -> K.Launch:
+        """The runs' arrays as the kernel takes them (runs on axis 0)."""
+        return K.Launch(
+            self.pos,
+            self.vel,
+            self.drag_factor,
+            self.s_rest,
+            self.s_break,
+            self.s_k,
+            self.s_c,
+            self.params,
+            self.field_matrix,
+            self.field_accel,
+        )
 
-def net_arrays(topo: NetTopology, plan: TimeStepPlan) -> tuple:
-    """The net's element arrays in the plan's order (slow first) and its node groups, as the
-    kernel takes them after the per-run arrays."""
+
+def kernel_net(cfg: NetConfig, topo: NetTopology, plan: TimeStepPlan) -> K.Net:
+    """The net as the kernel takes it: the element arrays in the plan's order (slow first),
+    its node groups and the weights of the distance."""
     o = plan.order
-    return (
+    return K.Net(
+        topo.masses,
         np.ascontiguousarray(topo.element_nodes[o]),
         topo.element_rest[o],
         topo.element_stiffness[o],
@@ -135,6 +151,9 @@ def net_arrays(topo: NetTopology, plan: TimeStepPlan) -> tuple:
         plan.fast_nodes,
         plan.slow_nodes,
         topo.band_nodes,
+        topo.pilots,
+        topo.corners,
+        distance_weights(cfg, topo),
     )
 
 

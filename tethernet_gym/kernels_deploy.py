@@ -22,6 +22,7 @@ Damping and the external field: see :mod:`tethernet_gym.kernels`.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -37,29 +38,35 @@ from tethernet_gym.kernels_geometry import (
     pilot_velocities,
 )
 from tethernet_gym.kernels_kick import kick_predict, predict
-from tethernet_gym.kernels_record import store_snapshot, write_sample
+from tethernet_gym.kernels_record import store_snapshot
 from tethernet_gym.kernels_substep import sub_cycle
 
 
-# fmt: off
-@njit(cache=True)
-def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_nodes,
-                   slow_nodes, b_nodes, s_rest, s_break, s_k, s_c, pilots, corners,
-                   dist_weight, params, field_matrix, field_accel, samples, snap_pos,
-                   snap_tension, snap_broken, summary):
-    # fmt: on
-    """Integrate one deployment from (pos, vel) in place; fill samples, snapshots, summary.
+class Work(NamedTuple):
+    """The kernel's own arrays, which the force and sub-cycle kernels read and write."""
 
-    Elements are ordered slow first (``P_N_SLOW`` of them); ``fast_nodes`` are the nodes of
-    the fast elements, ``slow_nodes`` all others. ``s_rest``, ``s_break``, ``s_k``, ``s_c``
-    are (n_bands, N_xi) arrays of every stitch's rest length, break length, stiffness and
-    damping; each band's rest lengths ascend. ``samples`` has ``N_COLUMNS`` columns and room
-    for ``P_MAX_STEPS / P_SAMPLE_EVERY + 2`` rows; the snapshot arrays may have zero rows.
-    """
+    inv_mass: np.ndarray
+    force: np.ndarray  # the slow forces
+    f_fast: np.ndarray  # the fast forces (on the fast nodes)
+    v_pred: np.ndarray  # the velocity the damping sees
+    tension: np.ndarray  # of every element, the plan's order
+    b_first: np.ndarray  # each band's first unbroken stitch
+    s_broken: np.ndarray  # (n_bands, N_xi)
+
+
+@njit(cache=True)
+def run_deployment(net, launch, record):
+    """Integrate one deployment of ``net`` from ``launch``'s (pos, vel) in place; fill
+    ``record``'s samples, snapshots and summary (groups of :mod:`.kernels_layout`)."""
+    pos, vel, params = launch.pos, launch.vel, launch.params
+    mass, pilots, corners, dist_weight = net.mass, net.pilots, net.corners, net.dist_weight
+    samples, snap_pos, summary = record.samples, record.snap_pos, record.summary
+    s_k, s_c = launch.s_k, launch.s_c
+    field_matrix, field_accel = launch.field_matrix, launch.field_accel
     n = pos.shape[0]
-    n_el = e_rest.shape[0]
-    n_b = b_nodes.shape[0]
-    n_st = s_rest.shape[1]
+    n_el = net.e_rest.shape[0]
+    n_b = net.b_nodes.shape[0]
+    n_st = launch.s_rest.shape[1]
     dt = params[L.P_DT]
     max_steps = int(params[L.P_MAX_STEPS])
     sample_every = int(params[L.P_SAMPLE_EVERY])
@@ -87,6 +94,7 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
         inv_mass[i] = 1.0 / mass[i]
     force = np.zeros((n, 3))
     f_fast = np.zeros((n, 3))
+    v_pred = vel.copy()
     tension = np.zeros(n_el)
     s_broken = np.zeros((n_b, n_st), dtype=np.bool_)
     # index of each band's first unbroken stitch; a band whose stitches have neither
@@ -103,38 +111,19 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
         if not acts:
             b_first[b] = n_st
     total_stitches = max(total_stitches, 1)
+    work = Work(inv_mass, force, f_fast, v_pred, tension, b_first, s_broken)
     a_field = np.zeros((n, 3))
     v_now = vel.copy()
-    v_pred = vel.copy()
     pos_ref = pos.copy()
     if has_field:
         field(pos, field_matrix, field_accel, a_field)
 
     t_peak, p_diss, released, p_drag, n_brk = slow_forces(
-        pos,
-        vel,
-        force,
-        e_nodes,
-        e_rest,
-        e_k,
-        e_c,
-        tension,
-        n_slow,
-        b_nodes,
-        b_first,
-        s_rest,
-        s_break,
-        s_k,
-        s_c,
-        s_broken,
-        drag_factor,
-        has_drag,
+        pos, vel, work, net, launch, n_slow, has_drag
     )
     p_fast = 0.0
     if has_fast:
-        t_fast, p_fast = fast_forces(
-            pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow
-        )
+        t_fast, p_fast = fast_forces(pos, vel, work, net, n_slow)
         t_peak = max(t_peak, t_fast)
     dissipated = 0.0
     released_total = released
@@ -196,28 +185,27 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
                 record_sample = True
         if record_sample and n_samples < samples.shape[0]:
             external = work_field + field_work(pos, pos_ref, a_field, mass) + drag_work
-            write_sample(
-                samples[n_samples],
-                pos,
-                v_now,
-                pilots,
-                dist_weight,
-                t,
-                w,
-                corner_w,
-                interval_tension,
-                ke,
-                elastic_energy(pos, e_nodes, e_rest, e_k, b_nodes, s_rest, s_k, s_broken),
-                dissipated,
-                released_total,
-                external,
-                n_broken / total_stitches,
-            )
+            row = samples[n_samples]
+            vxy, vz, vr = pilot_velocities(pos, v_now, pilots)
+            row[L.C_T] = t
+            row[L.C_DISTANCE] = forward_distance(pos, dist_weight)
+            row[L.C_W] = w
+            row[L.C_MAX_TENSION] = interval_tension
+            row[L.C_PILOT_VXY] = vxy
+            row[L.C_PILOT_VZ] = vz
+            row[L.C_PILOT_VR] = vr
+            row[L.C_KINETIC] = ke
+            row[L.C_ELASTIC] = elastic_energy(pos, net, launch, s_broken)
+            row[L.C_DISSIPATED] = dissipated
+            row[L.C_RELEASED] = released_total
+            row[L.C_EXTERNAL_WORK] = external
+            row[L.C_BROKEN] = n_broken / total_stitches
+            row[L.C_CORNER_W] = corner_w
             n_samples += 1
             interval_tension = 0.0
         if snapshot_every > 0 and (step % snapshot_every == 0 or end_code != L.END_RUNNING):
             if n_snaps < snap_pos.shape[0]:
-                store_snapshot(n_snaps, pos, tension, s_broken, snap_pos, snap_tension, snap_broken)
+                store_snapshot(n_snaps, pos, tension, s_broken, record)
                 n_snaps += 1
         if end_code != L.END_RUNNING:
             break
@@ -236,34 +224,17 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
         peak = 0.0
         if has_fast:
             dissipated, peak, p_fast = sub_cycle(
-                pos,
-                vel,
-                v_pred,
-                f_fast,
-                inv_mass,
-                fast_nodes,
-                e_nodes,
-                e_rest,
-                e_k,
-                e_c,
-                tension,
-                n_slow,
-                substeps,
-                dti,
-                hi,
-                hip,
-                p_fast,
-                dissipated,
+                pos, vel, work, net, n_slow, substeps, dti, hi, hip, p_fast, dissipated
             )
-            for q in range(fast_nodes.shape[0]):
-                i = fast_nodes[q]
+            for q in range(net.fast_nodes.shape[0]):
+                i = net.fast_nodes[q]
                 ap = hp * inv_mass[i]
                 for c in range(3):
                     v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
         # -- the other nodes drift over dt; predicted v(n + 1) for the damping -------------
         if has_fast:
-            for q in range(slow_nodes.shape[0]):
-                i = slow_nodes[q]
+            for q in range(net.slow_nodes.shape[0]):
+                i = net.slow_nodes[q]
                 ap = hp * inv_mass[i]
                 for c in range(3):
                     pos[i, c] += dt * vel[i, c]
@@ -275,24 +246,7 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
         p_diss_old = p_diss
         p_drag_old = p_drag
         t_slow, p_diss, released, p_drag, n_brk = slow_forces(
-            pos,
-            v_pred,
-            force,
-            e_nodes,
-            e_rest,
-            e_k,
-            e_c,
-            tension,
-            n_slow,
-            b_nodes,
-            b_first,
-            s_rest,
-            s_break,
-            s_k,
-            s_c,
-            s_broken,
-            drag_factor,
-            has_drag,
+            pos, v_pred, work, net, launch, n_slow, has_drag
         )
         peak = max(peak, t_slow)
         step += 1

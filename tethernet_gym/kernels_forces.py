@@ -16,6 +16,27 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
+def stretch_rate(vel, i, j, dx, dy, dz, inv):
+    """dl/dt of the line from node i to node j (separation d, inv = 1 / |d|): the relative
+    velocity along the line."""
+    return (
+        dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1]) + dz * (vel[j, 2] - vel[i, 2])
+    ) * inv
+
+
+@njit(cache=True, inline="always")
+def add_pair_force(force, i, j, s, dx, dy, dz):
+    """A line's pull on its two nodes: s d on node i, -s d on node j (d = pos j - pos i; s is
+    the tension over the length)."""
+    force[i, 0] += s * dx
+    force[i, 1] += s * dy
+    force[i, 2] += s * dz
+    force[j, 0] -= s * dx
+    force[j, 1] -= s * dy
+    force[j, 2] -= s * dz
+
+
+@njit(cache=True, inline="always")
 def stitch_force(length, rate, rest, brk, stiff, damp, broken):
     """Force of one stitch and whether it breaks now; returns (force, elastic, breaks)."""
     if broken or length <= rest:
@@ -49,22 +70,12 @@ def element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, lo, hi):
         if l2 > r0 * r0:
             ln = math.sqrt(l2)
             inv = 1.0 / ln
-            rate = (
-                dx * (vel[j, 0] - vel[i, 0])
-                + dy * (vel[j, 1] - vel[i, 1])
-                + dz * (vel[j, 2] - vel[i, 2])
-            ) * inv
+            rate = stretch_rate(vel, i, j, dx, dy, dz, inv)
             elastic = e_k[e] * (ln - r0)
             f = max(elastic + e_c[e] * rate, 0.0)
             p_diss += (f - elastic) * rate
             t_max = max(t_max, f)
-            s = f * inv
-            force[i, 0] += s * dx
-            force[i, 1] += s * dy
-            force[i, 2] += s * dz
-            force[j, 0] -= s * dx
-            force[j, 1] -= s * dy
-            force[j, 2] -= s * dz
+            add_pair_force(force, i, j, f * inv, dx, dy, dz)
         tension[e] = f
     return t_max, p_diss
 
@@ -91,11 +102,7 @@ def band_forces(pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_
             continue  # shorter than the rest length of every stitch still there
         ln = math.sqrt(l2)
         inv = 1.0 / ln
-        rate = (
-            dx * (vel[j, 0] - vel[i, 0])
-            + dy * (vel[j, 1] - vel[i, 1])
-            + dz * (vel[j, 2] - vel[i, 2])
-        ) * inv
+        rate = stretch_rate(vel, i, j, dx, dy, dz, inv)
         fb = 0.0
         for k in range(k0, n_st):
             if ln <= s_rest[b, k]:
@@ -116,13 +123,7 @@ def band_forces(pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_
             k0 += 1
         b_first[b] = k0
         if fb > 0.0:
-            s = fb * inv
-            force[i, 0] += s * dx
-            force[i, 1] += s * dy
-            force[i, 2] += s * dz
-            force[j, 0] -= s * dx
-            force[j, 1] -= s * dy
-            force[j, 2] -= s * dz
+            add_pair_force(force, i, j, fb * inv, dx, dy, dz)
     return p_diss, released, n_new_broken
 
 
@@ -142,46 +143,45 @@ def drag_forces(vel, force, drag_factor):
 
 
 @njit(cache=True, inline="always")
-def slow_forces(
-    pos,
-    vel,
-    force,
-    e_nodes,
-    e_rest,
-    e_k,
-    e_c,
-    tension,
-    n_slow,
-    b_nodes,
-    b_first,
-    s_rest,
-    s_break,
-    s_k,
-    s_c,
-    s_broken,
-    drag_factor,
-    has_drag,
-):
-    """Slow forces into ``force``: (peak tension, damper power, released, drag power, broken)."""
+def slow_forces(pos, vel, work, net, launch, n_slow, has_drag):
+    """Slow forces at (pos, vel) into ``work.force``; tensions into ``work.tension``, broken
+    stitches into ``work.s_broken``: (peak tension, damper power, released, drag power,
+    broken)."""
+    force = work.force
     for i in range(pos.shape[0]):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
         force[i, 2] = 0.0
-    t_peak, p_diss = element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, 0, n_slow)
-    p_band, released, n_brk = band_forces(
-        pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_broken
+    t_peak, p_diss = element_forces(
+        pos, vel, force, net.e_nodes, net.e_rest, net.e_k, net.e_c, work.tension, 0, n_slow
     )
-    p_drag = drag_forces(vel, force, drag_factor) if has_drag else 0.0
+    p_band, released, n_brk = band_forces(
+        pos,
+        vel,
+        force,
+        net.b_nodes,
+        work.b_first,
+        launch.s_rest,
+        launch.s_break,
+        launch.s_k,
+        launch.s_c,
+        work.s_broken,
+    )
+    p_drag = drag_forces(vel, force, launch.drag_factor) if has_drag else 0.0
     return t_peak, p_diss + p_band, released, p_drag, n_brk
 
 
 @njit(cache=True, inline="always")
-def fast_forces(pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow):
-    for q in range(fast_nodes.shape[0]):
-        i = fast_nodes[q]
+def fast_forces(pos, vel, work, net, n_slow):
+    """Fast forces at (pos, vel) into ``work.f_fast`` (zeroed on the fast nodes only):
+    (peak tension, damper power)."""
+    f_fast = work.f_fast
+    for q in range(net.fast_nodes.shape[0]):
+        i = net.fast_nodes[q]
         f_fast[i, 0] = 0.0
         f_fast[i, 1] = 0.0
         f_fast[i, 2] = 0.0
+    n_el = net.e_rest.shape[0]
     return element_forces(
-        pos, vel, f_fast, e_nodes, e_rest, e_k, e_c, tension, n_slow, e_rest.shape[0]
+        pos, vel, f_fast, net.e_nodes, net.e_rest, net.e_k, net.e_c, work.tension, n_slow, n_el
     )

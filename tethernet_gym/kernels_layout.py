@@ -1,8 +1,67 @@
-"""Index layout of the arrays the kernels exchange with Python: parameters, samples, summary.
+"""Layout of what the kernels exchange with Python: the groups of arrays, and the index of
+each entry of the parameter, sample and summary arrays.
 
-Plain integers, no numba: :mod:`tethernet_gym.simulation` fills the parameter vector by these
-names and :mod:`tethernet_gym.metrics` reads the samples and the summary by them.
+Plain Python, no numba: :mod:`tethernet_gym.simulation` builds the groups and fills the
+parameter vector by these names, and :mod:`tethernet_gym.metrics` reads the samples and the
+summary by them. The groups are named tuples, which numba passes to a compiled function as one
+argument (a struct of arrays, at no cost), so that no kernel spells out twenty array
+arguments at each call.
 """
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Net(NamedTuple):
+    """The net, shared by every run of a batch. Elements are ordered slow first (the plan's
+    ``P_N_SLOW`` of them); ``fast_nodes`` are the nodes of the fast elements, ``slow_nodes``
+    all others."""
+
+    mass: np.ndarray  # (n_nodes,) kg
+    e_nodes: np.ndarray  # (n_elements, 2) node pair of each thread segment
+    e_rest: np.ndarray  # rest length (m)
+    e_k: np.ndarray  # stiffness (N/m)
+    e_c: np.ndarray  # damping (N s/m)
+    fast_nodes: np.ndarray
+    slow_nodes: np.ndarray
+    b_nodes: np.ndarray  # (n_bands, 2) node pair of each band
+    pilots: np.ndarray  # the pilots' nodes, in order round the net
+    corners: np.ndarray  # the net's corner knots, in order
+    dist_weight: np.ndarray  # m_i / their total mass over the nodes the distance follows
+
+
+class Launch(NamedTuple):
+    """One run: its state (integrated in place) and what may differ between the runs of a
+    batch. Stitch arrays are (n_bands, N_xi), each band's rest lengths ascending."""
+
+    pos: np.ndarray  # (n_nodes, 3)
+    vel: np.ndarray  # (n_nodes, 3)
+    drag_factor: np.ndarray  # (n_nodes,) rho Cd A / 2
+    s_rest: np.ndarray
+    s_break: np.ndarray
+    s_k: np.ndarray
+    s_c: np.ndarray
+    params: np.ndarray  # (N_PARAMS,)
+    field_matrix: np.ndarray  # (3, 3) the tidal matrix T of eq. (8)
+    field_accel: np.ndarray  # (3,) the uniform acceleration g of eq. (8)
+
+
+class Record(NamedTuple):
+    """What one run writes: ``samples`` (room for ``P_MAX_STEPS / P_SAMPLE_EVERY + 2`` rows of
+    ``N_COLUMNS``), the snapshots (may have zero rows) and the summary (``N_SUMMARY``)."""
+
+    samples: np.ndarray
+    snap_pos: np.ndarray  # (S, n_nodes, 3)
+    snap_tension: np.ndarray  # (S, n_elements)
+    snap_broken: np.ndarray  # (S, n_bands) int64
+    summary: np.ndarray
+
+
+def run_of(group, r):
+    """Run ``r`` of a batch's group (``Launch`` or ``Record`` of arrays with runs on axis 0)."""
+    return type(group)(*(a[r] for a in group))
+
 
 # --- the scalar parameter vector ----------------------------------------------------------
 P_DT = 0  # the outer time step (s)

@@ -3,7 +3,9 @@
 ``spring_steps`` advances a net of tension-only springs (no damping, bands, field, metrics or
 records) with plain velocity Verlet. ``studies/sim_speed.py`` times it beside the real
 kernel in the same run, so that the kernel's cost is quoted as a ratio to it, which a shared
-and noisy machine moves far less than a wall time.
+and noisy machine moves far less than a wall time. It is a yardstick, not an oracle (no
+test checks the kernel's numbers against it), so it applies a line's pull by the kernel's own
+``add_pair_force``: the same inlined code costs the same in both.
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from tethernet_gym.kernels_forces import add_pair_force
 
 
 @njit(cache=True)
@@ -32,13 +36,7 @@ def spring_steps(pos, vel, inv_mass, e_nodes, e_rest, e_k, dt, steps):
             dz = pos[j, 2] - pos[i, 2]
             ln = math.sqrt(dx * dx + dy * dy + dz * dz)
             if ln > e_rest[e]:
-                s = e_k[e] * (ln - e_rest[e]) / ln
-                force[i, 0] += s * dx
-                force[i, 1] += s * dy
-                force[i, 2] += s * dz
-                force[j, 0] -= s * dx
-                force[j, 1] -= s * dy
-                force[j, 2] -= s * dz
+                add_pair_force(force, i, j, e_k[e] * (ln - e_rest[e]) / ln, dx, dy, dz)
         for i in range(n):
             for c in range(3):
                 vel[i, c] += dt * inv_mass[i] * force[i, c]

@@ -23,10 +23,9 @@ from tethernet_gym import kernels as K
 from tethernet_gym.config import ConfigError, NetConfig
 from tethernet_gym.design import DesignError, validate_design, validate_designs
 from tethernet_gym.kernel_inputs import (
-    distance_weights,
     field_terms,
+    kernel_net,
     launch_state,
-    net_arrays,
     prepare,
     stable_time_step,
 )
@@ -111,56 +110,15 @@ def _run(
     snap_tension = np.empty((runs, inp.n_snapshots, topo.n_elements))
     snap_broken = np.empty((runs, inp.n_snapshots, topo.n_bands), dtype=np.int64)
     summary = np.zeros((runs, K.N_SUMMARY))
-    net = net_arrays(topo, inp.plan)
-    dist_weight = distance_weights(cfg, topo)
+    net = kernel_net(cfg, topo, inp.plan)
+    launches = inp.launches()
+    records = K.Record(samples, snap_pos, snap_tension, snap_broken, summary)
     tic = time.perf_counter()
     if parallel and runs > 1:
-        K.run_batch(
-            inp.pos,
-            inp.vel,
-            topo.masses,
-            inp.drag_factor,
-            *net,
-            inp.s_rest,
-            inp.s_break,
-            inp.s_k,
-            inp.s_c,
-            topo.pilots,
-            topo.corners,
-            dist_weight,
-            inp.params,
-            inp.field_matrix,
-            inp.field_accel,
-            samples,
-            snap_pos,
-            snap_tension,
-            snap_broken,
-            summary,
-        )
+        K.run_batch(net, launches, records)
     else:
         for r in range(runs):
-            K.run_deployment(
-                inp.pos[r],
-                inp.vel[r],
-                topo.masses,
-                inp.drag_factor[r],
-                *net,
-                inp.s_rest[r],
-                inp.s_break[r],
-                inp.s_k[r],
-                inp.s_c[r],
-                topo.pilots,
-                topo.corners,
-                dist_weight,
-                inp.params[r],
-                inp.field_matrix[r],
-                inp.field_accel[r],
-                samples[r],
-                snap_pos[r],
-                snap_tension[r],
-                snap_broken[r],
-                summary[r],
-            )
+            K.run_deployment(net, K.run_of(launches, r), K.run_of(records, r))
     wall = (time.perf_counter() - tic) / runs
     unpermute = np.argsort(inp.plan.order)  # the kernel's tensions are in the plan's order
     out = []
