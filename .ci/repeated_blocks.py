@@ -13,15 +13,26 @@ occurs, labelled by what its lines are, read from the syntax tree (``ast``) of e
 - ``data``: inside a literal (tuple, list, set, dict) of constants, or a name bound to one: a
   table, a column list, a class's default;
 - ``signature``: a function's header (decorators, ``def``, parameters, return annotation);
+- ``arguments``: a line of a call's argument list that holds only plain references, each a
+  name, a name's attribute (``net.mass``) or a constant, on a line after the one that names
+  the function called; anything computed (an operator, a call, a subscript, a starred or
+  keyword argument) is logic, and so is the line that makes the call. So a block is
+  ``arguments`` only when it is a list of names handed on unchanged, the same names as the
+  parameters of the function it is passed to or as another call of it;
 - ``text``: inside a string literal (a docstring or a message);
 - ``logic``: anything else (a statement, an expression, a call).
 
 A line made only of closing brackets (``)``, ``],``, ``) -> None:``) takes no label. A block is
 ``logic`` as soon as one of its lines is; otherwise it takes the label most of its lines have.
-Issue 11 allows repeated table data and argparse declarations; imports, signatures and text are
-shown apart so that a reader can check them. The summary counts blocks per label and, for
-``logic``, lists the files. The exit status is 0, or with ``--fail-on-logic`` 1 when a block
-is ``logic`` (nothing is excluded: a repeat in a file that another branch owns still counts).
+Issue 11 allows repeated table data and argparse declarations; imports, signatures, argument
+lists and text are shown apart so that a reader can check them. ``arguments`` exists for the
+numba kernels' per-step calls (the force and sub-cycle kernels take some twenty arrays): the
+real fix, grouping the arrays in named tuples, makes numba count references on every read of
+a field and costs the time step 10-25 % (docs/engine_profile.md), so inside the time loop
+the arrays stay plain arguments; at the kernels' entry points they are grouped. The summary
+counts blocks per label and, for ``logic``, lists the files. The exit status is 0, or with
+``--fail-on-logic`` 1 when a block is ``logic`` (nothing is excluded: a repeat in a file that
+another branch owns still counts).
 """
 
 from __future__ import annotations
@@ -44,7 +55,7 @@ ARGPARSE_CALLS = frozenset(
         "set_defaults",
     }
 )
-LABELS = ("logic", "data", "argparse", "imports", "signature", "text")
+LABELS = ("logic", "data", "argparse", "imports", "signature", "arguments", "text")
 _CLOSER = re.compile(r"^[)\]}]+[,:]?( -> .+:)?$")
 
 Place = tuple[Path, int, int]
@@ -131,6 +142,13 @@ def _label_of(node: ast.AST) -> str | None:
     return None
 
 
+def _plain_reference(node: ast.AST) -> bool:
+    """A name, an attribute of a plain reference, or a constant: a value handed on as it is."""
+    if isinstance(node, ast.Attribute):
+        return _plain_reference(node.value)
+    return isinstance(node, (ast.Name, ast.Constant))
+
+
 def line_labels(path: Path) -> dict[int, str]:
     """Each line's label: that of the innermost labelled node containing it. Imports, argparse
     calls, constant literals and strings are read whole (what lies inside them takes their
@@ -155,6 +173,17 @@ def line_labels(path: Path) -> dict[int, str]:
             claim(node, label)
             if label != "logic":
                 return
+        if isinstance(node, ast.Call):
+            # plain arguments on lines of their own first; anything computed is visited after
+            # and claims its lines back as logic (a later claim overwrites)
+            called_on = node.func.end_lineno  # type: ignore[attr-defined]
+            for arg in node.args:
+                if _plain_reference(arg) and arg.lineno > called_on:
+                    claim(arg, "arguments")
+            for child in ast.iter_child_nodes(node):
+                if not (child in node.args and _plain_reference(child)):
+                    visit(child)
+            return
         for child in ast.iter_child_nodes(node):
             visit(child)
 
@@ -190,7 +219,7 @@ def main() -> int:
     logic_files: Counter[Path] = Counter()
     for places in blocks:
         found = [classify(place, labels_by_file) for place in places]
-        label = "logic" if "logic" in found else found[0]
+        label = "logic" if "logic" in found else "arguments" if "arguments" in found else found[0]
         tally[label] += 1
         if label == "logic":
             logic_files.update({p for p, _, _ in places})

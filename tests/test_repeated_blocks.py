@@ -83,21 +83,41 @@ def test_reformatting_does_not_hide_a_copy(tmp_path):
     assert _labels(tmp_path, LOGIC, other) == ["logic"]
 
 
-CALL = """
-def step(state, net):
-    return advance(
-        state.pos,
+ARGS = """        state.pos,
         state.vel,
         net.mass,
-        net.nodes,
-        net.rest,
-        net.stiffness,
+        nodes,
+        rest,
+        stiffness,
+        0,
     )
 """
 
 
-def test_a_repeated_argument_list_is_logic(tmp_path):
-    """A long call repeated with the same arguments is logic, not excused as a declaration:
-    the kernels' twenty-argument calls were reported so until they took grouped arrays (fails
-    if the scan let a call's argument list pass as data or a signature)."""
-    assert _labels(tmp_path, CALL) == ["logic"]
+def _calls(args: str = ARGS, after: str = "") -> tuple[str, str]:
+    """The same argument list passed in two different functions (different call lines)."""
+    one = "def step(state, net):\n    return advance(\n" + args + after
+    two = "def run(net, state):\n    total = advance(\n" + args + after + "    return total\n"
+    return one, two
+
+
+def test_a_repeated_list_of_plain_arguments_is_arguments(tmp_path):
+    """The same names handed on to the same function in two places are an argument list,
+    shown apart from logic (fails if the label were logic, or data or a signature)."""
+    assert _labels(tmp_path, *_calls()) == ["arguments"]
+
+
+def test_an_argument_list_with_a_computation_is_logic(tmp_path):
+    """One computed argument (an operator, a subscript, a call, a starred list) among the
+    names makes the repeat logic: the label must not swallow a copied computation (fails if
+    it did)."""
+    for computed in ("net.mass * 2.0", "state.pos[r]", "scale(net.mass)", "*rest"):
+        args = ARGS.replace("        net.mass,", f"        {computed},")
+        assert _labels(tmp_path, *_calls(args)) == ["logic"], computed
+
+
+def test_an_argument_list_running_into_statements_is_logic(tmp_path):
+    """A repeat that starts in an argument list and goes on into the statements after the call
+    is logic (fails if the argument lines outvoted the statements)."""
+    after = "    state.t += dt\n    state.n = state.n + 1\n"
+    assert _labels(tmp_path, *_calls(after=after)) == ["logic"]

@@ -9,8 +9,10 @@ Three compiled entry points, kept few because a clean clone compiles them once (
                     :mod:`.kernels_tensile`), through the same stitch law as the net.
 
 The force laws are in :mod:`.kernels_forces`, what is measured on the state (areas,
-distances, the field, energies) in :mod:`.kernels_geometry`, and the index layout of the
-parameter, sample and summary arrays in :mod:`.kernels_layout` (re-exported here). The
+distances, the field, energies) in :mod:`.kernels_geometry`, and in :mod:`.kernels_layout`
+(re-exported here) the groups the arrays travel in (``Net``, shared by a batch; ``Launch``,
+one run's state and properties; ``Record``, what it writes: named tuples, one argument each)
+and the index layout of the parameter, sample and summary arrays. The
 integrator (velocity Verlet with multiple time stepping) is described in
 :mod:`.kernels_deploy`.
 

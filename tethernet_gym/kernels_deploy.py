@@ -22,7 +22,6 @@ Damping and the external field: see :mod:`tethernet_gym.kernels`.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -42,31 +41,25 @@ from tethernet_gym.kernels_record import store_snapshot
 from tethernet_gym.kernels_substep import sub_cycle
 
 
-class Work(NamedTuple):
-    """The kernel's own arrays, which the force and sub-cycle kernels read and write."""
-
-    inv_mass: np.ndarray
-    force: np.ndarray  # the slow forces
-    f_fast: np.ndarray  # the fast forces (on the fast nodes)
-    v_pred: np.ndarray  # the velocity the damping sees
-    tension: np.ndarray  # of every element, the plan's order
-    b_first: np.ndarray  # each band's first unbroken stitch
-    s_broken: np.ndarray  # (n_bands, N_xi)
-
-
 @njit(cache=True)
 def run_deployment(net, launch, record):
     """Integrate one deployment of ``net`` from ``launch``'s (pos, vel) in place; fill
-    ``record``'s samples, snapshots and summary (groups of :mod:`.kernels_layout`)."""
-    pos, vel, params = launch.pos, launch.vel, launch.params
-    mass, pilots, corners, dist_weight = net.mass, net.pilots, net.corners, net.dist_weight
-    samples, snap_pos, summary = record.samples, record.snap_pos, record.summary
-    s_k, s_c = launch.s_k, launch.s_c
-    field_matrix, field_accel = launch.field_matrix, launch.field_accel
+    ``record``'s samples, snapshots and summary (the groups of :mod:`.kernels_layout`).
+
+    The groups are taken apart here, once: inside the time loop every array is a plain
+    local. (Reading an array out of a named tuple costs numba a reference-count increment
+    and decrement, calls through a pointer that LLVM does not remove; passing the groups
+    down to the per-step force and sub-cycle kernels made the step 10-25 % slower.)
+    """
+    mass, e_nodes, e_rest, e_k, e_c, fast_nodes, slow_nodes, b_nodes = net[:8]
+    pilots, corners, dist_weight = net[8:]
+    pos, vel, drag_factor, s_rest, s_break, s_k, s_c = launch[:7]
+    params, field_matrix, field_accel = launch[7:]
+    samples, snap_pos, snap_tension, snap_broken, summary = record
     n = pos.shape[0]
-    n_el = net.e_rest.shape[0]
-    n_b = net.b_nodes.shape[0]
-    n_st = launch.s_rest.shape[1]
+    n_el = e_rest.shape[0]
+    n_b = b_nodes.shape[0]
+    n_st = s_rest.shape[1]
     dt = params[L.P_DT]
     max_steps = int(params[L.P_MAX_STEPS])
     sample_every = int(params[L.P_SAMPLE_EVERY])
@@ -94,7 +87,6 @@ def run_deployment(net, launch, record):
         inv_mass[i] = 1.0 / mass[i]
     force = np.zeros((n, 3))
     f_fast = np.zeros((n, 3))
-    v_pred = vel.copy()
     tension = np.zeros(n_el)
     s_broken = np.zeros((n_b, n_st), dtype=np.bool_)
     # index of each band's first unbroken stitch; a band whose stitches have neither
@@ -111,19 +103,38 @@ def run_deployment(net, launch, record):
         if not acts:
             b_first[b] = n_st
     total_stitches = max(total_stitches, 1)
-    work = Work(inv_mass, force, f_fast, v_pred, tension, b_first, s_broken)
     a_field = np.zeros((n, 3))
     v_now = vel.copy()
+    v_pred = vel.copy()
     pos_ref = pos.copy()
     if has_field:
         field(pos, field_matrix, field_accel, a_field)
 
     t_peak, p_diss, released, p_drag, n_brk = slow_forces(
-        pos, vel, work, net, launch, n_slow, has_drag
+        pos,
+        vel,
+        force,
+        e_nodes,
+        e_rest,
+        e_k,
+        e_c,
+        tension,
+        n_slow,
+        b_nodes,
+        b_first,
+        s_rest,
+        s_break,
+        s_k,
+        s_c,
+        s_broken,
+        drag_factor,
+        has_drag,
     )
     p_fast = 0.0
     if has_fast:
-        t_fast, p_fast = fast_forces(pos, vel, work, net, n_slow)
+        t_fast, p_fast = fast_forces(
+            pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow
+        )
         t_peak = max(t_peak, t_fast)
     dissipated = 0.0
     released_total = released
@@ -195,7 +206,9 @@ def run_deployment(net, launch, record):
             row[L.C_PILOT_VZ] = vz
             row[L.C_PILOT_VR] = vr
             row[L.C_KINETIC] = ke
-            row[L.C_ELASTIC] = elastic_energy(pos, net, launch, s_broken)
+            row[L.C_ELASTIC] = elastic_energy(
+                pos, e_nodes, e_rest, e_k, b_nodes, s_rest, s_k, s_broken
+            )
             row[L.C_DISSIPATED] = dissipated
             row[L.C_RELEASED] = released_total
             row[L.C_EXTERNAL_WORK] = external
@@ -205,7 +218,7 @@ def run_deployment(net, launch, record):
             interval_tension = 0.0
         if snapshot_every > 0 and (step % snapshot_every == 0 or end_code != L.END_RUNNING):
             if n_snaps < snap_pos.shape[0]:
-                store_snapshot(n_snaps, pos, tension, s_broken, record)
+                store_snapshot(n_snaps, pos, tension, s_broken, snap_pos, snap_tension, snap_broken)
                 n_snaps += 1
         if end_code != L.END_RUNNING:
             break
@@ -224,17 +237,34 @@ def run_deployment(net, launch, record):
         peak = 0.0
         if has_fast:
             dissipated, peak, p_fast = sub_cycle(
-                pos, vel, work, net, n_slow, substeps, dti, hi, hip, p_fast, dissipated
+                pos,
+                vel,
+                v_pred,
+                f_fast,
+                inv_mass,
+                fast_nodes,
+                e_nodes,
+                e_rest,
+                e_k,
+                e_c,
+                tension,
+                n_slow,
+                substeps,
+                dti,
+                hi,
+                hip,
+                p_fast,
+                dissipated,
             )
-            for q in range(net.fast_nodes.shape[0]):
-                i = net.fast_nodes[q]
+            for q in range(fast_nodes.shape[0]):
+                i = fast_nodes[q]
                 ap = hp * inv_mass[i]
                 for c in range(3):
                     v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
         # -- the other nodes drift over dt; predicted v(n + 1) for the damping -------------
         if has_fast:
-            for q in range(net.slow_nodes.shape[0]):
-                i = net.slow_nodes[q]
+            for q in range(slow_nodes.shape[0]):
+                i = slow_nodes[q]
                 ap = hp * inv_mass[i]
                 for c in range(3):
                     pos[i, c] += dt * vel[i, c]
@@ -246,7 +276,24 @@ def run_deployment(net, launch, record):
         p_diss_old = p_diss
         p_drag_old = p_drag
         t_slow, p_diss, released, p_drag, n_brk = slow_forces(
-            pos, v_pred, work, net, launch, n_slow, has_drag
+            pos,
+            v_pred,
+            force,
+            e_nodes,
+            e_rest,
+            e_k,
+            e_c,
+            tension,
+            n_slow,
+            b_nodes,
+            b_first,
+            s_rest,
+            s_break,
+            s_k,
+            s_c,
+            s_broken,
+            drag_factor,
+            has_drag,
         )
         peak = max(peak, t_slow)
         step += 1

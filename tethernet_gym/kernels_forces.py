@@ -143,45 +143,46 @@ def drag_forces(vel, force, drag_factor):
 
 
 @njit(cache=True, inline="always")
-def slow_forces(pos, vel, work, net, launch, n_slow, has_drag):
-    """Slow forces at (pos, vel) into ``work.force``; tensions into ``work.tension``, broken
-    stitches into ``work.s_broken``: (peak tension, damper power, released, drag power,
-    broken)."""
-    force = work.force
+def slow_forces(
+    pos,
+    vel,
+    force,
+    e_nodes,
+    e_rest,
+    e_k,
+    e_c,
+    tension,
+    n_slow,
+    b_nodes,
+    b_first,
+    s_rest,
+    s_break,
+    s_k,
+    s_c,
+    s_broken,
+    drag_factor,
+    has_drag,
+):
+    """Slow forces into ``force``: (peak tension, damper power, released, drag power, broken)."""
     for i in range(pos.shape[0]):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
         force[i, 2] = 0.0
-    t_peak, p_diss = element_forces(
-        pos, vel, force, net.e_nodes, net.e_rest, net.e_k, net.e_c, work.tension, 0, n_slow
-    )
+    t_peak, p_diss = element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, 0, n_slow)
     p_band, released, n_brk = band_forces(
-        pos,
-        vel,
-        force,
-        net.b_nodes,
-        work.b_first,
-        launch.s_rest,
-        launch.s_break,
-        launch.s_k,
-        launch.s_c,
-        work.s_broken,
+        pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_broken
     )
-    p_drag = drag_forces(vel, force, launch.drag_factor) if has_drag else 0.0
+    p_drag = drag_forces(vel, force, drag_factor) if has_drag else 0.0
     return t_peak, p_diss + p_band, released, p_drag, n_brk
 
 
 @njit(cache=True, inline="always")
-def fast_forces(pos, vel, work, net, n_slow):
-    """Fast forces at (pos, vel) into ``work.f_fast`` (zeroed on the fast nodes only):
-    (peak tension, damper power)."""
-    f_fast = work.f_fast
-    for q in range(net.fast_nodes.shape[0]):
-        i = net.fast_nodes[q]
+def fast_forces(pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow):
+    for q in range(fast_nodes.shape[0]):
+        i = fast_nodes[q]
         f_fast[i, 0] = 0.0
         f_fast[i, 1] = 0.0
         f_fast[i, 2] = 0.0
-    n_el = net.e_rest.shape[0]
     return element_forces(
-        pos, vel, f_fast, net.e_nodes, net.e_rest, net.e_k, net.e_c, work.tension, n_slow, n_el
+        pos, vel, f_fast, e_nodes, e_rest, e_k, e_c, tension, n_slow, e_rest.shape[0]
     )

@@ -59,10 +59,8 @@ def forward_distance(pos, weight):
 
 
 @njit(cache=True, inline="always")
-def elastic_energy(pos, net, launch, s_broken):
+def elastic_energy(pos, e_nodes, e_rest, e_k, b_nodes, s_rest, s_k, s_broken):
     """Elastic energy of every taut thread and every taut unbroken stitch."""
-    e_nodes, e_rest, e_k, b_nodes = net.e_nodes, net.e_rest, net.e_k, net.b_nodes
-    s_rest, s_k = launch.s_rest, launch.s_k
     energy = 0.0
     for e in range(e_rest.shape[0]):
         i = e_nodes[e, 0]

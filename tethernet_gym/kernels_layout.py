@@ -3,9 +3,10 @@ each entry of the parameter, sample and summary arrays.
 
 Plain Python, no numba: :mod:`tethernet_gym.simulation` builds the groups and fills the
 parameter vector by these names, and :mod:`tethernet_gym.metrics` reads the samples and the
-summary by them. The groups are named tuples, which numba passes to a compiled function as one
-argument (a struct of arrays, at no cost), so that no kernel spells out twenty array
-arguments at each call.
+summary by them. The groups are named tuples, which numba passes to a compiled entry point as
+one argument each, so that no caller spells out twenty-six arrays; the kernel takes them apart
+once per run (reading a field costs numba a reference count, too dear inside the time loop).
+``run_deployment`` unpacks them by position: keep the fields' order, or change it there too.
 """
 
 from typing import NamedTuple

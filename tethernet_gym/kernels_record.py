@@ -6,11 +6,10 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def store_snapshot(k, pos, tension, s_broken, record):
+def store_snapshot(k, pos, tension, s_broken, snap_pos, snap_tension, snap_broken):
     """Store the positions, tensions and broken-stitch counts per band as snapshot k."""
-    record.snap_pos[k] = pos
-    record.snap_tension[k] = tension
-    snap_broken = record.snap_broken
+    snap_pos[k] = pos
+    snap_tension[k] = tension
     for b in range(s_broken.shape[0]):
         count = 0
         for j in range(s_broken.shape[1]):

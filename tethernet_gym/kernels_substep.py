@@ -8,14 +8,29 @@ from tethernet_gym.kernels_forces import fast_forces
 
 
 @njit(cache=True, inline="always")
-def sub_cycle(pos, vel, work, net, n_slow, substeps, dti, hi, hip, p_fast, dissipated):
+def sub_cycle(
+    pos,
+    vel,
+    v_pred,
+    f_fast,
+    inv_mass,
+    fast_nodes,
+    e_nodes,
+    e_rest,
+    e_k,
+    e_c,
+    tension,
+    n_slow,
+    substeps,
+    dti,
+    hi,
+    hip,
+    p_fast,
+    dissipated,
+):
     """``substeps`` steps of dt / substeps of the fast elements' nodes under the fast forces
     alone (kick, drift, forces with the predicted velocity, kick); returns (dissipated
     energy so far, largest fast tension, the fast dampers' power now)."""
-    fast_nodes = net.fast_nodes
-    inv_mass = work.inv_mass
-    f_fast = work.f_fast
-    v_pred = work.v_pred
     peak = 0.0
     for _ in range(substeps):
         for q in range(fast_nodes.shape[0]):
@@ -27,7 +42,9 @@ def sub_cycle(pos, vel, work, net, n_slow, substeps, dti, hi, hip, p_fast, dissi
                 pos[i, c] += dti * vel[i, c]
                 v_pred[i, c] = vel[i, c] + ap * f_fast[i, c]
         p_old = p_fast
-        t_fast, p_fast = fast_forces(pos, v_pred, work, net, n_slow)
+        t_fast, p_fast = fast_forces(
+            pos, v_pred, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow
+        )
         dissipated += 0.5 * (p_old + p_fast) * dti
         peak = max(peak, t_fast)
         for q in range(fast_nodes.shape[0]):

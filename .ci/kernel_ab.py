@@ -1,12 +1,15 @@
 """Two checkouts of the simulator timed against each other in one run: speed and compile time.
 
-    python -m studies.kernel_ab --base DIR --new DIR [--rounds 5] [--out results/kernel_ab.json]
+    python .ci/kernel_ab.py --base DIR --new DIR [--rounds 5] [--out results/kernel_ab.json]
 
 A change to the kernels must not make them slower, and this machine is shared: a wall time
 measured now and one measured an hour ago compare the load, not the code. So both checkouts
 (two git worktrees, e.g. ``git worktree add /tmp/base main``) run alternately in fresh
 processes, ``--rounds`` times, each process warming up first (numba cache loaded, one call),
-and the result is the ratio new / base of the medians, per case:
+and the result is the ratio new / base of the medians over the rounds of each process's
+fastest of ``--repeats`` calls, timed in CPU seconds (``time.thread_time``: the deployment
+runs on the calling thread; ``process_time`` for the batch, whose runs use every core), which
+a shared machine moves less than wall seconds, per case:
 
 - ``chen2019`` at x = 0 and at x* (one deployment each);
 - ``chen2019-stiff`` at x* with the outer step 1e-4 s (its stiff lines sub-cycled);
@@ -30,7 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from tethernet_gym.io import write_json_atomic
+# run from the checkout as a file (python .ci/NAME.py): the checkout's packages come first
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tethernet_gym.io import write_json_atomic  # noqa: E402
 
 TIMING = """
 import json, time
@@ -47,10 +53,16 @@ cases = {
 }
 out = {}
 for name, fn in cases.items():
+    if name not in {CASES}:
+        continue
     fn()  # warm-up
-    tic = time.perf_counter()
-    fn()
-    out[name] = time.perf_counter() - tic
+    clock = time.process_time if name.startswith("batch") else time.thread_time
+    best = []
+    for _ in range({REPEATS}):
+        tic = clock()
+        fn()
+        best.append(clock() - tic)
+    out[name] = min(best)
 print(json.dumps(out))
 """
 
@@ -87,16 +99,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--base", type=Path, required=True, help="checkout to compare against")
     ap.add_argument("--new", type=Path, required=True, help="checkout under test")
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=3, help="timed calls per process")
+    ap.add_argument("--cases", default="", help="comma-separated subset of the cases")
     ap.add_argument("--compile", action="store_true", help="also time a cold numba cache")
     ap.add_argument("--out", type=Path, default=None, help="write the numbers as JSON here")
     args = ap.parse_args(argv)
     sides = {"base": args.base.resolve(), "new": args.new.resolve()}
     load0 = os.getloadavg()
+    wanted = [c for c in args.cases.split(",") if c] or [
+        "chen2019 x=0",
+        "chen2019 x*",
+        "stiff sub-cycled x*",
+        "batch of 8",
+    ]
+    code = TIMING.replace("{CASES}", repr(set(wanted))).replace("{REPEATS}", str(args.repeats))
     times: dict[str, dict[str, list[float]]] = {s: {} for s in sides}
     for k in range(args.rounds):
         order = list(sides) if k % 2 == 0 else list(sides)[::-1]
         for side in order:
-            for case, t in _run(sides[side], TIMING).items():
+            for case, t in _run(sides[side], code).items():
                 times[side].setdefault(case, []).append(t)
     result: dict = {"rounds": args.rounds, "cases": {}}
     for case in times["base"]:

@@ -1,7 +1,7 @@
 """Bit-identity of the deployment kernel across a refactor: record every output, then compare.
 
-    python -m studies.kernel_identity --out DIR            # record (DIR/kernel_outputs.npz)
-    python -m studies.kernel_identity --check DIR          # compare with DIR's record
+    python .ci/kernel_identity.py --out DIR [--digests-only]   # record
+    python .ci/kernel_identity.py --check DIR                  # compare with DIR's record
 
 The committed results (benchmark, discrepancy, chen2019-v2 targets) were computed on one
 kernel; a change meant to leave the numbers alone (a refactor, a speed-up) must give the same
@@ -18,16 +18,23 @@ comes back (time series, snapshots, final state, the metrics as numbers):
 - ``TetherNet-v0`` and ``TetherNetRobust-v0`` episodes (reward and info as numbers);
 - the tensile-test kernel and the bare reference loop of ``studies/sim_speed.py``.
 
-``--check`` compares each array with ``np.array_equal`` (NaN equal to NaN, nothing else
-tolerated) and exits 1 naming every case and array that differs by even one bit, or that is
-missing; 0 when all agree. Bits are only comparable on one machine and one numba/LLVM: the
-record names both, and ``--check`` refuses (exit 2) a record made elsewhere.
+The record is ``DIR/kernel_outputs.npz`` (every array, tens of MB) and
+``DIR/kernel_digests.json`` (a SHA-256 of each array's dtype, shape and bytes: small enough to
+commit; ``--digests-only`` writes just this). ``--check`` compares with the arrays when DIR has
+them (``np.array_equal``, NaN equal to NaN, nothing else tolerated; it says how many entries
+differ), else with the digests, and exits 1 naming every case and array that differs by even
+one bit, is missing or is new; 0 when all agree. Bits are only comparable on one machine and
+one numba/LLVM: the record names both, and ``--check`` refuses (exit 2) a record made
+elsewhere. ``results/kernel_identity/`` holds the digests of the kernel that computed the
+committed results (``tests/test_kernel_identity.py`` checks against it, ``-m slow``).
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import io
+import json
 import platform
 import sys
 from pathlib import Path
@@ -36,15 +43,19 @@ import gymnasium as gym
 import numba
 import numpy as np
 
-import tethernet_gym as tg
-from studies.paper_values import X_STAR
-from tethernet_gym.io import write_bytes_atomic
-from tethernet_gym.kernel_inputs import launch_state
-from tethernet_gym.kernels import band_force_series
-from tethernet_gym.kernels_reference import spring_steps
-from tethernet_gym.topology import net_topology
+# run from the checkout as a file (python .ci/NAME.py): the checkout's packages come first
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import tethernet_gym as tg  # noqa: E402
+from studies.paper_values import X_STAR  # noqa: E402
+from tethernet_gym.io import write_bytes_atomic, write_json_atomic  # noqa: E402
+from tethernet_gym.kernel_inputs import launch_state  # noqa: E402
+from tethernet_gym.kernels import band_force_series  # noqa: E402
+from tethernet_gym.kernels_reference import spring_steps  # noqa: E402
+from tethernet_gym.topology import net_topology  # noqa: E402
 
 RECORD = "kernel_outputs.npz"
+DIGESTS = "kernel_digests.json"
 
 
 def _machine() -> str:
@@ -138,6 +149,22 @@ def _tensile(out: dict[str, np.ndarray]) -> None:
     out["tensile/force"], out["tensile/count"], out["tensile/elastic"] = force, count, elastic
 
 
+def digest(a: np.ndarray) -> str:
+    head = f"{a.dtype.str} {a.shape} ".encode()
+    return hashlib.sha256(head + np.ascontiguousarray(a).tobytes()).hexdigest()
+
+
+def compare_digests(record: dict[str, str], now: dict[str, np.ndarray]) -> list[str]:
+    """Every key whose array's digest differs, is missing or is new."""
+    bad = []
+    for key in sorted(set(record) | set(now)):
+        if key not in now or key not in record:
+            bad.append(f"{key}: {'missing now' if key not in now else 'not in the record'}")
+        elif digest(now[key]) != record[key]:
+            bad.append(f"{key}: differs (digest)")
+    return bad
+
+
 def compare(record: dict[str, np.ndarray], now: dict[str, np.ndarray]) -> list[str]:
     """Every key whose array differs (shape, dtype kind or any bit), is missing or is new."""
     bad = []
@@ -157,26 +184,34 @@ def main(argv: list[str] | None = None) -> int:
     group = ap.add_mutually_exclusive_group(required=True)
     group.add_argument("--out", type=Path, help="record the outputs in this folder")
     group.add_argument("--check", type=Path, help="compare with the record in this folder")
+    ap.add_argument("--digests-only", action="store_true", help="with --out: no arrays")
     args = ap.parse_args(argv)
+    if args.check is not None and not (
+        (args.check / RECORD).is_file() or (args.check / DIGESTS).is_file()
+    ):
+        print(f"--check: no {RECORD} or {DIGESTS} in {args.check}", file=sys.stderr)
+        return 2
     now = outputs()
     if args.out is not None:
-        buf = io.BytesIO()
-        np.savez(buf, __machine__=np.asarray(_machine()), **now)
-        args.out.mkdir(parents=True, exist_ok=True)
-        write_bytes_atomic(args.out / RECORD, buf.getvalue())
-        print(f"recorded {len(now)} arrays in {args.out / RECORD}")
+        doc = {"machine": _machine(), "digests": {k: digest(a) for k, a in now.items()}}
+        write_json_atomic(args.out / DIGESTS, doc)
+        if not args.digests_only:
+            buf = io.BytesIO()
+            np.savez(buf, __machine__=np.asarray(_machine()), **now)
+            write_bytes_atomic(args.out / RECORD, buf.getvalue())
+        print(f"recorded {len(now)} arrays in {args.out}")
         return 0
-    path = args.check / RECORD
-    if not path.is_file():
-        print(f"--check: no record {path}", file=sys.stderr)
-        return 2
-    with np.load(path) as f:
-        record = {k: f[k] for k in f.files}
-    machine = str(record.pop("__machine__"))
+    if (args.check / RECORD).is_file():
+        with np.load(args.check / RECORD) as f:
+            record = {k: f[k] for k in f.files}
+        machine = str(record.pop("__machine__"))
+    else:
+        doc = json.loads((args.check / DIGESTS).read_text())
+        machine, record = doc["machine"], doc["digests"]
     if machine != _machine():
         print(f"--check: the record was made on {machine!r}, not {_machine()!r}", file=sys.stderr)
         return 2
-    bad = compare(record, now)
+    bad = compare(record, now) if (args.check / RECORD).is_file() else compare_digests(record, now)
     for line in bad:
         print(line)
     print(f"{len(now)} arrays compared: {'all bit-identical' if not bad else f'{len(bad)} differ'}")
