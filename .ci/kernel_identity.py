@@ -6,7 +6,8 @@
 The committed results (benchmark, discrepancy, chen2019-v2 targets) were computed on one
 kernel; a change meant to leave the numbers alone (a refactor, a speed-up) must give the same
 bits. This runs the cases that reach every branch of the kernel and stores every array that
-comes back (time series, snapshots, final state, the metrics as numbers):
+comes back (time series, snapshots, final state, the metrics as numbers), and checks that each
+``Deployment`` carries the config it was run with:
 
 - every registered preset at x = 0 and at x* (X_STAR, cut to the preset's design length),
   with its own start noise, snapshots and field;
@@ -62,7 +63,11 @@ def _machine() -> str:
     return f"{platform.machine()} {platform.processor()} numba {numba.__version__}"
 
 
-def _deployment(prefix: str, run: tg.Deployment, out: dict[str, np.ndarray]) -> None:
+def _deployment(
+    prefix: str, run: tg.Deployment, out: dict[str, np.ndarray], config: tg.NetConfig
+) -> None:
+    if run.config != config:  # a key no record holds: --check names it
+        out[f"{prefix}/config-is-not-the-one-run"] = np.zeros(0)
     out[f"{prefix}/samples"] = run.samples
     out[f"{prefix}/final_positions"] = run.final_positions
     out[f"{prefix}/final_velocities"] = run.final_velocities
@@ -91,13 +96,13 @@ def outputs() -> dict[str, np.ndarray]:
         cfg = tg.get_preset(preset)
         d = cfg.design_length
         for name, x in (("zero", np.zeros(d)), ("xstar", X_STAR[:d])):
-            _deployment(f"{preset}/{name}", tg.simulate(x, cfg), out)
+            _deployment(f"{preset}/{name}", tg.simulate(x, cfg), out, cfg)
     designs = np.random.default_rng(7).uniform(0.0, 10.0, (4, 5))
     for r, run in enumerate(tg.simulate_batch(designs, "chen2019")):
-        _deployment(f"batch/{r}", run, out)
+        _deployment(f"batch/{r}", run, out, tg.get_preset("chen2019"))
     stiff = tg.get_preset("chen2019-stiff").replace(dt=1e-4)
     for name, x in (("zero", np.zeros(5)), ("xstar", X_STAR)):
-        _deployment(f"stiff-subcycled/{name}", tg.simulate(x, stiff), out)
+        _deployment(f"stiff-subcycled/{name}", tg.simulate(x, stiff), out, stiff)
     base = tg.get_preset("chen2019")
     launches = [
         base.replace(seed=3, start_noise=1e-3),
@@ -105,7 +110,7 @@ def outputs() -> dict[str, np.ndarray]:
         base.replace(seed=5, start_noise=0.0, launch_angle_deg=43.0),
     ]
     for r, run in enumerate(tg.simulate_launches([X_STAR] * 3, launches)):
-        _deployment(f"launches/{r}", run, out)
+        _deployment(f"launches/{r}", run, out, launches[r])
     coarse = tg.get_preset("chen2019-coarse")
     variants = {
         "drag": coarse.replace(air_density=1.2, pilot_drag_area=0.01, snapshot_interval=0.0),
@@ -114,7 +119,7 @@ def outputs() -> dict[str, np.ndarray]:
         "single-rate": coarse.replace(multiple_time_stepping=False, dt=2e-5),
     }
     for name, cfg in variants.items():
-        _deployment(f"coarse-{name}", tg.simulate(X_STAR[:3], cfg), out)
+        _deployment(f"coarse-{name}", tg.simulate(X_STAR[:3], cfg), out, cfg)
     for env_id in ("TetherNet-v0", "TetherNetRobust-v0"):
         env = gym.make(env_id)
         obs, _ = env.reset(seed=11)

@@ -111,14 +111,14 @@ def _run(
     snap_broken = np.empty((runs, inp.n_snapshots, topo.n_bands), dtype=np.int64)
     summary = np.zeros((runs, K.N_SUMMARY))
     net = kernel_net(cfg, topo, inp.plan)
-    launches = inp.launches()
+    starts = inp.launches()  # the kernel's Launch group (``launches`` are the configs)
     records = K.Record(samples, snap_pos, snap_tension, snap_broken, summary)
     tic = time.perf_counter()
     if parallel and runs > 1:
-        K.run_batch(net, launches, records)
+        K.run_batch(net, starts, records)
     else:
         for r in range(runs):
-            K.run_deployment(net, K.run_of(launches, r), K.run_of(records, r))
+            K.run_deployment(net, K.run_of(starts, r), K.run_of(records, r))
     wall = (time.perf_counter() - tic) / runs
     unpermute = np.argsort(inp.plan.order)  # the kernel's tensions are in the plan's order
     out = []
