@@ -37,9 +37,9 @@ def test_one_step_of_n_envs_is_one_batched_kernel_call(env_id, monkeypatch):
     calls = []
     real = kernels.run_batch
 
-    def counting(pos, *args):
-        calls.append(pos.shape[0])
-        return real(pos, *args)
+    def counting(net, launches, records):
+        calls.append(launches.pos.shape[0])
+        return real(net, launches, records)
 
     monkeypatch.setattr(kernels, "run_batch", counting)
     n = 4
