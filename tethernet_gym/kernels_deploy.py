@@ -37,25 +37,25 @@ from tethernet_gym.kernels_geometry import (
     pilot_velocities,
 )
 from tethernet_gym.kernels_kick import kick_predict, predict
-from tethernet_gym.kernels_record import store_snapshot, write_sample
+from tethernet_gym.kernels_record import store_snapshot
 from tethernet_gym.kernels_substep import sub_cycle
 
 
-# fmt: off
 @njit(cache=True)
-def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_nodes,
-                   slow_nodes, b_nodes, s_rest, s_break, s_k, s_c, pilots, corners,
-                   dist_weight, params, field_matrix, field_accel, samples, snap_pos,
-                   snap_tension, snap_broken, summary):
-    # fmt: on
-    """Integrate one deployment from (pos, vel) in place; fill samples, snapshots, summary.
+def run_deployment(net, launch, record):
+    """Integrate one deployment of ``net`` from ``launch``'s (pos, vel) in place; fill
+    ``record``'s samples, snapshots and summary (the groups of :mod:`.kernels_layout`).
 
-    Elements are ordered slow first (``P_N_SLOW`` of them); ``fast_nodes`` are the nodes of
-    the fast elements, ``slow_nodes`` all others. ``s_rest``, ``s_break``, ``s_k``, ``s_c``
-    are (n_bands, N_xi) arrays of every stitch's rest length, break length, stiffness and
-    damping; each band's rest lengths ascend. ``samples`` has ``N_COLUMNS`` columns and room
-    for ``P_MAX_STEPS / P_SAMPLE_EVERY + 2`` rows; the snapshot arrays may have zero rows.
+    The groups are taken apart here, once: inside the time loop every array is a plain
+    local. (Reading an array out of a named tuple costs numba a reference-count increment
+    and decrement, calls through a pointer that LLVM does not remove; passing the groups
+    down to the per-step force and sub-cycle kernels made the step 10-25 % slower.)
     """
+    mass, e_nodes, e_rest, e_k, e_c, fast_nodes, slow_nodes, b_nodes = net[:8]
+    pilots, corners, dist_weight = net[8:]
+    pos, vel, drag_factor, s_rest, s_break, s_k, s_c = launch[:7]
+    params, field_matrix, field_accel = launch[7:]
+    samples, snap_pos, snap_tension, snap_broken, summary = record
     n = pos.shape[0]
     n_el = e_rest.shape[0]
     n_b = b_nodes.shape[0]
@@ -196,23 +196,24 @@ def run_deployment(pos, vel, mass, drag_factor, e_nodes, e_rest, e_k, e_c, fast_
                 record_sample = True
         if record_sample and n_samples < samples.shape[0]:
             external = work_field + field_work(pos, pos_ref, a_field, mass) + drag_work
-            write_sample(
-                samples[n_samples],
-                pos,
-                v_now,
-                pilots,
-                dist_weight,
-                t,
-                w,
-                corner_w,
-                interval_tension,
-                ke,
-                elastic_energy(pos, e_nodes, e_rest, e_k, b_nodes, s_rest, s_k, s_broken),
-                dissipated,
-                released_total,
-                external,
-                n_broken / total_stitches,
+            row = samples[n_samples]
+            vxy, vz, vr = pilot_velocities(pos, v_now, pilots)
+            row[L.C_T] = t
+            row[L.C_DISTANCE] = forward_distance(pos, dist_weight)
+            row[L.C_W] = w
+            row[L.C_MAX_TENSION] = interval_tension
+            row[L.C_PILOT_VXY] = vxy
+            row[L.C_PILOT_VZ] = vz
+            row[L.C_PILOT_VR] = vr
+            row[L.C_KINETIC] = ke
+            row[L.C_ELASTIC] = elastic_energy(
+                pos, e_nodes, e_rest, e_k, b_nodes, s_rest, s_k, s_broken
             )
+            row[L.C_DISSIPATED] = dissipated
+            row[L.C_RELEASED] = released_total
+            row[L.C_EXTERNAL_WORK] = external
+            row[L.C_BROKEN] = n_broken / total_stitches
+            row[L.C_CORNER_W] = corner_w
             n_samples += 1
             interval_tension = 0.0
         if snapshot_every > 0 and (step % snapshot_every == 0 or end_code != L.END_RUNNING):

@@ -16,6 +16,27 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
+def stretch_rate(vel, i, j, dx, dy, dz, inv):
+    """dl/dt of the line from node i to node j (separation d, inv = 1 / |d|): the relative
+    velocity along the line."""
+    return (
+        dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1]) + dz * (vel[j, 2] - vel[i, 2])
+    ) * inv
+
+
+@njit(cache=True, inline="always")
+def add_pair_force(force, i, j, s, dx, dy, dz):
+    """A line's pull on its two nodes: s d on node i, -s d on node j (d = pos j - pos i; s is
+    the tension over the length)."""
+    force[i, 0] += s * dx
+    force[i, 1] += s * dy
+    force[i, 2] += s * dz
+    force[j, 0] -= s * dx
+    force[j, 1] -= s * dy
+    force[j, 2] -= s * dz
+
+
+@njit(cache=True, inline="always")
 def stitch_force(length, rate, rest, brk, stiff, damp, broken):
     """Force of one stitch and whether it breaks now; returns (force, elastic, breaks)."""
     if broken or length <= rest:
@@ -49,22 +70,12 @@ def element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, lo, hi):
         if l2 > r0 * r0:
             ln = math.sqrt(l2)
             inv = 1.0 / ln
-            rate = (
-                dx * (vel[j, 0] - vel[i, 0])
-                + dy * (vel[j, 1] - vel[i, 1])
-                + dz * (vel[j, 2] - vel[i, 2])
-            ) * inv
+            rate = stretch_rate(vel, i, j, dx, dy, dz, inv)
             elastic = e_k[e] * (ln - r0)
             f = max(elastic + e_c[e] * rate, 0.0)
             p_diss += (f - elastic) * rate
             t_max = max(t_max, f)
-            s = f * inv
-            force[i, 0] += s * dx
-            force[i, 1] += s * dy
-            force[i, 2] += s * dz
-            force[j, 0] -= s * dx
-            force[j, 1] -= s * dy
-            force[j, 2] -= s * dz
+            add_pair_force(force, i, j, f * inv, dx, dy, dz)
         tension[e] = f
     return t_max, p_diss
 
@@ -91,11 +102,7 @@ def band_forces(pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_
             continue  # shorter than the rest length of every stitch still there
         ln = math.sqrt(l2)
         inv = 1.0 / ln
-        rate = (
-            dx * (vel[j, 0] - vel[i, 0])
-            + dy * (vel[j, 1] - vel[i, 1])
-            + dz * (vel[j, 2] - vel[i, 2])
-        ) * inv
+        rate = stretch_rate(vel, i, j, dx, dy, dz, inv)
         fb = 0.0
         for k in range(k0, n_st):
             if ln <= s_rest[b, k]:
@@ -116,13 +123,7 @@ def band_forces(pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_
             k0 += 1
         b_first[b] = k0
         if fb > 0.0:
-            s = fb * inv
-            force[i, 0] += s * dx
-            force[i, 1] += s * dy
-            force[i, 2] += s * dz
-            force[j, 0] -= s * dx
-            force[j, 1] -= s * dy
-            force[j, 2] -= s * dz
+            add_pair_force(force, i, j, fb * inv, dx, dy, dz)
     return p_diss, released, n_new_broken
 
 
