@@ -77,8 +77,11 @@ PARAMETER_ERRORS: dict[str, Any] = {
     ),
 }
 #: A parameter error and a library effect at once.
+#: Ks is, to a one-speed tensile test, the same data as a load cell gain (reported as that
+#: ambiguity since the artefact rule); LN_m moves the force drops, which no artefact does.
 PARAMETER_PAIRS: tuple[Any, ...] = (
     ("tensile", ("Ks_N_per_m", {"factor": 1.15}), ("stitch_friction", {"friction_N": 1.0})),
+    ("tensile", ("LN_m", {"factor": 0.95}), ("stitch_friction", {"friction_N": 1.0})),
     ("deployment", ("pilot_mass", {"factor": 0.8}), ("gravity", 9.81)),
 )
 PAIRS = (
@@ -285,6 +288,10 @@ def run_case(case: dict, workdir: str, *, screen_parameters: bool = False) -> di
         "min_delta_bic_parameter": min((c["delta_bic"] for c in par), default=math.nan),
         "best_candidate": min(js["candidates"], key=lambda c: c["delta_bic"])["effect"],
         "groups": ";".join(g["group"] for g in js["identifiability"]),
+        "ambiguous_with": ";".join(
+            "+".join(r["name"] for r in a["rivals"]) for a in js.get("ambiguity", [])
+        ),
+        "ambiguous_correction": ";".join(a["correction"] for a in js.get("ambiguity", [])),
         "loc_channels": "" if u is None else ",".join(u["channels"]),
         "loc_start": math.nan if u is None else u["window"]["start"],
         "loc_end": math.nan if u is None else u["window"]["end"],

@@ -87,6 +87,7 @@ def single_call(workdir: str, case: str) -> dict:
         env=env,
         capture_output=True,
     )
+    load = os.getloadavg()[0]
     tic = time.perf_counter()
     res = subprocess.run(
         base + ["discrepancy", str(data), "--json", "--quiet"],
@@ -101,6 +102,8 @@ def single_call(workdir: str, case: str) -> dict:
         "case": case,
         "command": "tethernet discrepancy single.csv --json",
         "wall_time_s": wall,
+        "load": load,
+        "analysis_wall_s": js["wall_time_s"],  # the workflow's own timer
         "named_effect": js["named_effect"],
         "effects": js["effects"],
     }

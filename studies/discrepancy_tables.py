@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from studies.discrepancy_must_show import ambiguous_right as _ambiguous_right
+from studies.discrepancy_must_show import must_show
 from tethernet_gym.io import write_text_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -116,6 +118,7 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
     par = df[df.group == "parameter"]
     for hidden, g in par.groupby("hidden"):
         named = g.parameter_named.astype(bool)
+        ambiguous = named & _ambiguous_right(g)
         groups.append(
             {
                 "group": "parameter",
@@ -123,6 +126,7 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
                 "hidden": hidden,
                 "cases": len(g),
                 "named_right": (named & (g.named_effect != "unexplained")).mean(),
+                "ambiguous_listing_it": ambiguous.mean(),
                 "value_within_10pct": (named & (g.value_error <= 0.1)).mean(),
                 "grouped": g.parameter_grouped.fillna(False).astype(bool).mean(),
                 "median_value_error": g.value_error.median(),
@@ -135,6 +139,7 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
         )
     for exp, g in par.groupby("experiment"):
         named = g.parameter_named.astype(bool) & (g.named_effect != "unexplained")
+        right = named | (g.parameter_named.astype(bool) & _ambiguous_right(g))
         groups.append(
             {
                 "group": "parameter_all",
@@ -143,6 +148,8 @@ def summarise(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
                 "cases": len(g),
                 "named_right": named.mean(),
                 "value_within_10pct": (named & (g.value_error <= 0.1)).mean(),
+                "right_or_ambiguous_listing_it": right.mean(),
+                "value_within_10pct_incl_ambiguous": (right & (g.value_error <= 0.1)).mean(),
             }
         )
     for hidden, g in df[df.group == "parameter_pair"].groupby("hidden"):
@@ -225,6 +232,9 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
         "rms_after <= rms_before / 2.",
         "",
     ]
+    md += ["## Must show (issue 17)", "", "| criterion | value | pass |", "|---|---|---|"]
+    md += [f"| {c} | {v} | {'pass' if p else 'FAIL'} |" for c, v, p in must_show(ok, meta)]
+    md += [""]
     for grp, cols in (
         (
             "library",
@@ -253,6 +263,7 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
                 "cases",
                 "named_right",
                 "value_within_10pct",
+                "ambiguous_listing_it",
                 "grouped",
                 "median_value_error",
                 "median_change_error",
@@ -262,7 +273,17 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
                 "median_cpu_s",
             ],
         ),
-        ("parameter_all", ["experiment", "cases", "named_right", "value_within_10pct"]),
+        (
+            "parameter_all",
+            [
+                "experiment",
+                "cases",
+                "named_right",
+                "value_within_10pct",
+                "right_or_ambiguous_listing_it",
+                "value_within_10pct_incl_ambiguous",
+            ],
+        ),
         (
             "parameter_pair",
             [

@@ -32,11 +32,20 @@ def _run(tmp_path, experiment, effects, params, noise, seed):
 def test_tensile_parameter_error_is_named_with_its_value(tmp_path, field, factor):
     """A wrong band constant hidden by synth is named parameter:FIELD with the true value
     (within 10 %, here far closer); fails if the tier is skipped (the library alone says
-    "unexplained") or if the fit reports the nominal."""
+    "unexplained") or if the fit reports the nominal. A stiffness error is, at one pull
+    speed, the same data as a load cell gain: it is fitted alike but reported as that
+    ambiguity ("unexplained", ``ambiguity`` naming it), never as one confident name."""
     truth, res, _ = _run(tmp_path, "tensile", [f"parameter:{field}"], {"factor": factor}, 0.1, 4)
     js = res.summary()
     name = f"parameter:{field}"
-    assert js["named_effect"] == name, js["effects"]
+    assert js["effects"][0] == name, js["effects"]
+    if field == "Ks_N_per_m":
+        assert js["named_effect"] == "unexplained"
+        assert [a["correction"] for a in js["ambiguity"]] == [name]
+        assert js["ambiguity"][0]["rivals"][0]["name"] == "measurement:gain"
+    else:
+        assert js["named_effect"] == name, js["ambiguity"]
+        assert js["unexplained"] is None
     true_value = truth["parameters"][name][field]
     assert true_value == pytest.approx(factor * getattr(TensileConfig(), field))
     got = js["parameters"][name]
@@ -45,7 +54,6 @@ def test_tensile_parameter_error_is_named_with_its_value(tmp_path, field, factor
     assert got[f"{field}_stderr"] > 0
     assert js["tier"] == "parameter" and js["library_stage"]["explained"] is False
     assert js["check_after"]["holdout"]["passed"]  # the interleaved held-out blocks
-    assert js["unexplained"] is None
 
 
 def test_model_json_applies_the_correction_to_tensile(tmp_path):
@@ -60,17 +68,6 @@ def test_model_json_applies_the_correction_to_tensile(tmp_path):
     true_ks = truth["parameters"]["parameter:Ks_N_per_m"]["Ks_N_per_m"]
     ref = run_tensile(TensileConfig(Ks_N_per_m=true_ks)).curve["force_N"].to_numpy()
     assert np.max(np.abs(ours - ref)) < 0.01 * np.max(ref)
-
-
-def test_sensor_gain_is_a_stiffness_error_to_a_one_speed_test(tmp_path):
-    """A load cell reading 5 % high is, at one pull speed, the same data as stitches 5 %
-    stiffer (Cs v is 0.005 N per stitch): the honest answer is parameter:Ks_N_per_m at
-    1.05 x nominal, documented as such."""
-    _, res, _ = _run(tmp_path, "tensile", ["sensor_gain"], {"gain": 0.05}, 0.1, 5)
-    js = res.summary()
-    assert js["named_effect"] == "parameter:Ks_N_per_m"
-    change = js["parameters"]["parameter:Ks_N_per_m"]["Ks_N_per_m_relative_change"]
-    assert change == pytest.approx(0.05, abs=0.005)
 
 
 def test_unexplained_jump_is_localised(tmp_path):

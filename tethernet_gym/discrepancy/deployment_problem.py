@@ -1,10 +1,9 @@
 """The deployment as a fitting problem, made robust to its chaos.
 
-Which data. The deployment is chaotic (docs/reconstruction.md section 3). Measured, a 1e-9
-change of any
-parameter (or a 1e-12 m nudge of the folded net) grows to millimetres by 0.35 s and
-saturates at about a centimetre of the pilots' positions by 0.45 s; a millimetre of folding
-imperfection saturates by 0.3 s. After the net is fully open (the peak of the expanded-area
+Which data. The deployment is chaotic (docs/reconstruction.md section 3). Measured, a
+1e-9 change of any parameter (or a 1e-12 m nudge of the folded net) grows to millimetres by
+0.35 s and saturates at about a centimetre of the pilots' positions by 0.45 s; a millimetre of
+folding imperfection saturates by 0.3 s. After the net is fully open (the peak of the expanded-area
 ratio w) the pilots rebound, threads go slack and taut again and the spread keeps growing.
 The analysis therefore uses the *opening phase*: the frames from launch to the moment the
 nominal model's w peaks, no later. Within it, the quantities that carry the library's
@@ -338,6 +337,28 @@ class DeploymentProblem:
         )
         raw = RawResiduals(self.t_hold, self.Y_hold - h.mean, sd, CHANNELS + FEATURES, h.chaos)
         return r, raw
+
+    # -- measurement artefacts as rivals (artefacts.py) ----------------------------------------
+    def artefact_parts(self, spec: ModelSpec, base: Base):
+        """Times and predicted outputs (window then held-out frames, one ensemble) and a
+        function (part, measured outputs) -> whitened residuals or raw residuals."""
+        h = base.hold
+        t = self.t if h is None else np.concatenate([self.t, self.t_hold])
+        pred = base.mean if h is None else np.concatenate([base.mean, h.mean])
+        n = self.t.size
+
+        def residual(part: str, measured: np.ndarray):
+            if part in ("fit", "holdout_fit"):
+                return self.whiten(measured[:n, N_RAW:], base)
+            if h is None:
+                return None
+            m = measured[n:]
+            if part == "holdout_test":
+                return self.whiten(m[:, N_RAW:], h, self.Y_hold[:, N_RAW:])
+            _, raw0 = self.holdout(spec, base)  # "holdout_raw": measured minus prediction
+            return RawResiduals(raw0.x, self.Y_hold - m, raw0.sd, raw0.channels, raw0.chaos)
+
+        return t, pred, float(self.t[-1] - self.t[0]), residual
 
     def parts(self, spec: ModelSpec, base: Base) -> list:
         """(raw residuals, prediction) of the window and the held-out frames."""

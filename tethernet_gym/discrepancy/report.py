@@ -78,6 +78,18 @@ def _parameter_lines(js: dict) -> list[str]:
             f"{g['applied_in_model']}. The profile figure shows the valley.",
             "",
         ]
+    for amb in js.get("ambiguity", []):
+        alts = ", ".join(
+            f"{r['name']} {r['value']:+.4g} {r['unit']} (delta_bic {r['delta_bic']:.1f})"
+            for r in amb["rivals"]
+        )
+        lines += [
+            f"**Ambiguous**: {amb['correction']} (delta_bic {amb['delta_bic']:.1f}) explains "
+            f"the data, but so does an error of the measurement itself: {alts}, within the "
+            "threshold of it and passing the held-out check. The data cannot say which, so "
+            "nothing is named; check the instrument's calibration.",
+            "",
+        ]
     u = js["unexplained"]
     if u is not None:
         size = ", ".join(f"{k} = {v:.4g}" for k, v in u["size"].items()) or "-"

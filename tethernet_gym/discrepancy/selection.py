@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
-from tethernet_gym.discrepancy import identifiability
+from tethernet_gym.discrepancy import artefacts, identifiability
 from tethernet_gym.discrepancy import parameters as P
 from tethernet_gym.discrepancy import residuals as R
 from tethernet_gym.discrepancy.effects import effects_for
@@ -126,6 +126,9 @@ class Selection:
     library: Selection | None = None
     #: the parameter candidates at the nominal model (when asked for: calibration)
     parameter_screen: list[Candidate] = field(default_factory=list)
+    #: term index -> the measurement artefacts the data cannot tell from that term's
+    #: correction (artefacts.py): such a correction is never named
+    ambiguities: dict = field(default_factory=dict)
 
     @property
     def display_names(self) -> list[str]:
@@ -138,7 +141,7 @@ class Selection:
 
     @property
     def named_effect(self) -> str:
-        if not self.after.passed:
+        if not self.after.passed or self.ambiguities:
             return "unexplained"
         return self.display_names[0] if self.spec.terms else "none"
 
@@ -159,9 +162,15 @@ def _check(problem, r: np.ndarray, k: int, windows: list) -> Check:
     return Check(chi2, dof, z, p, windows, q, lb_p, lags)
 
 
-def check(problem, spec: ModelSpec, base, k: int) -> Check:
+def check(problem, spec: ModelSpec, base, k: int, *, holdout_always: bool = False) -> Check:
+    """The verdict's checks; ``holdout_always``: the tensile test's held-out blocks also for
+    library effects alone (what a measurement artefact's rivalry is judged by)."""
     out = _check(problem, problem.fit_residuals(spec, base), k, problem.scan(spec, base))
-    held = problem.holdout(spec, base) if hasattr(problem, "holdout") else None
+    held = None
+    if problem.experiment == "tensile":
+        held = problem.holdout(spec, base, always=holdout_always)
+    elif hasattr(problem, "holdout"):
+        held = problem.holdout(spec, base)
     if held is not None:
         r, raw = held
         out.holdout = _check(problem, r, 0, problem.scan(spec, base, raw=raw))
@@ -182,10 +191,11 @@ def _stepwise(
     tier's threshold. ``first``: candidates already fitted at ``spec`` (by name), reused in
     the first round. ``screen``: after the first round only candidates that improved alone
     are tried again; ``quick``: screening fits (:func:`fitting.fit`). Returns (spec,
-    evaluation, base, steps, groups)."""
+    evaluation, base, steps, groups, ambiguities)."""
     current = evaluate(problem, spec, base)
     steps: list[list[Candidate]] = []
     groups: dict = {}
+    ambiguities: dict = {}
     remaining = list(pool)
     first = dict(first or {})
     while remaining and (max_rounds is None or len(steps) < max_rounds):
@@ -214,6 +224,7 @@ def _stepwise(
         if not best.delta_bic < -threshold_for(problem, best):
             break
         group = identifiability.group_of(best, trials, threshold_for(problem, best))
+        rivals = artefacts.fit_rivals(problem, spec, base)  # at the round's own base
         spec = best.fit.spec
         if group is not None:
             groups[len(spec.terms) - 1] = group
@@ -233,7 +244,16 @@ def _stepwise(
         )
         current = evaluate(problem, spec, base)
         current.stderr = best.fit.stderr
-    return spec, current, base, steps, groups
+        # the rivals face the held-out part as the correction does at this round
+        held = check(problem, spec, base, current.k, holdout_always=True).holdout
+        amb = artefacts.rivals_of(
+            best, rivals, threshold_for(problem, best), None if held is None else held.passed
+        )
+        if amb is not None:
+            amb.term = group.name if group is not None else best.effect
+            ambiguities[len(spec.terms) - 1] = amb
+            say(f"  ambiguous with a measurement artefact: {amb.describe()}")
+    return spec, current, base, steps, groups, ambiguities
 
 
 def threshold_for(problem, cand: Candidate) -> float:
@@ -249,7 +269,7 @@ def _parameter_screen(problem, spec, base, say) -> list[Candidate]:
     say("  the nominal model's parameters at the nominal model (screen):")
     pool = _parameter_pool(problem)
     quick = problem.experiment == "deployment"
-    _, _, _, steps, _ = _stepwise(problem, pool, spec, base, say, max_rounds=1, quick=quick)
+    steps = _stepwise(problem, pool, spec, base, say, max_rounds=1, quick=quick)[3]
     cands = sorted(steps[0] if steps else [], key=lambda c: c.delta_bic)
     if not quick:
         return cands
@@ -257,9 +277,7 @@ def _parameter_screen(problem, spec, base, say) -> list[Candidate]:
         c.fit.message = "screen"
     top = {c.effect for c in cands[:SCREEN_KEEP]}
     say("  full fits of the strongest:")
-    _, _, _, full, _ = _stepwise(
-        problem, [e for e in pool if e.name in top], spec, base, say, max_rounds=1
-    )
+    full = _stepwise(problem, [e for e in pool if e.name in top], spec, base, say, max_rounds=1)[3]
     return sorted((full[0] if full else []) + cands[SCREEN_KEEP:], key=lambda c: c.delta_bic)
 
 
@@ -277,9 +295,9 @@ def select(problem, progress=None, *, parameter_tier=True, screen_parameters=Fal
     base = problem.prepare(spec)
     before = check(problem, spec, base, 0)
     library = list(effects_for(problem.experiment))
-    spec1, cur1, base1, steps1, _ = _stepwise(problem, library, spec, base, say)
+    spec1, cur1, base1, steps1, _, amb1 = _stepwise(problem, library, spec, base, say)
     after1 = check(problem, spec1, base1, cur1.k)
-    lib = Selection(spec1, cur1, base1, base, steps1, before, after1)
+    lib = Selection(spec1, cur1, base1, base, steps1, before, after1, ambiguities=amb1)
     first = {c.effect: c for c in steps1[0]} if steps1 else {}
     if screen_parameters or (parameter_tier and not after1.passed):
         lib.parameter_screen = _parameter_screen(problem, spec, base, say)
@@ -290,11 +308,12 @@ def select(problem, progress=None, *, parameter_tier=True, screen_parameters=Fal
     # the parameters the screen ranked highest, with the library's effects
     keep = {c.effect for c in lib.parameter_screen if c.fit.message != "screen"}
     pool = library + [e for e in _parameter_pool(problem) if e.name in keep]
-    spec2, cur2, base2, steps2, groups = _stepwise(
+    spec2, cur2, base2, steps2, groups, amb2 = _stepwise(
         problem, pool, spec, base, say, first=first, max_rounds=MAX_ROUNDS_PARAMETER, screen=True
     )
     after2 = check(problem, spec2, base2, cur2.k)
     sel = Selection(spec2, cur2, base2, base, steps2, before, after2, groups, "parameter", lib)
+    sel.ambiguities = amb2
     sel.parameter_screen = lib.parameter_screen
     return sel
 

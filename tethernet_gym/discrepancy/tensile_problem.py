@@ -222,17 +222,42 @@ class TensileProblem:
         sub.used[sub.idx] = True
         return sub
 
-    def holdout(self, spec: ModelSpec, base=None):
+    def holdout(self, spec: ModelSpec, base=None, *, always: bool = False):
         """A model with a corrected parameter is refitted on the even ones of
         ``HOLDOUT_BLOCKS`` consecutive blocks of samples and must predict the odd ones, which
         that fit never saw (whitened residuals, raw residuals); None for library effects
-        alone, whose selection was calibrated without it."""
-        if not any(t.effect.tier == "parameter" for t in spec.terms):
+        alone, whose selection was calibrated without it (unless ``always``)."""
+        if not always and not any(t.effect.tier == "parameter" for t in spec.terms):
             return None
         block = np.arange(self.idx.size) * HOLDOUT_BLOCKS // max(self.idx.size, 1)
         train, test = self.restricted(block % 2 == 0), self.restricted(block % 2 == 1)
         refit = fit(train, spec, None).spec
         return test.fit_residuals(refit), test.raw(refit)
+
+    # -- measurement artefacts as rivals (artefacts.py) ----------------------------------------
+    def artefact_parts(self, spec: ModelSpec, base=None):
+        """Times and the predicted force (n, 1) of the record, and a function (part,
+        measured force) -> whitened residuals (or raw ones, ``holdout_raw``); the held-out
+        split is the parameter tier's (even blocks fitted, odd ones tested)."""
+        pred = self.predict(spec)[:, None]
+        block = np.arange(self.idx.size) * HOLDOUT_BLOCKS // max(self.idx.size, 1)
+        rows = {
+            "fit": self.idx,
+            "holdout_fit": self.idx[block % 2 == 0],
+            "holdout_test": self.idx[block % 2 == 1],
+        }
+
+        def residual(part: str, measured: np.ndarray):
+            if part == "holdout_raw":
+                i = rows["holdout_test"]
+                r = self.F[i] - measured[i, 0]
+                return RawResiduals(
+                    self.t[i], r[:, None], np.full((i.size, 1), self.sigma), ("force_N",)
+                )
+            i = rows[part]
+            return (measured[i, 0] - self.F[i]) / self.sigma
+
+        return self.t, pred, float(self.t[-1] - self.t[0]), residual
 
     def scan(self, spec: ModelSpec, base=None, alpha: float = R.WINDOW_ALPHA, raw=None) -> list:
         raw = self.raw(spec, base) if raw is None else raw

@@ -70,6 +70,10 @@ class Result:
             self._unexplained["windows_left_after_corrections"] = len(sel.after.windows) + (
                 len(sel.after.holdout.windows) if sel.after.holdout else 0
             )
+            # a correction that fits but that the data cannot tell from a measurement error
+            self._unexplained["ambiguous_between"] = [
+                [a.term] + [r.name for r in a.rivals] for a in sel.ambiguities.values()
+            ]
         return self._unexplained
 
     def to_json(self) -> dict:
@@ -91,6 +95,7 @@ class Result:
             # beyond the interface's first round
             "tier": sel.tier,
             "identifiability": [g.to_json() for g in sel.groups.values()],
+            "ambiguity": [a.to_json() for a in sel.ambiguities.values()],
             "library_stage": None
             if sel.library is None
             else {

@@ -1,0 +1,151 @@
+"""The ambiguity rule: a correction that a measurement artefact (a gain, a delay) explains as
+well is never named (tethernet_gym.discrepancy.artefacts)."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from tethernet_gym.discrepancy import analyse
+from tethernet_gym.discrepancy import artefacts as A
+from tethernet_gym.discrepancy.synth import SynthSpec, resolve_effects, synthesize
+
+
+class _Problem:
+    """A stand-in for a fitting problem with unit white noise: a prediction ``y`` of the
+    data at times ``t`` and optionally a held-out part (prediction, data) after them."""
+
+    def __init__(self, t, y, data, hold=None):
+        self.t, self.y, self.data, self.hold = t, y, data, hold
+        self.noise = SimpleNamespace(rel_var=0.0)
+
+    def artefact_parts(self, spec, base):
+        n = self.t.size
+        t, pred = self.t, self.y
+        if self.hold is not None:
+            t = np.concatenate([t, t + t[-1] + t[1]])
+            pred = np.concatenate([pred, self.hold[0]])
+
+        def residual(part, m):
+            if part in ("fit", "holdout_fit"):
+                return m[:n, 0] - self.data
+            if self.hold is None:
+                return None
+            return m[n:, 0] - self.hold[1] if part == "holdout_test" else None
+
+        return t, pred[:, None], float(self.t[-1] - self.t[0]), residual
+
+    def scan(self, spec, base, raw=None):
+        return []
+
+
+def _best(delta_bic):
+    return SimpleNamespace(effect="parameter:Ks_N_per_m", delta_bic=delta_bic)
+
+
+def _setup(seed=0, n=400):
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 1.0, n)
+    y = 50.0 * t * (1.0 + 0.3 * np.sin(7 * t))
+    return rng, t, y
+
+
+def test_a_gain_in_the_data_is_a_rival_of_a_correction_that_fits_as_well():
+    """Data 2 % high: the gain rival's factor is 0.02 (to its standard error) and its
+    delta_bic is the chi^2 it removes minus ln n (computed here by hand); a correction whose
+    delta_bic is within the threshold of it gets the ambiguity. Fails if the rule ignored
+    rivals (None), fitted the wrong sign, or used another penalty."""
+    rng, t, y = _setup()
+    data = 1.02 * y + rng.normal(size=t.size)
+    pb = _Problem(t, y, data)
+    rivals = {r.shape: r for r in A.fit_rivals(pb, None, None)}
+    g = rivals["gain"]
+    assert g.value == pytest.approx(0.02, abs=3 * g.stderr)
+    r0 = y - data
+    c = -(y @ r0) / (y @ y)
+    want = float(((r0 + c * y) ** 2).sum() - (r0**2).sum() + np.log(t.size))
+    assert g.delta_bic == pytest.approx(want, rel=1e-6)
+    amb = A.rivals_of(_best(g.delta_bic + 5.0), A.fit_rivals(pb, None, None), 10.0, None)
+    assert amb is not None and amb.rivals[0].shape == "gain"
+    assert amb.to_json()["rivals"][0]["name"] == "measurement:gain"
+
+
+def test_a_correction_that_beats_every_rival_by_the_threshold_is_not_ambiguous():
+    """The same data, but the correction's delta_bic 10.5 below the best rival's: the data
+    single it out (fails if the margin were not applied, i.e. any significant rival
+    counted), while at 9.5 below it stays ambiguous (fails if the margin were wider)."""
+    rng, t, y = _setup(1)
+    pb = _Problem(t, y, 1.02 * y + rng.normal(size=t.size))
+    best_rival = min(r.delta_bic for r in A.fit_rivals(pb, None, None))
+    assert A.rivals_of(_best(best_rival - 10.5), A.fit_rivals(pb, None, None), 10.0, None) is None
+    assert (
+        A.rivals_of(_best(best_rival - 9.5), A.fit_rivals(pb, None, None), 10.0, None) is not None
+    )
+
+
+def test_no_rival_when_the_residual_is_not_a_measurement_artefact():
+    """A residual orthogonal to y and dy/dt (a bump in the middle of the record) is not
+    explained by a gain or a delay: no significant rival (fails if the delta_bic ignored
+    the penalty or the columns were built from the data instead of the model)."""
+    rng, t, y = _setup(2)
+    bump = 3.0 * np.exp(-(((t - 0.5) / 0.05) ** 2))
+    X = np.column_stack([y, np.gradient(y, t)])
+    bump -= X @ np.linalg.lstsq(X, bump, rcond=None)[0]  # nothing along gain or delay
+    pb = _Problem(t, y, y + bump + rng.normal(size=t.size))
+    assert A.rivals_of(_best(-500.0), A.fit_rivals(pb, None, None), 10.0, None) is None
+
+
+def test_a_rival_the_held_out_part_refutes_is_not_a_rival():
+    """A gain fits the fitted part, but the held-out part holds no gain at all: fitted there
+    with the factor from the fitted part, its chi^2 fails and the rival is dropped (fails
+    if the held-out check were skipped), unless the correction fails there too (fails if a
+    rival were judged more strictly than the correction); with a held-out part that also
+    holds the gain it stays a rival."""
+    rng, t, y = _setup(3)
+    data = 1.05 * y + rng.normal(size=t.size)
+    refuting = _Problem(t, y, data, hold=(y, y + rng.normal(size=t.size)))
+    rivals = {r.shape: r for r in A.fit_rivals(refuting, None, None)}
+    assert rivals["gain"].holdout_passed is False
+    assert rivals["gain"].delta_bic < -100  # it fits the fitted part well
+    best = _best(rivals["gain"].delta_bic + 5.0)
+    assert A.rivals_of(best, list(rivals.values()), 10.0, True) is None
+    # where the correction fails the held-out check too, the held-out part tells nothing apart
+    assert A.rivals_of(best, list(rivals.values()), 10.0, False) is not None
+    agreeing = _Problem(t, y, data, hold=(y, 1.05 * y + rng.normal(size=t.size)))
+    rivals = {r.shape: r for r in A.fit_rivals(agreeing, None, None)}
+    assert rivals["gain"].holdout_passed is True
+
+
+def _run(tmp_path, effects, params, noise, seed):
+    path = tmp_path / f"run-{seed}.csv"
+    spec = SynthSpec("tensile", resolve_effects("tensile", effects, params), noise, seed)
+    synthesize(spec, path)
+    return analyse(path).summary()
+
+
+def test_a_load_cell_gain_is_reported_as_ambiguous_with_a_stiffer_band(tmp_path):
+    """A load cell reading 5 % high is, at one pull speed, the same data as stitches 5 %
+    stiffer (Cs v is 5 mN per stitch): the honest answer is "unexplained" with the ambiguity
+    listing parameter:Ks_N_per_m (+5 %) and measurement:gain (+0.05), never one confident
+    name. Fails if the rule is removed (the workflow then names parameter:Ks_N_per_m)."""
+    js = _run(tmp_path, ["sensor_gain"], {"gain": 0.05}, 0.1, 5)
+    assert js["named_effect"] == "unexplained"
+    (amb,) = js["ambiguity"]
+    assert amb["correction"] == "parameter:Ks_N_per_m"
+    gain = {r["name"]: r for r in amb["rivals"]}["measurement:gain"]
+    assert gain["value"] == pytest.approx(0.05, abs=0.005)
+    assert gain["holdout_passed"] is True
+    change = js["parameters"]["parameter:Ks_N_per_m"]["Ks_N_per_m_relative_change"]
+    assert change == pytest.approx(0.05, abs=0.005)
+    assert ["parameter:Ks_N_per_m", "measurement:gain"] == js["unexplained"]["ambiguous_between"][
+        0
+    ][:2]
+
+
+def test_a_band_length_error_is_no_measurement_artefact(tmp_path):
+    """LN 5 % short moves the stitches' force drops, which neither a gain nor a delay of the
+    record does: named parameter:LN_m with no ambiguity (fails if the rule flagged every
+    correction that a rival improves on at all)."""
+    js = _run(tmp_path, ["parameter:LN_m"], {"factor": 0.95}, 0.1, 4)
+    assert js["named_effect"] == "parameter:LN_m", js["ambiguity"]
+    assert js["ambiguity"] == []
