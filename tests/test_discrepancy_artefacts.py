@@ -149,3 +149,33 @@ def test_a_band_length_error_is_no_measurement_artefact(tmp_path):
     js = _run(tmp_path, ["parameter:LN_m"], {"factor": 0.95}, 0.1, 4)
     assert js["named_effect"] == "parameter:LN_m", js["ambiguity"]
     assert js["ambiguity"] == []
+
+
+def test_the_must_show_table_counts_an_ambiguity_apart_from_a_name():
+    """Two parameter cases, one named and one reported as an ambiguity listing the field:
+    the strict row counts 1 of 2, the inclusive row 2 of 2; an off-tier case named wrongly
+    at a small RMS is the confident wrong name the table must flag. Fails if an ambiguity
+    were counted as a name, or a wrong name with a small rms passed."""
+    import pandas as pd
+
+    from studies.discrepancy_must_show import must_show
+
+    nan = float("nan")
+    base = {"max_parameter_error": nan, "value_error": nan, "parameter_named": False}
+    base |= {"ambiguous_correction": "", "localised": False, "rms_after": 1.0, "noise_floor": 1.0}
+    rows = [
+        base | {"group": "parameter", "hidden": "parameter:Ks_N_per_m", "parameter_named": True}
+        | {"named_effect": "parameter:Ks_N_per_m", "value_error": 0.01},
+        base | {"group": "parameter", "hidden": "parameter:Ks_N_per_m", "parameter_named": True}
+        | {"named_effect": "unexplained", "value_error": 0.01}
+        | {"ambiguous_correction": "parameter:Ks_N_per_m"},
+        base | {"group": "off_tier", "hidden": "camera_scale"}
+        | {"named_effect": "parameter:launch_speed"},
+    ]  # fmt: skip
+    table = {label: (value, ok) for label, value, ok in must_show(pd.DataFrame(rows), {})}
+    strict = table["parameter error: right field or group, value within 10 %"]
+    incl = table["... counting an ambiguity that lists it (with its value) as right"]
+    assert strict[0].startswith("50.0% (1 of 2") and not strict[1]
+    assert incl[0].startswith("100.0% (2 of 2") and incl[1]
+    wrong = table["... confident wrong name with rms_after <= 1.3 noise floor"]
+    assert wrong == ("1 cases (bar 0)", False)

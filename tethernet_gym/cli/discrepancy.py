@@ -77,7 +77,10 @@ def run_discrepancy(args) -> int:
         corr = ", ".join(f"{v:+.3f}" for v in g["correlation"][0][1:])
         print(f"  not told apart: {', '.join(g['fields'])} (correlation {corr})")
     for amb in payload.get("ambiguity", []):
-        alts = ", ".join(f"{r['name']} {r['value']:+.4g} {r['unit']}" for r in amb["rivals"])
+        alts = ", ".join(
+            f"{r['name']} {r['value']:+.4g}" + (" s" if r["unit"] == "s" else "")
+            for r in amb["rivals"]
+        )
         print(f"  ambiguous: {amb['correction']} fits, and so does {alts}")
     print(f"rms_before      {payload['rms_before']:.4g} {unit}")
     print(f"rms_after       {payload['rms_after']:.4g} {unit}")
