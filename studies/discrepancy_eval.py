@@ -13,9 +13,11 @@ case files at the end (``summary.csv``, ``cases.csv``, ``README.md``). The cases
 
 Criteria of the issues: library effects named in >= 95 % with parameters within 20 %;
 parameter errors named right (the field, or an identifiable group holding it) in >= 90 % with
-the value within 10 %; null "none" >= 95 %; outside both tiers "unexplained" >= 90 %, never a
-wrong name with rms_after <= 1.3 noise_floor, localisation on the right channel and window in
->= 80 %; pairs: both named; one deployment call within 60 s.
+the value within 10 % (README.md also counts, apart, an error reported as ambiguous with a
+measurement artefact that lists it); null "none" >= 95 %; outside both tiers "unexplained"
+>= 90 %, never a wrong name with rms_after <= 1.3 noise_floor, localisation on the right
+channel and window in >= 80 %; pairs: both named; one deployment call within 60 s
+(``studies/discrepancy_must_show.py`` computes each).
 """
 
 from __future__ import annotations

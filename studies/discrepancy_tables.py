@@ -217,7 +217,8 @@ def write_tables(out: Path, meta: dict) -> pd.DataFrame:
     md = [
         "# Discrepancy workflow: evaluation on synthetic data with hidden effects",
         "",
-        f"Written by `{meta['command']}` on {time.strftime('%Y-%m-%d %H:%M')}: "
+        f"Written by {meta.get('command_md') or '`' + meta['command'] + '`'} on "
+        f"{time.strftime('%Y-%m-%d %H:%M')}: "
         f"{len(ok)} cases in {meta.get('wall_time_s', float('nan')):.0f} s of wall time "
         f"({os.cpu_count()} cores, shared; 1-minute load average {_loads(meta)}), "
         f"{len(errors)} failed.",
