@@ -79,15 +79,17 @@ def _parameter_lines(js: dict) -> list[str]:
             "",
         ]
     for amb in js.get("ambiguity", []):
+        held = {True: "passes", False: "fails, as the correction does", None: "none"}
         alts = ", ".join(
-            f"{r['name']} {r['value']:+.4g} {r['unit']} (delta_bic {r['delta_bic']:.1f})"
+            f"{r['name']} {r['value']:+.4g}{' s' if r['unit'] == 's' else ''} (delta_bic "
+            f"{r['delta_bic']:.1f}; held-out check: {held[r['holdout_passed']]})"
             for r in amb["rivals"]
         )
         lines += [
-            f"**Ambiguous**: {amb['correction']} (delta_bic {amb['delta_bic']:.1f}) explains "
-            f"the data, but so does an error of the measurement itself: {alts}, within the "
-            "threshold of it and passing the held-out check. The data cannot say which, so "
-            "nothing is named; check the instrument's calibration.",
+            f"**Ambiguous**: {amb['correction']} (delta_bic {amb['delta_bic']:.1f}) fits the "
+            f"data, but so does an error of the measurement itself: {alts}, within the "
+            "threshold of it. The data cannot say which, so nothing is named; check the "
+            "instrument's calibration.",
             "",
         ]
     u = js["unexplained"]
