@@ -8,6 +8,7 @@ import pytest
 
 from tethernet_gym.discrepancy import analyse
 from tethernet_gym.discrepancy import artefacts as A
+from tethernet_gym.discrepancy.selection import held_out_judge
 from tethernet_gym.discrepancy.synth import SynthSpec, resolve_effects, synthesize
 
 
@@ -39,6 +40,10 @@ class _Problem:
         return []
 
 
+def _rivals(pb):
+    return A.fit_rivals(pb, None, None, held_out_judge(pb, None, None))
+
+
 def _best(delta_bic):
     return SimpleNamespace(effect="parameter:Ks_N_per_m", delta_bic=delta_bic)
 
@@ -58,14 +63,14 @@ def test_a_gain_in_the_data_is_a_rival_of_a_correction_that_fits_as_well():
     rng, t, y = _setup()
     data = 1.02 * y + rng.normal(size=t.size)
     pb = _Problem(t, y, data)
-    rivals = {r.shape: r for r in A.fit_rivals(pb, None, None)}
+    rivals = {r.shape: r for r in _rivals(pb)}
     g = rivals["gain"]
     assert g.value == pytest.approx(0.02, abs=3 * g.stderr)
     r0 = y - data
     c = -(y @ r0) / (y @ y)
     want = float(((r0 + c * y) ** 2).sum() - (r0**2).sum() + np.log(t.size))
     assert g.delta_bic == pytest.approx(want, rel=1e-6)
-    amb = A.rivals_of(_best(g.delta_bic + 5.0), A.fit_rivals(pb, None, None), 10.0, None)
+    amb = A.rivals_of(_best(g.delta_bic + 5.0), _rivals(pb), 10.0, None)
     assert amb is not None and amb.rivals[0].shape == "gain"
     assert amb.to_json()["rivals"][0]["name"] == "measurement:gain"
 
@@ -76,11 +81,9 @@ def test_a_correction_that_beats_every_rival_by_the_threshold_is_not_ambiguous()
     counted), while at 9.5 below it stays ambiguous (fails if the margin were wider)."""
     rng, t, y = _setup(1)
     pb = _Problem(t, y, 1.02 * y + rng.normal(size=t.size))
-    best_rival = min(r.delta_bic for r in A.fit_rivals(pb, None, None))
-    assert A.rivals_of(_best(best_rival - 10.5), A.fit_rivals(pb, None, None), 10.0, None) is None
-    assert (
-        A.rivals_of(_best(best_rival - 9.5), A.fit_rivals(pb, None, None), 10.0, None) is not None
-    )
+    best_rival = min(r.delta_bic for r in _rivals(pb))
+    assert A.rivals_of(_best(best_rival - 10.5), _rivals(pb), 10.0, None) is None
+    assert A.rivals_of(_best(best_rival - 9.5), _rivals(pb), 10.0, None) is not None
 
 
 def test_no_rival_when_the_residual_is_not_a_measurement_artefact():
@@ -92,7 +95,7 @@ def test_no_rival_when_the_residual_is_not_a_measurement_artefact():
     X = np.column_stack([y, np.gradient(y, t)])
     bump -= X @ np.linalg.lstsq(X, bump, rcond=None)[0]  # nothing along gain or delay
     pb = _Problem(t, y, y + bump + rng.normal(size=t.size))
-    assert A.rivals_of(_best(-500.0), A.fit_rivals(pb, None, None), 10.0, None) is None
+    assert A.rivals_of(_best(-500.0), _rivals(pb), 10.0, None) is None
 
 
 def test_a_rival_the_held_out_part_refutes_is_not_a_rival():
@@ -104,7 +107,7 @@ def test_a_rival_the_held_out_part_refutes_is_not_a_rival():
     rng, t, y = _setup(3)
     data = 1.05 * y + rng.normal(size=t.size)
     refuting = _Problem(t, y, data, hold=(y, y + rng.normal(size=t.size)))
-    rivals = {r.shape: r for r in A.fit_rivals(refuting, None, None)}
+    rivals = {r.shape: r for r in _rivals(refuting)}
     assert rivals["gain"].holdout_passed is False
     assert rivals["gain"].delta_bic < -100  # it fits the fitted part well
     best = _best(rivals["gain"].delta_bic + 5.0)
@@ -112,7 +115,7 @@ def test_a_rival_the_held_out_part_refutes_is_not_a_rival():
     # where the correction fails the held-out check too, the held-out part tells nothing apart
     assert A.rivals_of(best, list(rivals.values()), 10.0, False) is not None
     agreeing = _Problem(t, y, data, hold=(y, 1.05 * y + rng.normal(size=t.size)))
-    rivals = {r.shape: r for r in A.fit_rivals(agreeing, None, None)}
+    rivals = {r.shape: r for r in _rivals(agreeing)}
     assert rivals["gain"].holdout_passed is True
 
 

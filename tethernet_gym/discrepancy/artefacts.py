@@ -129,10 +129,10 @@ def _fit_factor(shape, t, pred, span, residual, part) -> tuple[float, float, flo
     return c, math.sqrt(2.0 / curv) if curv > 0 else math.inf, best
 
 
-def fit_rivals(problem, spec, base) -> list[Rival]:
-    """Every artefact of ARTEFACTS fitted at (spec, base), with its held-out check."""
-    from tethernet_gym.discrepancy.selection import FIT_ALPHA, _check  # noqa: PLC0415
-
+def fit_rivals(problem, spec, base, held_out_passes) -> list[Rival]:
+    """Every artefact of ARTEFACTS fitted at (spec, base), with its held-out check:
+    ``held_out_passes(whitened residuals, raw residuals)``, the verdict's own test
+    (selection.held_out_judge)."""
     t, pred, span, residual = problem.artefact_parts(spec, base)
     r0 = residual("fit", pred)
     n = max(int(r0.size), 2)
@@ -145,9 +145,7 @@ def fit_rivals(problem, spec, base) -> list[Rival]:
         seen = measured(shape, t, pred, c_fit)
         r_test = residual("holdout_test", seen)
         if r_test is not None:
-            raw = residual("holdout_raw", seen)
-            chk = _check(problem, r_test, 0, problem.scan(spec, base, raw=raw))
-            rival.holdout_passed = bool(chk.p_value >= FIT_ALPHA and not chk.windows)
+            rival.holdout_passed = bool(held_out_passes(r_test, residual("holdout_raw", seen)))
         out.append(rival)
     return out
 

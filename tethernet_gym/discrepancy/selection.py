@@ -177,6 +177,17 @@ def check(problem, spec: ModelSpec, base, k: int, *, holdout_always: bool = Fals
     return out
 
 
+def held_out_judge(problem, spec: ModelSpec, base):
+    """(whitened, raw residuals of a held-out part) -> whether they pass the verdict's
+    goodness-of-fit test and window scan (what a measurement artefact's rival must pass)."""
+
+    def passes(r: np.ndarray, raw) -> bool:
+        chk = _check(problem, r, 0, problem.scan(spec, base, raw=raw))
+        return chk.p_value >= FIT_ALPHA and not chk.windows
+
+    return passes
+
+
 def _touches(problem, eff) -> set:
     """The configuration fields a candidate sets (two candidates on one field conflict)."""
     if problem.experiment == "deployment":
@@ -224,7 +235,8 @@ def _stepwise(
         if not best.delta_bic < -threshold_for(problem, best):
             break
         group = identifiability.group_of(best, trials, threshold_for(problem, best))
-        rivals = artefacts.fit_rivals(problem, spec, base)  # at the round's own base
+        # at the round's own base
+        rivals = artefacts.fit_rivals(problem, spec, base, held_out_judge(problem, spec, base))
         spec = best.fit.spec
         if group is not None:
             groups[len(spec.terms) - 1] = group
