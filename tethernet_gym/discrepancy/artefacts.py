@@ -32,6 +32,12 @@ A correction with a rival is not named: the verdict is ``"unexplained"`` and the
 ``ambiguity`` lists the correction (with its fit) and the rival artefacts (their factor and
 ``delta_bic``), so the experimentalist knows which calibration to check. No threshold here is
 new: the margin is the tier's calibrated one and the held-out check is the verdict's.
+
+Known limit: a rival is judged at its round, while what later rounds add is still missing
+from both it and the correction; it is not refitted with those later terms. An ambiguity the
+completed model would resolve can then be reported (stitch friction with hardening: the
+hardening is within the margin of a gain until friction is added): a false ambiguity, never
+a wrong name. Making gain and delay candidate terms of the stepwise selection is the fix.
 """
 
 from __future__ import annotations
