@@ -13,9 +13,11 @@ case files at the end (``summary.csv``, ``cases.csv``, ``README.md``). The cases
 
 Criteria of the issues: library effects named in >= 95 % with parameters within 20 %;
 parameter errors named right (the field, or an identifiable group holding it) in >= 90 % with
-the value within 10 %; null "none" >= 95 %; outside both tiers "unexplained" >= 90 %, never a
-wrong name with rms_after <= 1.3 noise_floor, localisation on the right channel and window in
->= 80 %; pairs: both named; one deployment call within 60 s.
+the value within 10 % (README.md also counts, apart, an error reported as ambiguous with a
+measurement artefact that lists it); null "none" >= 95 %; outside both tiers "unexplained"
+>= 90 %, never a wrong name with rms_after <= 1.3 noise_floor, localisation on the right
+channel and window in >= 80 %; pairs: both named; one deployment call within 60 s
+(``studies/discrepancy_must_show.py`` computes each).
 """
 
 from __future__ import annotations
@@ -87,6 +89,7 @@ def single_call(workdir: str, case: str) -> dict:
         env=env,
         capture_output=True,
     )
+    load = os.getloadavg()[0]
     tic = time.perf_counter()
     res = subprocess.run(
         base + ["discrepancy", str(data), "--json", "--quiet"],
@@ -101,6 +104,8 @@ def single_call(workdir: str, case: str) -> dict:
         "case": case,
         "command": "tethernet discrepancy single.csv --json",
         "wall_time_s": wall,
+        "load": load,
+        "analysis_wall_s": js["wall_time_s"],  # the workflow's own timer
         "named_effect": js["named_effect"],
         "effects": js["effects"],
     }
