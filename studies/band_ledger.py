@@ -14,6 +14,7 @@ ledger reports the residual of the energy balance so that a reader can judge it.
 from __future__ import annotations
 
 import numpy as np
+from scipy.integrate import trapezoid
 
 import tethernet_gym as tg
 from tethernet_gym.kernel_inputs import band_stitches
@@ -52,7 +53,7 @@ def _band_damping_energy(dep: tg.Deployment) -> tuple[float, float]:
         power += np.sum(np.where(acting, (f - elastic) * rate[:, b, None], 0.0), axis=1)
         slack = unbroken & (stretch <= 0)
         slack_power += np.sum(np.where(slack, s_c[b][None, :], 0.0), axis=1) * rate[:, b] ** 2
-    return float(np.trapezoid(power, t)), float(np.trapezoid(slack_power, t))
+    return float(trapezoid(power, t)), float(trapezoid(slack_power, t))
 
 
 def energy_ledger(cfg: tg.NetConfig, design, every: int = 5) -> dict:

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy.integrate import trapezoid
 
 from tethernet_gym.bands import BandGeometry
 from tethernet_gym.config import ConfigError, reject_unknown_keys
@@ -110,7 +111,7 @@ class TensileResult:
         c = self.curve
         L = c["elongation_m"].to_numpy()
         F = c["force_N"].to_numpy()
-        energy = float(np.trapezoid(F, L)) if len(L) > 1 else 0.0
+        energy = float(trapezoid(F, L)) if len(L) > 1 else 0.0
         cfg = self.config
         stroke = (L >= cfg.L0_m) & (L <= cfg.LN_m)
         mean_stroke = float(F[stroke].mean()) if stroke.any() else 0.0
