@@ -5,9 +5,9 @@ import os
 import subprocess
 import sys
 
-import numpy as np
 import pandas as pd
 import pytest
+from scipy.integrate import trapezoid
 
 import tethernet_gym as tg
 
@@ -71,7 +71,7 @@ def test_tensile_json_and_csv(tmp_path):
     assert {"mean_force_N", "max_force_N", "energy_J", "broken_stitches"} <= set(payload)
     curve = pd.read_csv(csv)
     assert list(curve.columns) == ["time_s", "elongation_m", "force_N"]
-    assert np.trapezoid(curve.force_N, curve.elongation_m) == pytest.approx(
+    assert trapezoid(curve.force_N, curve.elongation_m) == pytest.approx(
         payload["energy_J"], rel=1e-9
     )
     assert payload["broken_stitches"] == 16
