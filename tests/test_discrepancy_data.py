@@ -42,6 +42,17 @@ def test_good_files_load(tensile_files, deployment_files):
     assert d.frame_rate_hz == 120.0
 
 
+def test_values_read_back_bit_for_bit(tensile_files, tmp_path):
+    # pandas 2.1's parser reads 0.006500000000000001 as 0.0065: a sample on a stitch's rest
+    # length then falls on the other side of the kink (a verdict changed on the floors)
+    text = pd.read_csv(tensile_files, dtype=str)
+    text.loc[130, "elongation_m"] = "0.006500000000000001"
+    path = _copy(tensile_files, tmp_path, frame=text)
+    got = D.load(path).elongation_m
+    want = np.array([float(s) for s in text["elongation_m"]])
+    assert np.array_equal(got, want) and got[130] == 0.006500000000000001 != 0.0065
+
+
 def test_sidecar_never_reveals_the_effect(tmp_path):
     synthesize(SynthSpec("tensile", D_effect("stitch_friction"), 0.05, 1), tmp_path / "a.csv")
     text = (tmp_path / "a.json").read_text() + (tmp_path / "a.csv").read_text()[:2000]

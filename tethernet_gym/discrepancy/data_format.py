@@ -101,7 +101,7 @@ def read_table(path: Path, columns: tuple[str, ...], experiment: str) -> pd.Data
     out = {}
     for col in columns:
         text = raw[col].str.strip()
-        values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
+        values = _parse_floats(text)
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             i = int(bad[0])
@@ -120,6 +120,22 @@ def read_table(path: Path, columns: tuple[str, ...], experiment: str) -> pd.Data
         )
     _check_time(path, frame["time_s"].to_numpy())
     return frame
+
+
+def _parse_floats(text: pd.Series) -> np.ndarray:
+    """Each cell as the float it spells, correctly rounded; NaN where it spells none.
+
+    Python's float() rounds correctly, so a file written with repr() reads back bit for bit;
+    pandas' own parser (``to_numeric`` before pandas 2.2) can be one unit in the last place
+    off, which moves a sample lying exactly on a stitch's rest length to the other side of
+    the kink and changes the verdict."""
+    try:
+        return text.to_numpy(dtype=object).astype(float)
+    except ValueError:  # a cell that is not a number: found below, by name and row
+        values = np.array(pd.to_numeric(text, errors="coerce"), dtype=float)
+        ok = np.isfinite(values)
+        values[ok] = text[ok].to_numpy(dtype=object).astype(float)
+        return values
 
 
 def _check_columns(path: Path, got: list[str], want: tuple[str, ...], experiment: str) -> None:
