@@ -44,8 +44,9 @@ EXPERIMENT = {
 #: Outside both tiers, with where the disagreement truly lives (for the localisation check):
 #: the channels it may lead with ("" any) and its window (start, end) in seconds, None for
 #: the record's end. A load-cell gain error and a stitch stiffness error are no longer here:
-#: to a one-speed tensile test they are a Ks error (parameter tier), as pilot mass and launch
-#: angle errors are parameter errors of the deployment.
+#: they are parameter errors of the tensile test (the rig's ``load_cell_gain``, the band's
+#: ``Ks_N_per_m``: one group to a one-speed test), as pilot mass and launch angle errors are
+#: parameter errors of the deployment.
 OFF_TIER: dict[str, Any] = {
     "tensile": {
         "load_cell_offset": ({"offset_N": 0.3}, ("force_N",), (0.0, None)),
@@ -68,6 +69,7 @@ PARAMETER_ERRORS: dict[str, Any] = {
         ("a", {"factor": 0.8}, {"factor": 1.2}),
         ("L0_m", {"factor": 0.7}, {"factor": 1.3}),
         ("LN_m", {"factor": 0.95}, {"factor": 1.05}),
+        ("load_cell_gain", {"factor": 0.95}, {"factor": 1.08}),
     ),
     "deployment": (
         ("pilot_mass", {"factor": 0.8}, {"factor": 1.2}),
@@ -77,8 +79,8 @@ PARAMETER_ERRORS: dict[str, Any] = {
     ),
 }
 #: A parameter error and a library effect at once.
-#: Ks is, to a one-speed tensile test, the same data as a load cell gain (reported as that
-#: ambiguity since the artefact rule); LN_m moves the force drops, which no artefact does.
+#: Ks is, to a one-speed tensile test, the same data as the load cell's gain (named as the
+#: group of the two); LN_m moves the force drops, which no artefact does.
 PARAMETER_PAIRS: tuple[Any, ...] = (
     ("tensile", ("Ks_N_per_m", {"factor": 1.15}), ("stitch_friction", {"friction_N": 1.0})),
     ("tensile", ("LN_m", {"factor": 0.95}), ("stitch_friction", {"friction_N": 1.0})),

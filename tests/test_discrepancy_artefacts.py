@@ -126,23 +126,27 @@ def _run(tmp_path, effects, params, noise, seed):
     return analyse(path).summary()
 
 
-def test_a_load_cell_gain_is_reported_as_ambiguous_with_a_stiffer_band(tmp_path):
+def test_a_load_cell_gain_is_reported_as_a_group_with_a_stiffer_band(tmp_path):
     """A load cell reading 5 % high is, at one pull speed, the same data as stitches 5 %
-    stiffer (Cs v is 5 mN per stitch): the honest answer is "unexplained" with the ambiguity
-    listing parameter:Ks_N_per_m (+5 %) and measurement:gain (+0.05), never one confident
-    name. Fails if the rule is removed (the workflow then names parameter:Ks_N_per_m)."""
+    stiffer (Cs v is 5 mN per stitch). The rig's gain is a parameter candidate, so the honest
+    answer is the group of the two, each with its +5 %, never Ks alone; the gain artefact is
+    then no rival (the group holds it), so no ambiguity is left. Fails if the rig's gain
+    were no candidate (the artefact rule then answers "unexplained") or the group were not
+    formed (a confident Ks)."""
     js = _run(tmp_path, ["sensor_gain"], {"gain": 0.05}, 0.1, 5)
-    assert js["named_effect"] == "unexplained"
-    (amb,) = js["ambiguity"]
-    assert amb["correction"] == "parameter:Ks_N_per_m"
-    gain = {r["name"]: r for r in amb["rivals"]}["measurement:gain"]
-    assert gain["value"] == pytest.approx(0.05, abs=0.005)
-    assert gain["holdout_passed"] is True
-    change = js["parameters"]["parameter:Ks_N_per_m"]["Ks_N_per_m_relative_change"]
-    assert change == pytest.approx(0.05, abs=0.005)
-    assert ["parameter:Ks_N_per_m", "measurement:gain"] == js["unexplained"]["ambiguous_between"][
-        0
-    ][:2]
+    name = js["named_effect"]
+    assert set(name.split(":", 1)[1].split("+")) == {"Ks_N_per_m", "load_cell_gain"}, name
+    assert js["ambiguity"] == [] and js["unexplained"] is None
+    got = js["parameters"][name]
+    assert got["load_cell_gain"] == pytest.approx(1.05, abs=0.005)
+    assert got["Ks_N_per_m_relative_change"] == pytest.approx(0.05, abs=0.005)
+
+
+def test_an_artefact_is_no_rival_of_a_group_that_holds_it():
+    problem = SimpleNamespace(artefact_fields={"gain": "load_cell_gain"})
+    assert A.represented(problem, ["Ks_N_per_m", "load_cell_gain"]) == {"gain"}
+    assert A.represented(problem, ["Ks_N_per_m"]) == set()
+    assert A.represented(SimpleNamespace(), ["load_cell_gain"]) == set()
 
 
 def test_a_band_length_error_is_no_measurement_artefact(tmp_path):

@@ -26,27 +26,38 @@ def _run(tmp_path, experiment, effects, params, noise, seed):
     return truth, analyse(path), path
 
 
+GAIN_GROUP = {"Ks_N_per_m", "load_cell_gain"}
+
+
 @pytest.mark.parametrize(
-    "field, factor", [("Ks_N_per_m", 1.15), ("Ks_N_per_m", 0.9), ("a", 1.2), ("LN_m", 0.95)]
+    "field, factor",
+    [
+        ("Ks_N_per_m", 1.15),
+        ("Ks_N_per_m", 0.9),
+        ("load_cell_gain", 1.08),
+        ("a", 1.2),
+        ("LN_m", 0.95),
+    ],
 )
 def test_tensile_parameter_error_is_named_with_its_value(tmp_path, field, factor):
     """A wrong band constant hidden by synth is named parameter:FIELD with the true value
     (within 10 %, here far closer); fails if the tier is skipped (the library alone says
     "unexplained") or if the fit reports the nominal. A stiffness error is, at one pull
-    speed, the same data as a load cell gain: it is fitted alike but reported as that
-    ambiguity ("unexplained", ``ambiguity`` naming it), never as one confident name."""
+    speed, the same data as an error of the rig's load-cell gain: either is named as the
+    group of the two with their correlation (-1: the data see only their product), never as
+    one confident name, and no measurement artefact is left as a rival of the group."""
     truth, res, _ = _run(tmp_path, "tensile", [f"parameter:{field}"], {"factor": factor}, 0.1, 4)
     js = res.summary()
-    name = f"parameter:{field}"
-    assert js["effects"][0] == name, js["effects"]
-    if field == "Ks_N_per_m":
-        assert js["named_effect"] == "unexplained"
-        assert [a["correction"] for a in js["ambiguity"]] == [name]
-        assert js["ambiguity"][0]["rivals"][0]["name"] == "measurement:gain"
+    name = js["effects"][0]
+    assert js["named_effect"] == name and js["unexplained"] is None, js["ambiguity"]
+    if field in GAIN_GROUP:
+        assert set(name.split(":", 1)[1].split("+")) == GAIN_GROUP, name
+        (group,) = js["identifiability"]
+        assert group["group"] == name and group["correlation"][0][1] < -0.999
+        assert js["ambiguity"] == []
     else:
-        assert js["named_effect"] == name, js["ambiguity"]
-        assert js["unexplained"] is None
-    true_value = truth["parameters"][name][field]
+        assert name == f"parameter:{field}"
+    true_value = truth["parameters"][f"parameter:{field}"][field]
     assert true_value == pytest.approx(factor * getattr(TensileConfig(), field))
     got = js["parameters"][name]
     assert abs(got[field] - true_value) / true_value < 0.02
@@ -57,17 +68,37 @@ def test_tensile_parameter_error_is_named_with_its_value(tmp_path, field, factor
 
 
 def test_model_json_applies_the_correction_to_tensile(tmp_path):
-    """model.json carries the corrected Ks; the model's tensile test equals the simulator's
-    run_tensile with the true Ks (an independent implementation) to the fit's precision."""
+    """model.json carries the correction the group applies (Ks or the load-cell gain); the
+    model's tensile test equals the simulator's run_tensile with the true Ks (an independent
+    implementation) to the fit's precision either way."""
     truth, res, _ = _run(tmp_path, "tensile", ["parameter:Ks_N_per_m"], {"factor": 1.2}, 0.05, 2)
     res.write(tmp_path / "out")
     model = load_model(tmp_path / "out" / "model.json")
-    fitted = res.summary()["parameters"]["parameter:Ks_N_per_m"]["Ks_N_per_m"]
-    assert model.config().Ks_N_per_m == pytest.approx(fitted)
+    js = res.summary()
+    (group,) = js["identifiability"]
+    applied = group["applied_in_model"]
+    assert applied in GAIN_GROUP
+    fitted = js["parameters"][group["group"]][applied]
+    assert getattr(model.config(), applied) == pytest.approx(fitted)
     ours = model.tensile().curve["force_N"].to_numpy()
     true_ks = truth["parameters"]["parameter:Ks_N_per_m"]["Ks_N_per_m"]
     ref = run_tensile(TensileConfig(Ks_N_per_m=true_ks)).curve["force_N"].to_numpy()
     assert np.max(np.abs(ours - ref)) < 0.01 * np.max(ref)
+
+
+def test_load_cell_gain_scales_the_recorded_force():
+    """The rig's gain multiplies what the load cell records, in the simulator and in the
+    discrepancy workflow's band law alike (and 1 changes nothing, bit for bit)."""
+    from tethernet_gym.discrepancy.tensile_model import tensile_curve
+
+    base = run_tensile(TensileConfig()).curve
+    high = run_tensile(TensileConfig(load_cell_gain=1.25)).curve
+    np.testing.assert_array_equal(high.force_N, 1.25 * base.force_N)
+    np.testing.assert_array_equal(high.elastic_energy_J, base.elastic_energy_J)
+    law = tensile_curve(TensileConfig(load_cell_gain=1.25))
+    np.testing.assert_allclose(law.force_N, high.force_N, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="load_cell_gain=0.0: must be positive"):
+        TensileConfig(load_cell_gain=0.0)
 
 
 def test_unexplained_jump_is_localised(tmp_path):

@@ -48,6 +48,10 @@ class TensileConfig:
     initial_length_m: float = 0.0
     final_length_m: float | None = None  # default: 1.1 * LN_m
     sample_rate_hz: float = 100.0
+    #: the rig's load cell: it records ``load_cell_gain`` times the band's force. 1 (a
+    #: calibrated cell) unless a model fitted to data says otherwise: to a test at one pull
+    #: speed a gain off by g is the same data as Ks off by g (discrepancy parameter tier)
+    load_cell_gain: float = 1.0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -60,7 +64,7 @@ class TensileConfig:
         for key in ("Ks_N_per_m", "Cs_Ns_per_m", "initial_length_m"):
             if getattr(self, key) < 0:
                 raise ConfigError(f"{key}={getattr(self, key)!r}: must be >= 0")
-        for key in ("pull_speed_m_per_s", "sample_rate_hz"):
+        for key in ("pull_speed_m_per_s", "sample_rate_hz", "load_cell_gain"):
             if getattr(self, key) <= 0:
                 raise ConfigError(f"{key}={getattr(self, key)!r}: must be positive")
         if self.end_length <= self.initial_length_m:
@@ -192,6 +196,8 @@ def run_tensile(
     band_force_series(
         elongation, np.ascontiguousarray(rate), s_rest, s_break, s_k, s_c, force, broken, elastic
     )
+    if cfg.load_cell_gain != 1.0:
+        force *= cfg.load_cell_gain
     curve = pd.DataFrame(
         {
             "time_s": time_s,

@@ -135,16 +135,26 @@ def _fit_factor(shape, t, pred, span, residual, part) -> tuple[float, float, flo
     return c, math.sqrt(2.0 / curv) if curv > 0 else math.inf, best
 
 
-def fit_rivals(problem, spec, base, held_out_passes) -> list[Rival]:
-    """Every artefact of ARTEFACTS fitted at (spec, base), with its held-out check:
-    ``held_out_passes(whitened residuals, raw residuals)``, the verdict's own test
+def represented(problem, fields: list[str]) -> set[str]:
+    """The artefacts among a correction's parameter ``fields`` (its own, or its group's): a
+    problem whose configuration has an artefact as a field (the tensile rig's
+    ``load_cell_gain``: ``artefact_fields``) fits it as a parameter candidate, and a group
+    holding that field already says the data cannot tell it from the rest. Such an artefact
+    is no rival of the correction."""
+    shapes = getattr(problem, "artefact_fields", {})
+    return {shape for shape, f in shapes.items() if f in fields}
+
+
+def fit_rivals(problem, spec, base, held_out_passes, skip=frozenset()) -> list[Rival]:
+    """Every artefact of ARTEFACTS but ``skip`` fitted at (spec, base), with its held-out
+    check: ``held_out_passes(whitened residuals, raw residuals)``, the verdict's own test
     (selection.held_out_judge)."""
     t, pred, span, residual = problem.artefact_parts(spec, base)
     r0 = residual("fit", pred)
     n = max(int(r0.size), 2)
     chi2_0 = float(r0 @ r0)
     out = []
-    for shape in ARTEFACTS:
+    for shape in (s for s in ARTEFACTS if s not in skip):
         c, se, chi2 = _fit_factor(shape, t, pred, span, residual, "fit")
         rival = Rival(shape, c, se, chi2 - chi2_0 + math.log(n))
         c_fit = _fit_factor(shape, t, pred, span, residual, "holdout_fit")[0]

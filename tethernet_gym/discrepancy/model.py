@@ -239,6 +239,7 @@ def from_result(result) -> CorrectedModel:
         "Cs_Ns_per_m",
         "pull_speed_m_per_s",
         "sample_rate_hz",
+        "load_cell_gain",
     )
     return CorrectedModel(
         "tensile", spec, tensile_config={k: getattr(cfg, k) for k in keys}, source=source

@@ -17,8 +17,13 @@ deployment  masses (``pilot_mass``, ``net_mass``), line stiffnesses and damping
             ``stitch_lag``, ``band_end_ratio``). The configuration has one launch speed and
             angle for all four pilots, so per-pilot launch conditions cannot be candidates.
 tensile     the band's constants (``Ks_N_per_m``, ``Cs_Ns_per_m``, ``a``, ``L0_m``,
-            ``LN_m``); the rig's own numbers (pull speed, sample rate) are not candidates
-            because the model replays the measured length history and time stamps.
+            ``LN_m``) and the rig's load cell (``load_cell_gain``: it records that factor
+            times the band's force). The rig's other numbers (pull speed, sample rate) are
+            not candidates because the model replays the measured length history and time
+            stamps. At one pull speed a gain and Ks move the force alike (only the tiny Cs v
+            share tells them apart), so an error of either comes out as the group
+            ``parameter:Ks_N_per_m+load_cell_gain`` (:mod:`.identifiability`), which is the
+            answer those data allow; a test at two speeds, or a calibrated cell, separates them.
 """
 
 from __future__ import annotations
@@ -68,6 +73,7 @@ _TENSILE = (
     FieldRange("a", "1", "stitch lag a", low=0.5, high=1.5, probe=0.05, cap=1.0),
     FieldRange("L0_m", "m", "band length where the first stitch starts", probe=0.05),
     FieldRange("LN_m", "m", "band length where the last stitch breaks", low=0.7, high=1.3),
+    FieldRange("load_cell_gain", "1", "gain of the rig's load cell", low=0.5, high=1.5),
 )
 _DEPLOYMENT_ALL = _DEPLOYMENT + _DEPLOYMENT_BANDS
 RANGES = {f.field: f for f in _DEPLOYMENT + _DEPLOYMENT_BANDS + _TENSILE}

@@ -52,7 +52,8 @@ def stitch_geometry(cfg) -> tuple[np.ndarray, float]:
 def band_force(
     cfg, elongation: np.ndarray, rate: np.ndarray, law: BandLaw = BandLaw()
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Force (N), broken-stitch count and elastic energy (J) along a band-length history.
+    """Force (N, as the load cell records it), broken-stitch count and elastic energy (J)
+    along a band-length history.
 
     ``cfg`` is a :class:`~tethernet_gym.tensile.TensileConfig` (band constants); ``rate`` is
     dL/dt at each sample.
@@ -89,7 +90,7 @@ def band_force(
             slide = slide + law.stick_slip_N * 0.5 * (1.0 + np.sin(phase))
         force = force + np.where(tearing, slide, 0.0)
     broken = (~unbroken).sum(axis=1)
-    return force, broken, (energy * taut).sum(axis=1)
+    return force * cfg.load_cell_gain, broken, (energy * taut).sum(axis=1)
 
 
 def tearing_mask(cfg, L: np.ndarray, v: np.ndarray, brk: np.ndarray) -> np.ndarray:

@@ -50,6 +50,8 @@ HOLDOUT_BLOCKS = 8
 class TensileProblem:
     experiment = "tensile"
     channel_unit = "N"
+    #: a load cell's gain is a field of the rig (a parameter candidate), not only an artefact
+    artefact_fields = {"gain": "load_cell_gain"}
 
     def __init__(self, data):
         self.data = data
