@@ -203,3 +203,23 @@ def test_deployment_model_json_carries_the_correction(tmp_path, capsys):
     assert main(["simulate", "--model", str(path), "--set", "t_max=0.05", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["t_end"] == pytest.approx(0.05, abs=1e-3)
+
+
+def test_a_groups_twin_takes_no_later_round(tmp_path):
+    """Once Ks and the load-cell gain are one group, the twin is not tried again, nor does it
+    take one of the few places a screened round keeps: a load-cell jump's second round then
+    tries the band's lag ``a`` (the sixth strongest alone), which the twin pushed out. Fails
+    if group members stay in the pool (the second round lacks ``a`` and adds friction and
+    hardening instead)."""
+    _, res, _ = _run(tmp_path, "tensile", ["load_cell_jump"], {"jump_N": 0.5, "at_s": 12.0}, 0.1, 2)
+    js = res.summary()
+    (group,) = js["identifiability"]
+    later = [c["effect"] for step in js["steps"][1:] for c in step]
+    assert not {f"parameter:{f}" for f in group["fields"]} & set(later), later
+    assert "parameter:a" in [c["effect"] for c in js["steps"][1]]
+    # the group's applied member is reported as the completed model (model.json) has it,
+    # refitted with a, not as its first-round fit
+    res.write(tmp_path / "out")
+    applied = group["applied_in_model"]
+    model = load_model(tmp_path / "out" / "model.json")
+    assert js["parameters"][group["group"]][applied] == getattr(model.config(), applied)

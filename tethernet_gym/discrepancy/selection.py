@@ -250,10 +250,17 @@ def _stepwise(
         if group is not None:
             groups[len(spec.terms) - 1] = group
             say(f"  {group.name}: the data cannot tell these apart ({group.describe()})")
-        remaining = [e for e in remaining if e.name != best.effect]
+        # a group's other members are the same correction to these data: not tried again,
+        # and they take no place among the few a screened round keeps
+        twins = {m.effect for m in group.members} if group is not None else set()
+        remaining = [e for e in remaining if e.name != best.effect and e.name not in twins]
         if screen:  # later rounds try the first round's strongest few that improved alone
             helped = sorted(
-                (c for c in trials if c.delta_bic < -threshold_for(problem, c)),
+                (
+                    c
+                    for c in trials
+                    if c.delta_bic < -threshold_for(problem, c) and c.effect not in twins
+                ),
                 key=lambda c: c.delta_bic,
             )
             keep = {c.effect for c in helped[: SCREEN_KEEP + 1]}

@@ -162,22 +162,20 @@ class Result:
 def parameters_json(sel: S.Selection) -> dict:
     """``parameters`` by effect; a corrected parameter also with its standard error, its
     nominal value and the relative change (``FIELD_stderr``, ``FIELD_nominal``,
-    ``FIELD_relative_change``); a group with each member's own fit."""
+    ``FIELD_relative_change``); a group with the applied member's value in the completed
+    model and each other member's own fit."""
     out: dict = {}
     stderr = S.stderr_by_effect(sel)
     for i, (term, shown) in enumerate(zip(sel.spec.terms, sel.display_names, strict=True)):
         if term.effect.tier != "parameter":
             out[shown] = dict(term.values)
             continue
-        members = sel.groups[i].members if i in sel.groups else None
-        fits = (
-            [
-                (m.fit.spec.terms[-1], m.fit.stderr.get(len(m.fit.spec.terms) - 1, {}))
-                for m in members
-            ]
-            if members
-            else [(term, stderr.get(term.name, {}))]
-        )
+        # the applied member as the completed model has it (model.json's value), the others
+        # as their own fits
+        others = sel.groups[i].members[1:] if i in sel.groups else []
+        fits = [(term, stderr.get(term.name, {}))] + [
+            (m.fit.spec.terms[-1], m.fit.stderr.get(len(m.fit.spec.terms) - 1, {})) for m in others
+        ]
         block: dict = {}
         for t, se in fits:
             f, v, nom = t.effect.field_name, t.values[t.effect.field_name], t.effect.nominal
