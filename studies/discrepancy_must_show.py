@@ -27,11 +27,10 @@ def unused_fields() -> set[str]:
     """Deployment fields the chen2019 preset does not use: ``net_mass`` when all three line
     densities are given (the net's mass is then their sum), so an error of it changes no
     data and "none" is the right answer (docs/discrepancy.md, section 7)."""
+    from tethernet_gym.lines import uses_net_mass  # noqa: PLC0415
     from tethernet_gym.presets import resolve_config  # noqa: PLC0415
 
-    c = resolve_config("chen2019", {})
-    dens = (c.thread_linear_density, c.diagonal_linear_density, c.riser_linear_density)
-    return {"net_mass"} if all(d > 0 for d in dens) else set()
+    return set() if uses_net_mass(resolve_config("chen2019", {})) else {"net_mass"}
 
 
 def must_show(df: pd.DataFrame, meta: dict) -> list[tuple[str, str, bool]]:

@@ -223,3 +223,30 @@ def test_a_groups_twin_takes_no_later_round(tmp_path):
     applied = group["applied_in_model"]
     model = load_model(tmp_path / "out" / "model.json")
     assert js["parameters"][group["group"]][applied] == getattr(model.config(), applied)
+
+
+def test_a_tensile_later_round_tries_every_candidate_that_helped(tmp_path):
+    """A tensile fit is cheap, so the second tier's later rounds keep every candidate that
+    improved the fit alone (the deployment keeps five): fails with a cap (LN_m then never
+    met stitch friction)."""
+    from tethernet_gym.discrepancy.selection import PARAMETER_THRESHOLD
+
+    _, res, _ = _run(tmp_path, "tensile", ["load_cell_jump"], {"jump_N": 0.5, "at_s": 12.0}, 0.1, 2)
+    js = res.summary()
+    first, second = js["steps"][0], js["steps"][1]
+    (group,) = js["identifiability"]
+    taken = {f"parameter:{f}" for f in group["fields"]}
+    helped = {c["effect"] for c in first if c["delta_bic"] < -PARAMETER_THRESHOLD["tensile"]}
+    assert len(helped - taken) > 5
+    assert {c["effect"] for c in second} == helped - taken
+
+
+def test_net_mass_is_a_candidate_only_when_it_weighs_something():
+    from tethernet_gym.discrepancy.parameters import candidates
+    from tethernet_gym.presets import resolve_config
+
+    every = resolve_config("chen2019", {})  # all three line densities given
+    names = {c.name for c in candidates("deployment", every)}
+    assert "parameter:net_mass" not in names and "parameter:pilot_mass" in names
+    shared = every.replace(thread_linear_density=0.0)
+    assert "parameter:net_mass" in {c.name for c in candidates("deployment", shared)}

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from tethernet_gym.grid import band_symmetry_classes
-from tethernet_gym.lines import family_lengths, given_line_mass, line_mass
+from tethernet_gym.lines import given_line_mass, line_mass, uses_net_mass
 
 DIAGONAL_LAYOUTS = ("corner", "cells", "none")
 DISTANCE_REFERENCES = ("net", "system", "pilots")
@@ -306,9 +306,7 @@ def _validate(c: NetConfig) -> None:
         "riser_linear_density",
     ):
         need(getattr(c, key) >= 0, key, "must be >= 0")
-    rho = (c.thread_linear_density, c.diagonal_linear_density, c.riser_linear_density)
-    shares_net_mass = any(r <= 0 < ln for r, ln in zip(rho, family_lengths(c), strict=True))
-    if shares_net_mass:
+    if uses_net_mass(c):
         need(
             given_line_mass(c) < c.net_mass,
             "net_mass",

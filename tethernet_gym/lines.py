@@ -39,6 +39,13 @@ def family_lengths(cfg: Any) -> tuple[float, float, float]:
     return grid, n_diag * h * math.sqrt(2.0), 4.0 * cfg.riser_length
 
 
+def uses_net_mass(cfg: Any) -> bool:
+    """Whether ``net_mass`` weighs anything: some family with segments takes its share of it
+    (no linear density of its own). With all three densities given it is unused."""
+    rho = (cfg.thread_linear_density, cfg.diagonal_linear_density, cfg.riser_linear_density)
+    return any(r <= 0 < ln for r, ln in zip(rho, family_lengths(cfg), strict=True))
+
+
 def given_line_mass(cfg: Any) -> float:
     """Mass of the families whose linear density is given (kg)."""
     rho = (cfg.thread_linear_density, cfg.diagonal_linear_density, cfg.riser_linear_density)

@@ -26,6 +26,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from tethernet_gym.discrepancy.artefacts import represented
+from tethernet_gym.discrepancy.fitting import fit
+from tethernet_gym.discrepancy.spec import ModelSpec
+
+#: Sensitivities this collinear make two parameters one combination to the data: their
+#: group is judged again on the completed model (:func:`regroup`).
+COLLINEAR = 0.999
+
 
 @dataclass
 class Group:
@@ -137,3 +145,58 @@ def profile(cand, others: list, n: int = 41) -> dict | None:
         "nominal": nominal,
         "fitted": v_hat,
     }
+
+
+def regroup(
+    problem, spec, current, base, steps, groups, ambiguities, threshold_for, candidate, say
+) -> None:
+    """Groups judged again on the completed model.
+
+    A round's BIC margin between two parameters is taken while later terms are still
+    missing; when those leave a large misfit, a part in a million of it exceeds the margin
+    and two parameters the data cannot tell apart (a tensile test's Ks and load-cell gain,
+    with friction not yet added) look different. So each parameter term without a group is
+    tried again against the other significant parameters of its round whose sensitivities
+    are collinear with it (|correlation| >= COLLINEAR): the completed model with the term
+    swapped for the other, refitted whole. Within the tier's threshold they are a group,
+    and an ambiguity with a measurement artefact the group now holds is dropped.
+    ``threshold_for(problem, candidate)`` and ``candidate(effect, fit, delta_bic, rms)`` are
+    the selection's (it imports this module)."""
+    for i, term in enumerate(spec.terms):
+        if term.effect.tier != "parameter" or i in groups or i >= len(steps):
+            continue
+        best = next((c for c in steps[i] if c.effect == term.name), None)
+        j0 = None if best is None else sensitivity(best)
+        if j0 is None:
+            continue
+        thr = threshold_for(problem, best)
+        members, cols = [best], [j0]
+        for c in sorted(steps[i], key=lambda c: c.delta_bic):
+            j = sensitivity(c)
+            if c is best or c.fit.spec.terms[-1].effect.tier != "parameter" or j is None:
+                continue
+            collinear = abs(correlation([j0, j])[0, 1]) >= COLLINEAR
+            if not (c.delta_bic < -thr and collinear):
+                continue
+            rest = tuple(t for k, t in enumerate(spec.terms) if k != i)
+            f = fit(problem, ModelSpec(rest + (c.fit.spec.terms[-1],)), base)
+            gap = f.bic - current.bic
+            if gap < thr:
+                members.append(candidate(c.effect, f, best.delta_bic + gap, c.rms))
+                cols.append(j)
+        if len(members) == 1:
+            continue
+        group = Group(
+            [m.fit.spec.terms[-1].effect.field_name for m in members],
+            correlation(cols),
+            members,
+        )
+        groups[i] = group
+        say(f"  {group.name}: the data cannot tell these apart on the completed model")
+        amb = ambiguities.get(i)
+        if amb is not None:
+            held = represented(problem, group.fields)
+            amb.rivals = [r for r in amb.rivals if r.shape not in held]
+            amb.term = group.name
+            if not amb.rivals:
+                del ambiguities[i]

@@ -9,7 +9,8 @@ scored by the same information criterion as the effects (:mod:`.selection`).
 
 Which fields: those that move what the experiment measures.
 
-deployment  masses (``pilot_mass``, ``net_mass``), line stiffnesses and damping
+deployment  masses (``pilot_mass``; ``net_mass`` only when some line family takes its share
+            of it, lines.uses_net_mass), line stiffnesses and damping
             (``thread_EA``, ``diagonal_EA``, ``riser_EA``, ``thread_damping_ratio``), the
             launch (``launch_speed`` upwards only: a slower launch is the library's
             ``launch_speed_loss``; ``launch_angle_deg``), the risers' length; with a
@@ -32,6 +33,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from tethernet_gym.discrepancy.effects import Effect, Parameter
+from tethernet_gym.lines import uses_net_mass
 
 PREFIX = "parameter:"
 
@@ -145,6 +147,8 @@ def candidates(experiment: str, context: Any, design=None) -> tuple[ParameterEff
         fields = _DEPLOYMENT + (_DEPLOYMENT_BANDS if bands else ())
     out = []
     for rng in fields:
+        if rng.field == "net_mass" and not uses_net_mass(context):
+            continue  # every line family has its own density: the net's mass is their sum
         nominal = float(getattr(context, rng.field))
         if nominal == 0.0 and rng.absolute is None and rng.low != 0.0:
             continue  # a relative range around zero is no range

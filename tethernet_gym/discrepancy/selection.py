@@ -54,9 +54,10 @@ MAX_ROUNDS_PARAMETER = 3
 #: The second tier's later rounds try only this many of the candidates that improved the
 #: fit most alone (each deployment candidate costs an ensemble fit).
 SCREEN_KEEP = 4
-#: Sensitivities this collinear make two parameters one combination to the data: their
-#: group is judged again on the completed model (:func:`_regroup`).
-COLLINEAR = 0.999
+#: The second tier's later rounds try the candidates that improved the fit alone: for the
+#: deployment only the strongest five (each costs an ensemble fit); a tensile fit costs
+#: milliseconds, so it keeps them all (with five, stitch friction never met an LN_m error).
+LATER_ROUNDS_KEEP: dict[str, int | None] = {"tensile": None, "deployment": SCREEN_KEEP + 1}
 #: Goodness-of-fit level: a model whose chi^2 is this improbable does not explain the data.
 FIT_ALPHA = 0.001
 
@@ -263,7 +264,7 @@ def _stepwise(
                 ),
                 key=lambda c: c.delta_bic,
             )
-            keep = {c.effect for c in helped[: SCREEN_KEEP + 1]}
+            keep = {c.effect for c in helped[: LATER_ROUNDS_KEEP[problem.experiment]]}
             remaining = [e for e in remaining if e.name in keep]
         base = (
             problem.prepare(spec, best.fit)
@@ -290,57 +291,6 @@ def _fields(best: Candidate, group) -> list[str]:
         return list(group.fields)
     eff = best.fit.spec.terms[-1].effect
     return [eff.field_name] if eff.tier == "parameter" else []
-
-
-def _regroup(problem, spec, current, base, steps, groups, ambiguities, say) -> None:
-    """Groups judged again on the completed model.
-
-    A round's BIC margin between two parameters is taken while later terms are still
-    missing; when those leave a large misfit, a part in a million of it exceeds the margin
-    and two parameters the data cannot tell apart (a tensile test's Ks and load-cell gain,
-    with friction not yet added) look different. So each parameter term without a group is
-    tried again against the other significant parameters of its round whose sensitivities
-    are collinear with it (|correlation| >= COLLINEAR): the completed model with the term
-    swapped for the other, refitted whole. Within the tier's threshold they are a group,
-    and an ambiguity with a measurement artefact the group now holds is dropped."""
-    for i, term in enumerate(spec.terms):
-        if term.effect.tier != "parameter" or i in groups or i >= len(steps):
-            continue
-        best = next((c for c in steps[i] if c.effect == term.name), None)
-        j0 = None if best is None else identifiability.sensitivity(best)
-        if j0 is None:
-            continue
-        thr = threshold_for(problem, best)
-        members, cols = [best], [j0]
-        for c in sorted(steps[i], key=lambda c: c.delta_bic):
-            j = identifiability.sensitivity(c)
-            if c is best or c.fit.spec.terms[-1].effect.tier != "parameter" or j is None:
-                continue
-            collinear = abs(identifiability.correlation([j0, j])[0, 1]) >= COLLINEAR
-            if not (c.delta_bic < -thr and collinear):
-                continue
-            rest = tuple(t for k, t in enumerate(spec.terms) if k != i)
-            f = fit(problem, ModelSpec(rest + (c.fit.spec.terms[-1],)), base)
-            gap = f.bic - current.bic
-            if gap < thr:
-                members.append(Candidate(c.effect, f, best.delta_bic + gap, c.rms))
-                cols.append(j)
-        if len(members) == 1:
-            continue
-        group = identifiability.Group(
-            [m.fit.spec.terms[-1].effect.field_name for m in members],
-            identifiability.correlation(cols),
-            members,
-        )
-        groups[i] = group
-        say(f"  {group.name}: the data cannot tell these apart on the completed model")
-        amb = ambiguities.get(i)
-        if amb is not None:
-            held = artefacts.represented(problem, group.fields)
-            amb.rivals = [r for r in amb.rivals if r.shape not in held]
-            amb.term = group.name
-            if not amb.rivals:
-                del ambiguities[i]
 
 
 def threshold_for(problem, cand: Candidate) -> float:
@@ -398,7 +348,9 @@ def select(problem, progress=None, *, parameter_tier=True, screen_parameters=Fal
     spec2, cur2, base2, steps2, groups, amb2 = _stepwise(
         problem, pool, spec, base, say, first=first, max_rounds=MAX_ROUNDS_PARAMETER, screen=True
     )
-    _regroup(problem, spec2, cur2, base, steps2, groups, amb2, say)
+    identifiability.regroup(
+        problem, spec2, cur2, base, steps2, groups, amb2, threshold_for, Candidate, say
+    )
     after2 = check(problem, spec2, base2, cur2.k)
     sel = Selection(spec2, cur2, base2, base, steps2, before, after2, groups, "parameter", lib)
     sel.ambiguities = amb2
