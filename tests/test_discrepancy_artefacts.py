@@ -186,3 +186,25 @@ def test_the_must_show_table_counts_an_ambiguity_apart_from_a_name():
     assert incl[0].startswith("100.0% (2 of 2") and incl[1]
     wrong = table["... confident wrong name with rms_after <= 1.3 noise floor"]
     assert wrong == ("1 cases (bar 0)", False)
+
+
+def test_a_rival_is_judged_again_on_the_completed_model(tmp_path):
+    """Stitch friction with hardening: at the first round (hardening added, friction still
+    missing) a gain is within the margin of the hardening; on the completed model (friction
+    refitted, the gain on top of it) it is far worse, so no ambiguity is left and both
+    effects are named. Fails without the second judgement (the pair is then "unexplained"
+    with a false ambiguity, as it was before the fifth session)."""
+    params = {"stitch_friction.friction_N": 0.5, "stiffness_hardening.hardening": 0.1}
+    js = _run(tmp_path, ["stitch_friction", "stiffness_hardening"], params, 0.05, 402)
+    assert js["ambiguity"] == []
+    assert sorted(js["effects"]) == ["stiffness_hardening", "stitch_friction"]
+    assert js["named_effect"] != "unexplained"
+    assert js["parameters"]["stitch_friction"]["friction_N"] == pytest.approx(0.5, rel=0.05)
+
+
+def test_the_second_judgement_needs_a_fixed_metric():
+    """A problem whose metric is its base ensemble's (the deployment) keeps its round's
+    judgement: rejudge leaves the ambiguities alone without fitting anything."""
+    amb = {0: A.Ambiguity("x", -50.0, [A.Rival("gain", 0.1, 0.01, -60.0)])}
+    A.rejudge(SimpleNamespace(), None, None, amb, None, None)
+    assert list(amb) == [0] and amb[0].rivals[0].shape == "gain"

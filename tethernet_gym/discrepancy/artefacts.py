@@ -33,11 +33,14 @@ A correction with a rival is not named: the verdict is ``"unexplained"`` and the
 ``delta_bic``), so the experimentalist knows which calibration to check. No threshold here is
 new: the margin is the tier's calibrated one and the held-out check is the verdict's.
 
-Known limit: a rival is judged at its round, while what later rounds add is still missing
-from both it and the correction; it is not refitted with those later terms. An ambiguity the
-completed model would resolve can then be reported (stitch friction with hardening: the
-hardening is within the margin of a gain until friction is added): a false ambiguity, never
-a wrong name. Making gain and delay candidate terms of the stepwise selection is the fix.
+A rival is judged at its round, while what later rounds add is still missing from both it
+and the correction (stitch friction with hardening: the hardening is within the margin of a
+gain until friction is added). Where the fit's metric does not depend on the base model
+(white noise of known sd: the tensile test, ``fixed_metric``), :func:`rejudge` asks again on
+the completed model: the correction taken out, the rest refitted, the rival fitted on top,
+against the completed model by the same margin. The deployment's metric is its base
+ensemble's, so BICs of two bases do not compare and its rivals stay judged at their round
+(a false ambiguity there is possible, a wrong name is not).
 """
 
 from __future__ import annotations
@@ -46,6 +49,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from tethernet_gym.discrepancy.fitting import fit
+from tethernet_gym.discrepancy.spec import ModelSpec
 
 #: The measurement artefacts tried as rivals (see the module docstring).
 ARTEFACTS = ("gain", "delay")
@@ -181,3 +187,28 @@ def rivals_of(best, rivals: list[Rival], threshold: float, correction_holdout: b
     if not kept:
         return None
     return Ambiguity(best.effect, best.delta_bic, sorted(kept, key=lambda r: r.delta_bic))
+
+
+def rejudge(problem, spec, current, ambiguities: dict, threshold_of, held_out_judge) -> None:
+    """The ambiguities of terms before the last judged again on the completed model ``spec``
+    (``current`` its evaluation), for problems with a fixed metric: each such correction is
+    taken out, the other terms refitted, every rival fitted on top of them, and a rival stays
+    only while that model is within the threshold of the completed one and its held-out check
+    does not fail. ``threshold_of(problem, term)`` is the tier's threshold of a term."""
+    if not getattr(problem, "fixed_metric", False):
+        return
+    for i in sorted(k for k in ambiguities if k < len(spec.terms) - 1):
+        amb = ambiguities[i]
+        rest = fit(problem, ModelSpec(tuple(t for k, t in enumerate(spec.terms) if k != i)), None)
+        base = problem.prepare(rest.spec)
+        shapes = {r.shape for r in amb.rivals}
+        skip = frozenset(ARTEFACTS) - shapes
+        again = fit_rivals(problem, rest.spec, base, held_out_judge(problem, rest.spec, base), skip)
+        threshold = threshold_of(problem, spec.terms[i])
+        amb.rivals = [
+            r
+            for r in again
+            if rest.bic + r.delta_bic - current.bic < threshold and r.holdout_passed is not False
+        ]
+        if not amb.rivals:
+            del ambiguities[i]

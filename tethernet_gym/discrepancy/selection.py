@@ -293,10 +293,13 @@ def _fields(best: Candidate, group) -> list[str]:
     return [eff.field_name] if eff.tier == "parameter" else []
 
 
-def threshold_for(problem, cand: Candidate) -> float:
-    tier = cand.fit.spec.terms[-1].effect.tier
-    table = PARAMETER_THRESHOLD if tier == "parameter" else ADD_THRESHOLD
+def _threshold_of(problem, term: Term) -> float:
+    table = PARAMETER_THRESHOLD if term.effect.tier == "parameter" else ADD_THRESHOLD
     return table[problem.experiment]
+
+
+def threshold_for(problem, cand: Candidate) -> float:
+    return _threshold_of(problem, cand.fit.spec.terms[-1])
 
 
 def _parameter_screen(problem, spec, base, say) -> list[Candidate]:
@@ -333,6 +336,7 @@ def select(problem, progress=None, *, parameter_tier=True, screen_parameters=Fal
     before = check(problem, spec, base, 0)
     library = list(effects_for(problem.experiment))
     spec1, cur1, base1, steps1, _, amb1 = _stepwise(problem, library, spec, base, say)
+    artefacts.rejudge(problem, spec1, cur1, amb1, _threshold_of, held_out_judge)
     after1 = check(problem, spec1, base1, cur1.k)
     lib = Selection(spec1, cur1, base1, base, steps1, before, after1, ambiguities=amb1)
     first = {c.effect: c for c in steps1[0]} if steps1 else {}
@@ -351,6 +355,7 @@ def select(problem, progress=None, *, parameter_tier=True, screen_parameters=Fal
     identifiability.regroup(
         problem, spec2, cur2, base, steps2, groups, amb2, threshold_for, Candidate, say
     )
+    artefacts.rejudge(problem, spec2, cur2, amb2, _threshold_of, held_out_judge)
     after2 = check(problem, spec2, base2, cur2.k)
     sel = Selection(spec2, cur2, base2, base, steps2, before, after2, groups, "parameter", lib)
     sel.ambiguities = amb2

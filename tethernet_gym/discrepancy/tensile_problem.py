@@ -52,6 +52,8 @@ class TensileProblem:
     channel_unit = "N"
     #: a load cell's gain is a field of the rig (a parameter candidate), not only an artefact
     artefact_fields = {"gain": "load_cell_gain"}
+    #: white noise of known sd: chi^2 of any two models compare (artefacts.rejudge)
+    fixed_metric = True
 
     def __init__(self, data):
         self.data = data
