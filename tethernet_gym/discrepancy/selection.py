@@ -51,8 +51,8 @@ ADD_THRESHOLD = {"tensile": 10.0, "deployment": 10.0}
 PARAMETER_THRESHOLD = {"tensile": 10.0, "deployment": 10.0}
 #: Rounds of the second tier (effects and parameters together, from the nominal model).
 MAX_ROUNDS_PARAMETER = 3
-#: The second tier's later rounds try only this many of the candidates that improved the
-#: fit most alone (each deployment candidate costs an ensemble fit).
+#: The deployment's parameter screen refits this many of its strongest candidates in full
+#: (each costs an ensemble fit).
 SCREEN_KEEP = 4
 #: The second tier's later rounds try the candidates that improved the fit alone: for the
 #: deployment only the strongest five (each costs an ensemble fit); a tensile fit costs
