@@ -88,9 +88,11 @@ def make_problem(spec: str, seed: int) -> tuple[Any, tuple[np.ndarray, np.ndarra
         return tn, tn.bounds, tn.score
     m = _NOISY.match(spec)
     fun = get_function(m.group(1) if m else spec)
+    # the benchmark's own noisy track (noisy-NAME-dD) is scored on its noise-free function
+    clean = get_function(spec.removeprefix("noisy-")) if m is None else fun
 
     def score(x: np.ndarray) -> float:
-        return float(fun(x)[0])
+        return float(clean(x)[0])
 
     if m is None:
         return fun, fun.bounds, score

@@ -2,6 +2,7 @@
 seed shared by every variant (common random numbers)."""
 
 import numpy as np
+import pytest
 
 from benchmarks.functions import get_function
 from studies.optimizer_ablation import box_sd, make_problem, run_one, summarise
@@ -43,3 +44,13 @@ def test_run_one_scores_the_recommendation_at_each_budget():
     assert run["scores"][10] != float(np.min(np.concatenate(noisy)))  # not the noisy value
     text = summarise([run], [5, 10])
     assert "sphere-3d~0.1" in text and "random" in text
+
+
+def test_the_benchmarks_noisy_track_is_scored_without_noise():
+    """``noisy-ellipsoid-10d`` (the benchmark's multiplicative noise) is optimised noisy and
+    scored on the noise-free Ellipsoid; fails if the score were the noisy value."""
+    objective, _, score = make_problem("noisy-ellipsoid-10d", seed=0)
+    x = np.full(10, 0.3)
+    clean = float(get_function("ellipsoid-10d")(x[None, :])[0])
+    assert float(objective(x[None, :])[0]) != pytest.approx(clean)
+    assert score(x) == clean
