@@ -256,9 +256,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.variants:
         variants = [v for v in variants if v[0] in args.variants]
     runs = run_study(problems, variants, budgets, range(args.seeds), args.batch_size)
+    given = "".join(
+        [
+            f" --problems {' '.join(args.problems)}" if args.problems else "",
+            " --variants " + " ".join(f"'{v}'" for v in args.variants) if args.variants else "",
+            f" --tag={args.tag}" if args.tag else "",
+        ]
+    )
     header = (
         f"# Ablation `{args.study}`\n\n`python -m studies.optimizer_ablation --study "
-        f"{args.study} --seeds {args.seeds} --batch-size {args.batch_size}`\n"
+        f"{args.study} --seeds {args.seeds} --batch-size {args.batch_size}{given}`\n"
     )
     write_text_atomic(args.out / f"{args.study}{args.tag}.md", header + summarise(runs, budgets))
     write_text_atomic(
