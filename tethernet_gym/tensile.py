@@ -196,8 +196,7 @@ def run_tensile(
     band_force_series(
         elongation, np.ascontiguousarray(rate), s_rest, s_break, s_k, s_c, force, broken, elastic
     )
-    if cfg.load_cell_gain != 1.0:
-        force *= cfg.load_cell_gain
+    force *= cfg.load_cell_gain  # what the load cell records (1: exactly the band's force)
     curve = pd.DataFrame(
         {
             "time_s": time_s,

@@ -226,6 +226,12 @@ class TensileProblem:
         sub.used[sub.idx] = True
         return sub
 
+    def _even_blocks(self) -> np.ndarray:
+        """Of the used samples, those in the even ones of ``HOLDOUT_BLOCKS`` consecutive
+        blocks (the held-out check fits these and tests the others)."""
+        block = np.arange(self.idx.size) * HOLDOUT_BLOCKS // max(self.idx.size, 1)
+        return block % 2 == 0
+
     def holdout(self, spec: ModelSpec, base=None, *, always: bool = False):
         """A model with a corrected parameter is refitted on the even ones of
         ``HOLDOUT_BLOCKS`` consecutive blocks of samples and must predict the odd ones, which
@@ -233,8 +239,8 @@ class TensileProblem:
         alone, whose selection was calibrated without it (unless ``always``)."""
         if not always and not any(t.effect.tier == "parameter" for t in spec.terms):
             return None
-        block = np.arange(self.idx.size) * HOLDOUT_BLOCKS // max(self.idx.size, 1)
-        train, test = self.restricted(block % 2 == 0), self.restricted(block % 2 == 1)
+        even = self._even_blocks()
+        train, test = self.restricted(even), self.restricted(~even)
         refit = fit(train, spec, None).spec
         return test.fit_residuals(refit), test.raw(refit)
 
@@ -244,12 +250,8 @@ class TensileProblem:
         measured force) -> whitened residuals (or raw ones, ``holdout_raw``); the held-out
         split is the parameter tier's (even blocks fitted, odd ones tested)."""
         pred = self.predict(spec)[:, None]
-        block = np.arange(self.idx.size) * HOLDOUT_BLOCKS // max(self.idx.size, 1)
-        rows = {
-            "fit": self.idx,
-            "holdout_fit": self.idx[block % 2 == 0],
-            "holdout_test": self.idx[block % 2 == 1],
-        }
+        even = self._even_blocks()
+        rows = {"fit": self.idx, "holdout_fit": self.idx[even], "holdout_test": self.idx[~even]}
 
         def residual(part: str, measured: np.ndarray):
             if part == "holdout_raw":
