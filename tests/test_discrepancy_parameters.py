@@ -250,3 +250,21 @@ def test_net_mass_is_a_candidate_only_when_it_weighs_something():
     assert "parameter:net_mass" not in names and "parameter:pilot_mass" in names
     shared = every.replace(thread_linear_density=0.0)
     assert "parameter:net_mass" in {c.name for c in candidates("deployment", shared)}
+
+
+def test_a_group_is_judged_again_on_the_completed_model(tmp_path):
+    """Ks 15 % high with stitch friction: at the first round friction is still missing and
+    its misfit keeps Ks and the load-cell gain more than the margin apart, so one of them
+    alone would be named; on the completed model (friction added) they are one group again.
+    Fails without the second judgement (``parameter:load_cell_gain`` named alone, a wrong
+    field)."""
+    params = {"parameter:Ks_N_per_m.factor": 1.15, "stitch_friction.friction_N": 1.0}
+    _, res, _ = _run(
+        tmp_path, "tensile", ["parameter:Ks_N_per_m", "stitch_friction"], params, 0.05, 601
+    )
+    js = res.summary()
+    groups = [g for g in js["identifiability"] if set(g["fields"]) == GAIN_GROUP]
+    assert len(groups) == 1, js["effects"]
+    assert groups[0]["group"] in js["effects"] and "stitch_friction" in js["effects"]
+    ks = js["parameters"][groups[0]["group"]]["Ks_N_per_m"]
+    assert ks == pytest.approx(1.15 * TensileConfig().Ks_N_per_m, rel=0.02)
