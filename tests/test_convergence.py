@@ -25,16 +25,13 @@ def test_ensemble_mean_de_converges_between_dt_and_dt_over_4():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=False,
-    reason="measured (seeds 1-16, mean +- se): de 41.45 +- 0.32 m at dt = 1e-4, 44.04 +- 0.55 "
-    "at 5e-5, 42.65 +- 0.49 at 2.5e-5 (half-step damping: 42.53, 43.73, 42.69): the x* "
-    "ensemble mean moves by about 1-2.5 m with dt, non-monotonically, more than 2 s.e.",
-)
 def test_x_star_ensemble_mean_converges_between_dt_and_dt_over_2(x_star):
     """16-member x* ensembles at dt and dt / 2: means within 2 standard errors of their
     difference. Fails if the scheme has a dt-dependent bias larger than the chaos' spread
-    (stitch breaks are located to the step, a first-order effect, which this bounds)."""
+    (stitch breaks are located to the step, a first-order effect, which this bounds).
+    Measured (seeds 1-16, mean +- sd): 34.30 +- 3.2 m at dt = 1e-4 s, 34.39 +- 3.9 at 5e-5
+    (2 s.e. 2.5); with ``locate_damper_onsets=False`` the x* mean moved by 1-2.5 m with dt,
+    non-monotonically, more than 2 s.e. (v1: 41.45, 44.04, 42.65 at 1e-4, 5e-5, 2.5e-5)."""
     dt = tg.get_preset("chen2019").dt
     coarse = _ensemble_de(x_star, dt)
     fine = _ensemble_de(x_star, dt / 2)

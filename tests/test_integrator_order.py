@@ -9,8 +9,10 @@ Two regimes of the deployment are told apart:
 - A Kelvin-Voigt line that comes taut while stretching has a force jump c dl/dt at that
   instant; an explicit step that does not locate the instant is first order there whatever
   the velocity it gives the damper (``test_snap.py`` shows it on one tether). The deployment
-  from launch has such onsets within 0.2 s (the risers, then the mesh), so its damped state
-  converges at order 1.0 (``test_damped_deployment_converges_at_first_order_at_onsets``).
+  from launch has such onsets within 0.2 s (the risers, then the mesh). The kernel weights
+  a damper's force in the step it comes taut by the share of the step after the onset
+  (``kernels_forces``, ``locate_damper_onsets``), which makes the damped deployment second
+  order (``test_damped_deployment_is_second_order_with_onsets_located``); without it, first.
 - The integrator's own order is measured on the chen2019 net pre-stretched by 2 %,
   expanding at 20 /s (each damper's force 8-35 % of its line's elastic force) with a seeded 0.2 m/s
   jitter on every node: no line comes taut during the window (asserted from the stored
@@ -20,7 +22,6 @@ Two regimes of the deployment are told apart:
 import math
 
 import numpy as np
-import pytest
 
 from tethernet_gym import kernels as K
 from tethernet_gym.kernel_inputs import kernel_net, launch_state, prepare
@@ -110,21 +111,14 @@ def test_undamped_taut_net_is_second_order_sub_cycled():
     assert min(po, vo) >= 1.9, (po, vo)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the fast dampers see the r-RESPA velocity, which carries the slow half kick "
-    "ahead of time (up to (dt/2) a_slow): positions converge at order -0.6 then 0.6, "
-    "tending to 1. The fix (docs/notes.md, engine) changes sub-cycled outputs, so it "
-    "waits for the benchmark",
-)
 def test_damped_taut_net_is_second_order_sub_cycled():
     """As above with the preset's damping on. Inside the outer step the fast nodes'
     velocity includes the slow half kick not yet due (+(dt/2) a_slow at the start,
-    -(dt/2) a_slow at the end), and the fast dampers are evaluated at the end of each
-    substep only, so the error does not average out: a bias of order dt in the damping
-    impulse, first order overall. Measured: positions -0.57, velocities 1.92 from outer
-    dt = 2e-5 s; 0.59 and 1.83 from 1e-5 s (both tending to 1); with the slow kick's lead
-    taken out of the predicted velocity (the fix in docs/notes.md) 2.00 and 2.02."""
+    -(dt/2) a_slow at the end); the fast dampers' predictor takes that lead out
+    (``kernels_substep.sub_cycle``). Fails without it: the fast dampers, evaluated at the
+    end of each substep only, then see a bias of order dt in the damping impulse that
+    does not average out (measured before the fix: positions -0.57, velocities 1.92 from
+    outer dt = 2e-5 s; 0.59 and 1.83 from 1e-5 s, both tending to 1). With it: 2.00, 2.02."""
     po, vo, runs = _orders("chen2019-stiff", 2e-5, 6e-4, plan_dt=2e-4)
     assert all(_onsets(r[2]) == 0 for r in runs)
     assert min(po, vo) >= 1.9, (po, vo)
@@ -137,15 +131,18 @@ def test_damped_sub_cycled_half_step_velocity_is_first_order():
     assert 0.8 <= min(po, vo) and max(po, vo) <= 1.3, (po, vo)
 
 
-def test_damped_deployment_converges_at_first_order_at_onsets():
-    """The real deployment from launch (x = 0, chen2019), 0.18 s in: the risers have
-    snapped (peak 317 N) and the mesh is coming taut. Measured orders 1.00 and 0.98 from
-    dt = 5e-6 s (positions 1.01 at 0.2 s, 1.04 at 0.25 s), and 2.03 and 2.02 with the
-    threads' damping off: the first order is the Kelvin-Voigt onset jump (module
-    docstring), not the integrator. Fails if the deployment stops converging (order below
-    0.9) or if an onset fix makes it second order (then this test should become the 1.9
-    bar); the undamped half fails if the integrator itself loses an order on the snaps."""
-    po, vo, _ = _orders("chen2019", 5e-6, 0.18, taut=False)
-    assert 0.9 <= min(po, vo) and max(po, vo) <= 1.3, (po, vo)
+def test_damped_deployment_is_second_order_with_onsets_located():
+    """The real deployment from launch (x = 0, chen2019), 0.2 s in: the risers have snapped
+    and the mesh is coming taut, hundreds of damper onsets. With the onsets located the
+    measured orders are 2.04 and 2.05 from dt = 2e-5 s (1.93 and 1.92 from 1e-5 s); with
+    ``locate_damper_onsets=False`` 0.72 and 0.72 (1.06 from 1e-5 s): the Kelvin-Voigt
+    onset jump, not the integrator. Fails if the onset weighting is lost or wrong (order
+    about 1) or if the deployment stops converging; the control fails if the switch stops
+    switching. The undamped half (0.18 s, 5e-6 s: measured 2.03 and 2.02) fails if the
+    integrator itself loses an order on the snaps."""
+    po, vo, _ = _orders("chen2019", 2e-5, 0.2, taut=False)
+    assert min(po, vo) >= 1.9, (po, vo)
+    po, vo, _ = _orders("chen2019", 2e-5, 0.2, taut=False, locate_damper_onsets=False)
+    assert max(po, vo) <= 1.3, (po, vo)
     po, vo, _ = _orders("chen2019", 5e-6, 0.18, taut=False, **UNDAMPED)
     assert min(po, vo) >= 1.9, (po, vo)

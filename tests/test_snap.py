@@ -13,7 +13,10 @@ from scipy.optimize import minimize_scalar
 from tethernet_gym import kernels as K
 
 
-def _run(mass, pos, vel, nodes, rest, k, c, dt, t_max, substeps=1, n_slow=None, predictor=True):
+def _run(
+    mass, pos, vel, nodes, rest, k, c, dt, t_max, substeps=1, n_slow=None, predictor=True,
+    locate=False,
+):  # fmt: skip
     """Run the deployment kernel on a bare chain; returns (summary, final velocities)."""
     n = mass.shape[0]
     n_el = rest.shape[0]
@@ -33,6 +36,7 @@ def _run(mass, pos, vel, nodes, rest, k, c, dt, t_max, substeps=1, n_slow=None, 
     p[K.P_SUBSTEPS] = substeps
     p[K.P_N_SLOW] = n_slow
     p[K.P_PREDICTOR] = float(predictor)
+    p[K.P_LOCATE_ONSETS] = float(locate)
     quad = np.array([0, 1, 0, 1], dtype=np.int64)
     summary = np.zeros(K.N_SUMMARY)
     pos, vel = pos.copy(), vel.copy()
@@ -77,7 +81,7 @@ M1, M2, KS, V = 0.41, 3e-3, 5.0e3, 12.0
 MU = M1 * M2 / (M1 + M2)
 
 
-def _tether(dt, c=0.0, substeps=1, fast=False, stretch=0.0, predictor=True):
+def _tether(dt, c=0.0, substeps=1, fast=False, stretch=0.0, predictor=True, locate=False):
     """Two masses on one tether, taut by ``stretch``, separating at V: one snap, then slack
     again."""
     pos = np.array([[0.0, 0, 0], [1.0 + stretch, 0, 0]])
@@ -96,6 +100,7 @@ def _tether(dt, c=0.0, substeps=1, fast=False, stretch=0.0, predictor=True):
         substeps,
         0 if fast else None,
         predictor,
+        locate,
     )
 
 
@@ -135,7 +140,7 @@ def test_damped_snap_peak_converges_at_second_order():
     The tether starts taut (mid-snap): a Kelvin-Voigt damper's force jumps by c v at the
     instant a slack line comes taut, and an explicit scheme that does not locate that instant
     inside the step is first order there whatever its velocity (measured: order 1.0 from a
-    just-taut start); ``test_damped_snap_from_slack_is_first_order_at_onset`` records it."""
+    just-taut start) unless the onset is located: the test after this one."""
     c = 2 * 0.1 * math.sqrt(KS * MU)
     omega = math.sqrt(KS / MU)
     x0 = 0.3 * V / omega
@@ -150,15 +155,22 @@ def test_damped_snap_peak_converges_at_second_order():
         assert low <= orders.min() and orders.max() <= high, (predictor, errors, orders)
 
 
-def test_damped_snap_from_slack_is_first_order_at_onset():
-    """The known limit: from a just-taut start the damped peak converges, at first order
-    (the onset jump c v; see above). Fails if it stops converging."""
+def test_damped_snap_from_slack_converges_at_second_order_with_the_onset_located():
+    """From a just-taut start the damper's force jumps by c v at the onset. Unlocated, the
+    peak converges at first order (measured 1.08, 0.94, 1.01); with the onset weighted by
+    the share of the step after it (``P_LOCATE_ONSETS``, ``kernels_forces``) at second
+    order (measured 1.91, 2.23 on h = 0.05, 0.025, 0.0125 / omega). Fails if the weighting
+    is lost (order 1) or wrong (no convergence), or if the switch stops switching."""
     c = 2 * 0.1 * math.sqrt(KS * MU)
     omega = math.sqrt(KS / MU)
     exact = _damped_peak(c)
-    errors = [abs(_tether(h / omega, c)[0][K.S_MAX_TENSION] - exact) for h in (0.2, 0.1, 0.05)]
-    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
-    assert orders.min() >= 0.9 and errors[-1] < 0.01 * exact, (errors, orders)
+    for locate, low, high in ((True, 1.8, 9.0), (False, 0.8, 1.2)):
+        errors = [
+            abs(_tether(h / omega, c, locate=locate)[0][K.S_MAX_TENSION] - exact)
+            for h in (0.05, 0.025, 0.0125)
+        ]
+        orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+        assert low <= orders.min() and orders.max() <= high, (locate, errors, orders)
 
 
 def test_sub_cycled_tether_is_the_single_rate_tether_at_the_inner_step():

@@ -6,6 +6,8 @@ Gymnasium environment and a benchmark for expensive black-box optimisation.
     >>> run.metrics["de"]  # effective working distance (m)  # doctest: +SKIP
 """
 
+# first: the kernels' cache stamp must be in place before any kernel is decorated
+from tethernet_gym import kernel_cache as _kernel_cache  # noqa: F401, I001
 from tethernet_gym.config import ConfigError, NetConfig
 from tethernet_gym.envs import registration as _registration  # noqa: F401 - registers the envs
 from tethernet_gym.errors import DesignError

@@ -99,6 +99,10 @@ class NetConfig:
             v(n+1) ~ v(n+1/2) + (dt/2) a(n), second order; False: the half-step velocity
             v(n+1/2), first order (what earlier versions did). See docs/model.md for what
             each gives on the chen2019 ensembles at dt = 1e-4 s.
+        locate_damper_onsets: True: a line or stitch that comes taut inside a step has its
+            damping force weighted by the share of the step after the onset
+            (``tethernet_gym.kernels_forces``), which keeps the deployment second order;
+            False: the whole step's impulse, first order at every onset (earlier versions).
         field_interval: the external field is re-evaluated every this many seconds of the
             integrator's clock (rounded to whole steps) and held in between; the output
             sampling does not change it.
@@ -169,6 +173,7 @@ class NetConfig:
     dt: float = 1.0e-4
     multiple_time_stepping: bool = True
     damping_predictor: bool = True
+    locate_damper_onsets: bool = True
     field_interval: float = 0.01
     t_max: float = 20.0
     w_open: float = 0.6

@@ -218,6 +218,7 @@ def prepare(
         p[K.P_SUBSTEPS] = plan.substeps
         p[K.P_N_SLOW] = plan.n_slow
         p[K.P_PREDICTOR] = float(cfg.damping_predictor)
+        p[K.P_LOCATE_ONSETS] = float(cfg.locate_damper_onsets)
         params.append(p)
         drag.append(run_drag)
         matrices.append(field_matrix)

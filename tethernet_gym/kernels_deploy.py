@@ -81,6 +81,11 @@ def run_deployment(net, launch, record):
     # the predictor's half steps: zero gives the half-step velocity, exactly
     hp = h if params[L.P_PREDICTOR] > 0.0 else 0.0
     hip = hi if params[L.P_PREDICTOR] > 0.0 else 0.0
+    # each force evaluation's step, for its dampers' onsets (kernels_forces); the first
+    # evaluation has no step before it
+    onset = params[L.P_LOCATE_ONSETS] > 0.0
+    onset_dt = dt if onset else 0.0
+    onset_dti = dti if onset else 0.0
 
     inv_mass = np.empty(n)
     for i in range(n):
@@ -129,11 +134,12 @@ def run_deployment(net, launch, record):
         s_broken,
         drag_factor,
         has_drag,
+        0.0,
     )
     p_fast = 0.0
     if has_fast:
         t_fast, p_fast = fast_forces(
-            pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow
+            pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow, 0.0
         )
         t_peak = max(t_peak, t_fast)
     dissipated = 0.0
@@ -241,6 +247,8 @@ def run_deployment(net, launch, record):
                 vel,
                 v_pred,
                 f_fast,
+                force,
+                a_field,
                 inv_mass,
                 fast_nodes,
                 e_nodes,
@@ -253,6 +261,8 @@ def run_deployment(net, launch, record):
                 dti,
                 hi,
                 hip,
+                hp,
+                onset_dti,
                 p_fast,
                 dissipated,
             )
@@ -294,6 +304,7 @@ def run_deployment(net, launch, record):
             s_broken,
             drag_factor,
             has_drag,
+            onset_dt,
         )
         peak = max(peak, t_slow)
         step += 1

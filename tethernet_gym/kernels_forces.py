@@ -6,6 +6,20 @@ drag             F = -drag_factor |v| v, drag_factor = rho Cd A / 2 per node
 
 Each function adds into a force array and returns the power its dampers dissipate (and, for
 threads, the largest tension), so the caller can keep the energy ledger.
+
+The damper's onset. A Kelvin-Voigt line that comes taut while stretching jumps from no force
+to c dl/dt; velocity Verlet gives each evaluated force the impulse of a whole step (half
+kick each side), so an onset that falls anywhere inside the step would get the step's
+full impulse and the scheme would be first order (tests/test_integrator_order.py). With
+``onset_dt`` the step of the evaluation, a line that is taut now but was slack one step
+ago (l - l0 < dt dl/dt) has its damping force weighted by (l - l0) / (dt dl/dt) + 1/2: the
+share of the evaluation's window [t - dt/2, t + dt/2] after the onset, plus the part of
+the previous window the slack evaluation missed. The spring force starts at zero and
+needs nothing. The weighted force is what the integrator applies (and books as damping);
+the tension recorded (peaks, snapshots) is the line's own, k (l - l0) + c dl/dt.
+``onset_dt`` = 0 turns the weighting off (bit for bit the unweighted law). A stitch's break
+(its force drops to zero) is not located: the force is Ks lsmax + Cs dL/dt, a few newtons
+against the threads' hundreds.
 """
 
 from __future__ import annotations
@@ -37,6 +51,16 @@ def add_pair_force(force, i, j, s, dx, dy, dz):
 
 
 @njit(cache=True, inline="always")
+def onset_weight(excess, rate, onset_dt):
+    """Weight of the damping force of a line ``excess`` = l - l0 > 0 past its rest length
+    (module docstring): 1, or (l - l0) / (dt dl/dt) + 1/2 in the step it came taut."""
+    reach = onset_dt * rate
+    if excess < reach:
+        return excess / reach + 0.5
+    return 1.0
+
+
+@njit(cache=True, inline="always")
 def stitch_force(length, rate, rest, brk, stiff, damp, broken):
     """Force of one stitch and whether it breaks now; returns (force, elastic, breaks)."""
     if broken or length <= rest:
@@ -50,7 +74,7 @@ def stitch_force(length, rate, rest, brk, stiff, damp, broken):
 
 
 @njit(cache=True, inline="always")
-def element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, lo, hi):
+def element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, lo, hi, onset_dt):
     """Add the forces of thread segments lo..hi-1; returns (largest tension, damper power).
 
     A slack segment (l <= l0) costs one comparison: the square root and the division are only
@@ -72,16 +96,20 @@ def element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, lo, hi):
             inv = 1.0 / ln
             rate = stretch_rate(vel, i, j, dx, dy, dz, inv)
             elastic = e_k[e] * (ln - r0)
-            f = max(elastic + e_c[e] * rate, 0.0)
-            p_diss += (f - elastic) * rate
+            damping = e_c[e] * rate
+            f = max(elastic + damping, 0.0)
+            # the impulse's force (module docstring); the tension recorded is the line's own
+            weight = onset_weight(ln - r0, rate, onset_dt)
+            applied = f if weight == 1.0 else max(elastic + damping * weight, 0.0)
+            p_diss += (applied - elastic) * rate
             t_max = max(t_max, f)
-            add_pair_force(force, i, j, f * inv, dx, dy, dz)
+            add_pair_force(force, i, j, applied * inv, dx, dy, dz)
         tension[e] = f
     return t_max, p_diss
 
 
 @njit(cache=True, inline="always")
-def band_forces(pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_broken):
+def band_forces(pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_broken, onset_dt):
     """Add the forces of every band (eq. (5)); returns (damper power, energy released by
     stitches breaking now, number of stiff stitches broken now)."""
     p_diss = 0.0
@@ -107,8 +135,10 @@ def band_forces(pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_
         for k in range(k0, n_st):
             if ln <= s_rest[b, k]:
                 break  # rest lengths ascend: this stitch and all after it are slack
+            rest = s_rest[b, k]
+            damp = s_c[b, k] * onset_weight(ln - rest, rate, onset_dt)
             f, e_rel, brk = stitch_force(
-                ln, rate, s_rest[b, k], s_break[b, k], s_k[b, k], s_c[b, k], s_broken[b, k]
+                ln, rate, rest, s_break[b, k], s_k[b, k], damp, s_broken[b, k]
             )
             if brk:
                 s_broken[b, k] = True
@@ -162,27 +192,30 @@ def slow_forces(
     s_broken,
     drag_factor,
     has_drag,
+    onset_dt,
 ):
     """Slow forces into ``force``: (peak tension, damper power, released, drag power, broken)."""
     for i in range(pos.shape[0]):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
         force[i, 2] = 0.0
-    t_peak, p_diss = element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, 0, n_slow)
+    t_peak, p_diss = element_forces(
+        pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, 0, n_slow, onset_dt
+    )
     p_band, released, n_brk = band_forces(
-        pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_broken
+        pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_broken, onset_dt
     )
     p_drag = drag_forces(vel, force, drag_factor) if has_drag else 0.0
     return t_peak, p_diss + p_band, released, p_drag, n_brk
 
 
 @njit(cache=True, inline="always")
-def fast_forces(pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow):
+def fast_forces(pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow, onset_dt):
     for q in range(fast_nodes.shape[0]):
         i = fast_nodes[q]
         f_fast[i, 0] = 0.0
         f_fast[i, 1] = 0.0
         f_fast[i, 2] = 0.0
     return element_forces(
-        pos, vel, f_fast, e_nodes, e_rest, e_k, e_c, tension, n_slow, e_rest.shape[0]
+        pos, vel, f_fast, e_nodes, e_rest, e_k, e_c, tension, n_slow, e_rest.shape[0], onset_dt
     )

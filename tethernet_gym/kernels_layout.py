@@ -80,7 +80,8 @@ P_FIELD_EVERY = 11  # outer steps over which the external field is held
 P_SUBSTEPS = 12  # inner steps per outer step for the fast elements
 P_N_SLOW = 13  # elements [0, n_slow) are stepped at dt, the rest at dt / substeps
 P_PREDICTOR = 14  # 1: damping sees the predicted v(n + 1); 0: the half-step velocity
-N_PARAMS = 15
+P_LOCATE_ONSETS = 15  # 1: a damper's onset inside the step is weighted (kernels_forces)
+N_PARAMS = 16
 
 # --- columns of the sampled time series ---------------------------------------------------
 C_T = 0
