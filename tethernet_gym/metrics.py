@@ -22,11 +22,14 @@ This module turns the kernel's summary vector and time series into the metrics d
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from tethernet_gym import kernels as K
+
+if TYPE_CHECKING:  # pandas costs 0.4 s to import; only the time-series frame needs it
+    import pandas as pd
 
 END_REASONS = {
     K.END_W_BELOW: "w_below_end",
@@ -57,6 +60,8 @@ PHASES = ("launch", "opening", "rebound")
 
 def timeseries_frame(samples: np.ndarray) -> pd.DataFrame:
     """The sampled kernel output as a DataFrame with named columns."""
+    import pandas as pd  # noqa: PLC0415
+
     return pd.DataFrame({name: samples[:, col] for col, name in TIMESERIES_COLUMNS.items()})
 
 

@@ -14,10 +14,10 @@ import math
 import time
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+import numba
 import numpy as np
-import pandas as pd
 
 from tethernet_gym import kernels as K
 from tethernet_gym.config import ConfigError, NetConfig
@@ -33,6 +33,9 @@ from tethernet_gym.limits import check_work
 from tethernet_gym.metrics import deployment_metrics, timeseries_frame
 from tethernet_gym.presets import resolve_config
 from tethernet_gym.topology import NetTopology, net_topology
+
+if TYPE_CHECKING:  # pandas costs 0.4 s to import; only the time-series frame needs it
+    import pandas as pd
 
 #: Names other modules import from here.
 __all__ = [
@@ -115,7 +118,13 @@ def _run(
     records = K.Record(samples, snap_pos, snap_tension, snap_broken, summary)
     tic = time.perf_counter()
     if parallel and runs > 1:
-        K.run_batch(net, starts, records)
+        # runs differ in length (a design that stays open runs longer): hand them out one
+        # at a time rather than in equal blocks per thread
+        chunk = numba.set_parallel_chunksize(1)
+        try:
+            K.run_batch(net, starts, records)
+        finally:
+            numba.set_parallel_chunksize(chunk)
     else:
         for r in range(runs):
             K.run_deployment(net, K.run_of(starts, r), K.run_of(records, r))
