@@ -88,13 +88,16 @@ def _group_bound(
     return 2.0 / (0.5 * gamma + math.sqrt(omega2 + 0.25 * gamma * gamma))
 
 
+#: Up to this many degrees of freedom the matrix is assembled dense and solved by LAPACK
+#: (the chen2019 net has 312: about 10 ms, and no scipy.sparse import, 0.17 s, in a fresh
+#: process's first call); larger nets use ARPACK on the sparse matrix.
+DENSE_DOF = 1500
+
+
 def _largest_eigenvalue(
     nodes: np.ndarray, coef: np.ndarray, uu: np.ndarray, inv_sqrt_m: np.ndarray
 ) -> float:
     """Largest eigenvalue of M^-1/2 A M^-1/2, A assembled from axial two-node elements."""
-    from scipy.sparse import coo_matrix  # noqa: PLC0415  (scipy.sparse is slow to import)
-    from scipy.sparse.linalg import eigsh  # noqa: PLC0415
-
     if not np.any(coef):
         return 0.0
     n = inv_sqrt_m.shape[0]
@@ -108,9 +111,19 @@ def _largest_eigenvalue(
         vals.append(sign * blocks.ravel())
     r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
     w = np.repeat(inv_sqrt_m, 3)
-    mat = coo_matrix((v * w[r] * w[c], (r, c)), shape=(3 * n, 3 * n)).tocsr()
-    # a fixed start vector keeps the bound (and its error message) deterministic
-    value = eigsh(mat, k=1, which="LA", v0=np.ones(3 * n), return_eigenvectors=False)[0]
+    v = v * w[r] * w[c]
+    if 3 * n <= DENSE_DOF:
+        dense = np.zeros((3 * n, 3 * n))
+        np.add.at(dense, (r, c), v)
+        return max(float(np.linalg.eigvalsh(dense)[-1]), 0.0)
+    from scipy.sparse import coo_matrix  # noqa: PLC0415  (scipy.sparse is slow to import)
+    from scipy.sparse.linalg import eigsh  # noqa: PLC0415
+
+    mat = coo_matrix((v, (r, c)), shape=(3 * n, 3 * n)).tocsr()
+    # a fixed start vector keeps the bound (and its error message) deterministic; a seeded
+    # random one, because a constant vector can be orthogonal to every leading mode
+    start = np.random.default_rng(0).uniform(0.5, 1.5, 3 * n)
+    value = eigsh(mat, k=1, which="LA", v0=start, return_eigenvectors=False)[0]
     return max(float(value), 0.0)
 
 
