@@ -1,6 +1,9 @@
-"""The chen2019 preset against the paper's reported numbers (docs/reconstruction.md, section 2).
+"""A preset against the paper's reported numbers, the first release's targets (issue 2).
 
-    python -m studies.chen2019_targets [--members 16] [--out results/chen2019]
+    python -m studies.chen2019_targets --preset chen2019-stiff [--members 16]
+
+(The reconstruction's own targets, the default preset's, are ``studies.chen2019_v2_targets``,
+written to ``results/chen2019``; this script is committed for ``chen2019-stiff``.)
 
 For the uncontrolled net (x = 0) and the paper's optimum x*, reports the single deterministic
 run that ``tethernet simulate --preset chen2019`` prints and the mean and spread of an
@@ -79,10 +82,10 @@ def _row(label, key, paper, tol, single, ens):
 
 def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--preset", default="chen2019")
+    ap.add_argument("--preset", default="chen2019-stiff")
     ap.add_argument("--members", type=int, default=16)
     ap.add_argument("--noise", type=float, default=1e-4)
-    ap.add_argument("--out", type=Path, default=Path("results/chen2019"))
+    ap.add_argument("--out", type=Path, default=Path("results/chen2019-stiff"))
     args = ap.parse_args(argv)
     cfg = tg.get_preset(args.preset).replace(snapshot_interval=0.0)
     zeros = np.zeros(cfg.design_length)

@@ -1,6 +1,6 @@
 """A chen2019 reconstruction against every target of the v2 issue, on 16-member ensembles.
 
-    python -m studies.chen2019_v2_targets --preset chen2019-v2 --out results/chen2019-v2
+    python -m studies.chen2019_v2_targets --preset chen2019 --out results/chen2019
 
 For the uncontrolled net (x = 0) and the paper's optimum x*: ensemble mean +- standard
 deviation over start-noise members (seeds 1..members), beside the paper's value and the
@@ -202,13 +202,13 @@ def ledger_lines(cfg: tg.NetConfig, seeds: int) -> tuple[dict, list[str]]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--preset", default="chen2019-v2")
+    ap.add_argument("--preset", default="chen2019")
     ap.add_argument("--members", type=int, default=16)
     ap.add_argument("--opt-budget", type=int, default=30, help="designs the optimisation tries")
     ap.add_argument("--opt-members", type=int, default=8)
     ap.add_argument("--ledger-seeds", type=int, default=4)
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--out", type=Path, default=Path("results/chen2019-v2"))
+    ap.add_argument("--out", type=Path, default=Path("results/chen2019"))
     args = ap.parse_args(argv)
     tic = time.time()
     cfg = tg.get_preset(args.preset)
