@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
-import numba
 import numpy as np
 
 from tethernet_gym import kernels as K
@@ -118,13 +117,7 @@ def _run(
     records = K.Record(samples, snap_pos, snap_tension, snap_broken, summary)
     tic = time.perf_counter()
     if parallel and runs > 1:
-        # runs differ in length (a design that stays open runs longer): hand them out one
-        # at a time rather than in equal blocks per thread
-        chunk = numba.set_parallel_chunksize(1)
-        try:
-            K.run_batch(net, starts, records)
-        finally:
-            numba.set_parallel_chunksize(chunk)
+        K.run_batch(net, starts, records)
     else:
         for r in range(runs):
             K.run_deployment(net, K.run_of(starts, r), K.run_of(records, r))
