@@ -92,8 +92,8 @@ def write_outputs(
     de0_single = _single(study, "ref_x0")["de"]
     de0_noise = _noise(study, "ref_x0")["mean"]
     fig18(study.conv, de0_single, figs / "fig18_convergence.png")
-    # issue 7's bar: the factor the paper's x* reaches over x = 0 in our model (single runs,
-    # as results/chen2019-v2/targets.md reports it)
+    # issue 7's bar: the factor the paper's x* reaches over x = 0 in our model, single runs
+    # (results/chen2019/targets.md gives the ensemble ratio)
     factor = _single(study, "ref_xstar")["de"] / de0_single
     fig_single_vs_ensemble(study.optima, de0_single, factor, figs / "optima_single_vs_ensemble.png")
     save_all(study.figure_runs, figs)
