@@ -111,7 +111,7 @@ _CHEN2019_V2 = _with_materials(
 
 _PRESETS: dict[str, NetConfig] = {
     # The default: chen2019-v2 meets every must-show target of the reconstruction issue that
-    # v1 meets and the uncontrolled peak force besides (results/chen2019-v2/targets.md).
+    # v1 meets and the uncontrolled peak force besides (results/chen2019/targets.md).
     "chen2019": _CHEN2019_V2.replace(name="chen2019"),
     # The first reconstruction, frozen so that the numbers published with it stay
     # reproducible (it was chen2019 until v2 replaced it).
