@@ -9,8 +9,9 @@ recompiles: ``simulate_batch`` and ``simulate`` would then disagree, silently. H
 cached function of this package gets one freshness stamp, the digest of all its kernel
 sources, so a change to any of them recompiles them all.
 
-This uses numba's cache-locator classes, an internal of numba (stable since 0.49). If a
-numba release renames them, ``install`` does nothing and numba's own stamp applies.
+This uses numba's cache-locator classes, an internal of numba (public names since 0.60,
+underscored before; checked on 0.59 and 0.68). If a numba release renames them, ``install``
+does nothing and numba's own stamp applies.
 """
 
 from __future__ import annotations
@@ -44,10 +45,10 @@ def install() -> bool:
     try:
         from numba.core import caching  # noqa: PLC0415
 
+        # public names since numba 0.60; before, the same classes with a leading underscore
         bases = [
-            caching.UserProvidedCacheLocator,
-            caching.InTreeCacheLocator,
-            caching.UserWideCacheLocator,
+            getattr(caching, name, None) or getattr(caching, "_" + name)
+            for name in ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator")
         ]
         classes = caching.CacheImpl._locator_classes
     except (ImportError, AttributeError):
