@@ -3,9 +3,10 @@
 ``.ci/kernel_identity.py`` runs every preset at x = 0 and x*, a batch, a sub-cycled stiff
 preset, launches with start noise, the drag, gravity and no-predictor branches, the envs and
 the tensile kernel, and compares a SHA-256 of every output array with
-``results/kernel_identity/kernel_digests.json`` (recorded at commit e23641b). A refactor or a
-speed-up that changes one bit of one output fails here, naming the case and the array. The
-digests only hold on the machine and numba that made them: elsewhere the test skips.
+``results/kernel_identity/kernel_digests.json`` (recorded at commit cf33333, the sixth
+session's engine with the damper onsets located). A refactor or a speed-up that changes one
+bit of one output fails here, naming the case and the array. The digests only hold on the
+machine and numba that made them: elsewhere the test skips.
 """
 
 import importlib.util
