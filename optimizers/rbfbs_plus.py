@@ -109,10 +109,11 @@ class RBFBSPlus(AskTellOptimizer):
         Chosen on every fit for the GP (``rbfbs_plus_surrogate.fit_gp``; the multiquadric
         keeps Yeo-Johnson): ``"auto"``, "none" or "yeojohnson" by leave-one-out likelihood;
         ``"noise"``, Yeo-Johnson unless that fit is noise-dominated (``noise_ratio() >= 1``).
-    surrogate : {"auto", "rbf", "gp", "loo"}, default "auto"
+    surrogate : {"auto", "rbf", "gp", "loo", "noise"}, default "auto"
         ``"auto"``: the smoothing multiquadric when cross-validation selects interpolation,
-        else the nugget GP; ``"rbf"``, ``"gp"``: always that one; ``"loo"``: the one of lower
-        leave-one-out error (``optimizers.rbfbs_plus_surrogate``).
+        else the nugget GP; ``"noise"``: also the multiquadric when the GP is noise-dominated
+        (``noise_ratio() >= 1``); ``"rbf"``, ``"gp"``: always that one; ``"loo"``: the one of
+        lower leave-one-out error (``optimizers.rbfbs_plus_surrogate``).
     trust_region : bool, default True
         Candidates in the trust region (False: in the whole box).
     length_init, length_min, length_max : float, default 0.4, 0.025, 1.0
@@ -249,7 +250,7 @@ class RBFBSPlus(AskTellOptimizer):
         centre = self.to_unit(self.X[self._best_predicted(model)])
         self._noisy = False
         if self.noise_threshold is not None and self.trust_region:
-            ratio = self.noise_ratio(model)
+            ratio = self.noise_ratio(self.gp if self.gp is not None else model)
             self.noise_history.append(ratio)
             self._noisy = ratio >= self.noise_threshold
         cand = self._candidates(centre)

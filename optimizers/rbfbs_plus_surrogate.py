@@ -36,7 +36,7 @@ from optimizers.gp_nugget import NuggetGP, warp_log_jacobian, warp_values
 
 #: The multiquadric's smoothing grid, relative to the kernel's scale ``c`` (0 = interpolation).
 SMOOTHING_GRID = (0.0, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
-SURROGATES = ("auto", "rbf", "gp", "loo")
+SURROGATES = ("auto", "rbf", "gp", "loo", "noise")
 #: The warps ``warp="auto"`` chooses between for the GP (the multiquadric keeps Yeo-Johnson)
 AUTO_WARPS = ("none", "yeojohnson")
 #: Warps of ``rbfbs-plus`` beyond ``gp_nugget.WARPS``, chosen on every fit (``fit_gp``)
@@ -150,8 +150,11 @@ def fit_surrogate(
     hyperparameters warm-start the next fit) and which model predicts (``"gp"`` or ``"rbf"``).
 
     ``"auto"``: the multiquadric when leave-one-out selects (near-)interpolation (smoothing at
-    most ``INTERPOLABLE``), else the GP with its nugget; ``"loo"``: the one of the two with the
-    lower leave-one-out error; ``"rbf"``, ``"gp"``: that one."""
+    most ``INTERPOLABLE``), else the GP with its nugget; ``"noise"``: as ``"auto"``, and the
+    (smoothing) multiquadric also when the GP is noise-dominated (``noise_ratio`` at least
+    ``NOISY``: it sees nothing but noise, often with its lengthscale at a bound, where the
+    multiquadric keeps the bowl's shape); ``"loo"``: the one of the two with the lower
+    leave-one-out error; ``"rbf"``, ``"gp"``: that one."""
     if surrogate not in SURROGATES:
         raise ValueError(f"surrogate: expected one of {SURROGATES}, got {surrogate!r}")
     rbf: SmoothingMultiquadric | None = None
@@ -167,5 +170,7 @@ def fit_surrogate(
         return rbf, None, "rbf"
     gp = fit_gp(U, y, warp, start)
     if surrogate == "loo" and rbf is not None and rbf.loo_mse < gp_loo_mse(gp):
+        return rbf, gp, "rbf"
+    if surrogate == "noise" and rbf is not None and noise_ratio(gp) >= NOISY:
         return rbf, gp, "rbf"
     return gp, gp, "gp"

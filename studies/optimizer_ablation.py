@@ -194,6 +194,12 @@ STUDIES: dict[str, tuple[list[str], list[Variant], list[int]]] = {
             ("warp auto", "rbfbs-plus", {"warp": "auto"}),
             ("warp noise", "rbfbs-plus", {"warp": "noise"}),
             ("warp noise, noise 1", "rbfbs-plus", {"warp": "noise", "noise_threshold": 1.0}),
+            ("surrogate noise", "rbfbs-plus", {"surrogate": "noise"}),
+            (
+                "surrogate noise, noise 1",
+                "rbfbs-plus",
+                {"surrogate": "noise", "noise_threshold": 1.0},
+            ),
             ("noise 1, warp auto", "rbfbs-plus", {"noise_threshold": 1.0, "warp": "auto"}),
             ("rbfbs", "rbfbs", {}),
         ],

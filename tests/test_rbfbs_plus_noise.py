@@ -153,3 +153,27 @@ def test_auto_warp_takes_yeo_johnson_for_a_long_tail_and_none_for_a_plain_bowl()
     assert tail.warp == "yeojohnson"
     plain = fit_gp(U, f + 0.05 * np.random.default_rng(2).standard_normal(40), "auto")
     assert plain.warp == "none"
+
+
+def test_noise_surrogate_takes_the_multiquadric_only_when_the_gp_sees_noise():
+    """``surrogate="noise"``: on pure noise the GP is noise-dominated and the smoothing
+    multiquadric predicts (the GP is still returned, for the region's noise ratio); on a bowl
+    with small noise the GP predicts, as with ``"auto"``."""
+    from optimizers.rbfbs_plus_surrogate import SmoothingMultiquadric, fit_surrogate, noise_ratio
+
+    U = _design(3, 40)
+    model, gp, chosen = fit_surrogate(U, _pure_noise(U), "yeojohnson", "noise")
+    assert chosen == "rbf" and isinstance(model, SmoothingMultiquadric)
+    assert gp is not None and noise_ratio(gp) >= 1.0
+    y = _bowl(U) + 0.01 * np.random.default_rng(0).standard_normal(40)
+    model, gp, chosen = fit_surrogate(U, y, "yeojohnson", "noise")
+    assert chosen == "gp" and model is gp
+    assert fit_surrogate(U, y, "yeojohnson", "auto")[2] == "gp"
+
+
+def test_the_region_rule_reads_the_gp_when_the_multiquadric_predicts():
+    """With ``surrogate="noise"`` on pure noise the model is the multiquadric (ratio 0), yet
+    the batches are judged noisy: the ratio is the GP's."""
+    opt = _run(_pure_noise, surrogate="noise", noise_threshold=1.0)
+    assert "rbf" in opt.surrogate_history
+    assert max(opt.noise_history) >= 1.0
