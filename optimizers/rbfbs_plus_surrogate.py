@@ -165,7 +165,7 @@ def fit_surrogate(
         except np.linalg.LinAlgError:  # no smoothing of the grid solved: the GP instead
             rbf = None
     if rbf is not None and (
-        surrogate == "rbf" or (surrogate == "auto" and rbf.smoothing <= INTERPOLABLE)
+        surrogate == "rbf" or (surrogate in ("auto", "noise") and rbf.smoothing <= INTERPOLABLE)
     ):
         return rbf, None, "rbf"
     gp = fit_gp(U, y, warp, start)

@@ -158,7 +158,8 @@ def test_auto_warp_takes_yeo_johnson_for_a_long_tail_and_none_for_a_plain_bowl()
 def test_noise_surrogate_takes_the_multiquadric_only_when_the_gp_sees_noise():
     """``surrogate="noise"``: on pure noise the GP is noise-dominated and the smoothing
     multiquadric predicts (the GP is still returned, for the region's noise ratio); on a bowl
-    with small noise the GP predicts, as with ``"auto"``."""
+    with small noise the GP predicts and on the noiseless bowl the multiquadric, as with
+    ``"auto"``."""
     from optimizers.rbfbs_plus_surrogate import SmoothingMultiquadric, fit_surrogate, noise_ratio
 
     U = _design(3, 40)
@@ -169,6 +170,9 @@ def test_noise_surrogate_takes_the_multiquadric_only_when_the_gp_sees_noise():
     model, gp, chosen = fit_surrogate(U, y, "yeojohnson", "noise")
     assert chosen == "gp" and model is gp
     assert fit_surrogate(U, y, "yeojohnson", "auto")[2] == "gp"
+    # interpolable (noiseless) data: the multiquadric without a GP, as with "auto"
+    model, gp, chosen = fit_surrogate(U, _bowl(U), "yeojohnson", "noise")
+    assert chosen == "rbf" and gp is None
 
 
 def test_the_region_rule_reads_the_gp_when_the_multiquadric_predicts():
