@@ -171,6 +171,8 @@ def test_noise_surrogate_takes_the_multiquadric_only_when_the_gp_sees_noise():
     assert chosen == "gp" and model is gp
     assert fit_surrogate(U, y, "yeojohnson", "auto")[2] == "gp"
     # interpolable (noiseless) data: the multiquadric without a GP, as with "auto"
+    U = _design(3, 30)  # the design on which "auto" interpolates (test_rbfbs_plus_surrogate)
+    assert fit_surrogate(U, _bowl(U), "yeojohnson", "auto")[2] == "rbf"
     model, gp, chosen = fit_surrogate(U, _bowl(U), "yeojohnson", "noise")
     assert chosen == "rbf" and gp is None
 
