@@ -50,6 +50,26 @@ def warp_values(y: np.ndarray, warp: str) -> np.ndarray:
     raise ValueError(f"warp: expected one of {WARPS}, got {warp!r}")
 
 
+def warp_log_jacobian(y: np.ndarray, warp: str) -> np.ndarray:
+    """``log |dz/du|`` at each value, ``z = warp_values(y, warp)`` and ``u`` the standardised
+    ``y``: what turns a density of ``z`` into one of ``u``, so that models fitted under
+    different warps are compared in the same units (``"none"``: 0; ``"yeojohnson"``; not for
+    ``"rank"``, which has no derivative)."""
+    y = np.asarray(y, dtype=float)
+    if warp == "none":
+        return np.zeros(len(y))
+    if warp != "yeojohnson":
+        raise ValueError(f"warp: a log Jacobian exists for 'none' and 'yeojohnson', got {warp!r}")
+    u = (y - np.mean(y)) / (float(np.std(y)) or 1.0)
+    if len(u) <= 2 or np.ptp(u) == 0:
+        return np.zeros(len(y))
+    w, lam = yeojohnson(u)
+    sw = float(np.std(w)) or 1.0
+    # d/du of the Yeo-Johnson transform: (1 + u)^(lam - 1) for u >= 0, (1 - u)^(1 - lam) below
+    logd = np.where(u >= 0, (lam - 1.0) * np.log1p(np.abs(u)), (1.0 - lam) * np.log1p(np.abs(u)))
+    return logd - np.log(sw)
+
+
 def matern52(r: np.ndarray, lengthscale: float) -> np.ndarray:
     s = _SQRT5 * r / lengthscale
     return (1.0 + s + s * s / 3.0) * np.exp(-s)
@@ -121,6 +141,14 @@ class NuggetGP:
             return self._factor(*np.exp(theta))
         except (np.linalg.LinAlgError, ValueError):
             return 1e10
+
+    def loo_log_density(self) -> np.ndarray:
+        """Leave-one-out log predictive density of each (warped) value, the hyperparameters
+        and the GLS mean held fixed (Rasmussen and Williams 2006, eq. 5.12)."""
+        Kinv_diag = np.diag(cho_solve(self._cho, np.eye(len(self.z))))
+        var = self.signal_var / Kinv_diag
+        resid = self._alpha / Kinv_diag
+        return -0.5 * np.log(2.0 * np.pi * var) - 0.5 * resid**2 / var
 
     def predict(self, V: np.ndarray, return_std: bool = False) -> np.ndarray | tuple:
         """Posterior mean (warped units) at ``V``; with ``return_std`` also the latent sd."""

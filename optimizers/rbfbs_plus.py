@@ -53,10 +53,18 @@ from scipy.stats import qmc
 from optimizers.base import AskTellOptimizer, Recommendation, positive_int
 from optimizers.gp_nugget import WARPS, NuggetGP
 from optimizers.rbfbs import RBFBS, select_f1_and_slope
-from optimizers.rbfbs_plus_surrogate import SURROGATES, SmoothingMultiquadric, fit_surrogate
+from optimizers.rbfbs_plus_surrogate import (
+    CHOSEN_WARPS,
+    SURROGATES,
+    SmoothingMultiquadric,
+    fit_surrogate,
+    noise_ratio,
+)
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 Surrogate = NuggetGP | SmoothingMultiquadric
+#: What a noisy batch's region is (``noise_region``)
+NOISE_REGIONS = ("box", "widen", "hold")
 
 
 def single_blas_thread(fn: _F) -> _F:
@@ -96,12 +104,16 @@ class RBFBSPlus(AskTellOptimizer):
     n0 : int or None
         Latin hypercube points of the start (default ``max(12, 2 d + 2)``), rounded up to a
         multiple of q and handed out q at a time.
-    warp : {"yeojohnson", "rank", "none"}, default "yeojohnson"
+    warp : {"yeojohnson", "rank", "none", "auto", "noise"}, default "yeojohnson"
         Output warp of the surrogate (``optimizers.gp_nugget``; ablation in docs/optimizers.md).
-    surrogate : {"auto", "rbf", "gp", "loo"}, default "auto"
+        Chosen on every fit for the GP (``rbfbs_plus_surrogate.fit_gp``; the multiquadric
+        keeps Yeo-Johnson): ``"auto"``, "none" or "yeojohnson" by leave-one-out likelihood;
+        ``"noise"``, Yeo-Johnson unless that fit is noise-dominated (``noise_ratio() >= 1``).
+    surrogate : {"auto", "rbf", "gp", "loo", "noise"}, default "auto"
         ``"auto"``: the smoothing multiquadric when cross-validation selects interpolation,
-        else the nugget GP; ``"rbf"``, ``"gp"``: always that one; ``"loo"``: the one of lower
-        leave-one-out error (``optimizers.rbfbs_plus_surrogate``).
+        else the nugget GP; ``"noise"``: also the multiquadric when the GP is noise-dominated
+        (``noise_ratio() >= 1``); ``"rbf"``, ``"gp"``: always that one; ``"loo"``: the one of
+        lower leave-one-out error (``optimizers.rbfbs_plus_surrogate``).
     trust_region : bool, default True
         Candidates in the trust region (False: in the whole box).
     length_init, length_min, length_max : float, default 0.4, 0.025, 1.0
@@ -114,6 +126,14 @@ class RBFBSPlus(AskTellOptimizer):
         What ``recommend()`` returns.
     polish : bool, default True
         Refine x_f1 by L-BFGS-B on the surrogate inside the region.
+    noise_threshold : float or None, default None
+        A batch whose surrogate has a noise-to-spread ratio (``noise_ratio()``: the GP's noise
+        sd over the sd of its posterior mean at the evaluated points; 0 for the multiquadric)
+        of at least this is "noisy" and its region is set by ``noise_region``. None: never.
+    noise_region : {"box", "widen", "hold"}, default "box"
+        A noisy batch's region: ``"box"``, the whole box (candidates and polish, the side's
+        schedule paused); ``"widen"``, side ``length_max`` around the centre (schedule
+        paused); ``"hold"``, the trust region, whose side a noisy failure does not halve.
     """
 
     name = "rbfbs-plus"
@@ -136,12 +156,14 @@ class RBFBSPlus(AskTellOptimizer):
         recommend: str = "mean",
         polish: bool = True,
         surrogate: str = "auto",
+        noise_threshold: float | None = None,
+        noise_region: str = "box",
     ) -> None:
         super().__init__(bounds, seed, batch_size, budget)
         self.n0 = positive_int(n0 if n0 is not None else max(12, 2 * self.dim + 2), "n0", minimum=3)
         self.n0 = -(-self.n0 // self.batch_size) * self.batch_size  # whole batches of q
-        if warp not in WARPS:
-            raise ValueError(f"warp: expected one of {WARPS}, got {warp!r}")
+        if warp not in (*WARPS, *CHOSEN_WARPS):
+            raise ValueError(f"warp: expected one of {(*WARPS, *CHOSEN_WARPS)}, got {warp!r}")
         if surrogate not in SURROGATES:
             raise ValueError(f"surrogate: expected one of {SURROGATES}, got {surrogate!r}")
         self.surrogate = surrogate
@@ -154,6 +176,16 @@ class RBFBSPlus(AskTellOptimizer):
             )
         self.warp, self.trust_region, self.recommend_mode = warp, bool(trust_region), recommend
         self.polish = bool(polish)
+        if noise_threshold is not None and not float(noise_threshold) > 0:
+            raise ValueError(
+                f"noise_threshold: expected a positive number or None, got {noise_threshold!r}"
+            )
+        self.noise_threshold = None if noise_threshold is None else float(noise_threshold)
+        if noise_region not in NOISE_REGIONS:
+            raise ValueError(f"noise_region: expected one of {NOISE_REGIONS}, got {noise_region!r}")
+        self.noise_region = noise_region
+        self._noisy = False  # this batch's surrogate is noisy (noise_threshold)
+        self.noise_history: list[float] = []  # noise_ratio() of each fit after the start
         self.length_init, self.length_min = float(length_init), float(length_min)
         self.length_max = float(length_max)
         self.length = self.length_init
@@ -216,6 +248,11 @@ class RBFBSPlus(AskTellOptimizer):
             U = self.rng.random((self.n_candidates, self.dim))
             return self.from_unit(self._greedy(U, np.zeros(len(U)), D, q, ["random"] * q))
         centre = self.to_unit(self.X[self._best_predicted(model)])
+        self._noisy = False
+        if self.noise_threshold is not None and self.trust_region:
+            ratio = self.noise_ratio(self.gp if self.gp is not None else model)
+            self.noise_history.append(ratio)
+            self._noisy = ratio >= self.noise_threshold
         cand = self._candidates(centre)
         f1 = np.asarray(model.predict(cand))
         if self.polish:  # x_f1 as the least model value in the region, not just sampled
@@ -224,10 +261,27 @@ class RBFBSPlus(AskTellOptimizer):
         first = "x_f1" if (q > 1 or self.n_asks % 2 == 1) else "x_s"
         return self.from_unit(self._greedy(cand, f1, D, q, [first] + ["x_s"] * (q - 1)))
 
+    @staticmethod
+    def noise_ratio(model: Surrogate) -> float:
+        """``rbfbs_plus_surrogate.noise_ratio``: the GP's noise sd over the spread of its
+        predictions at the evaluated points (0 for the multiquadric); at 1 or more the best
+        predicted point is no reliable centre."""
+        return noise_ratio(model)
+
+    @property
+    def _local(self) -> bool:
+        """Whether this batch's candidates come from the trust region."""
+        return self.trust_region and not (self._noisy and self.noise_region == "box")
+
+    @property
+    def _side(self) -> float:
+        """This batch's side of the trust region."""
+        return self.length_max if self._noisy and self.noise_region == "widen" else self.length
+
     def _region(self, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if not self.trust_region:
+        if not self._local:
             return np.zeros(self.dim), np.ones(self.dim)
-        half = self.length / 2.0
+        half = self._side / 2.0
         return np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
 
     def _polish(self, model: Surrogate, start: np.ndarray, centre: np.ndarray) -> np.ndarray:
@@ -245,9 +299,9 @@ class RBFBSPlus(AskTellOptimizer):
 
     def _candidates(self, centre: np.ndarray) -> np.ndarray:
         n, d = self.n_candidates, self.dim
-        if not self.trust_region:
+        if not self._local:
             return self.rng.random((n, d))
-        half = self.length / 2.0
+        half = self._side / 2.0
         lo, hi = np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
         pert = lo + (hi - lo) * self.rng.random((n, d))
         mask = self.rng.random((n, d)) <= min(1.0, 20.0 / d)
@@ -295,6 +349,10 @@ class RBFBSPlus(AskTellOptimizer):
         if model is None:
             return
         best = self._best_predicted(model)
+        if self._noisy and self.noise_region != "hold":  # no success or failure of the region
+            self._incumbent = best
+            self.length_history.append(self.length)
+            return
         if best >= len(self.y) - len(y) and best != self._incumbent:
             self._successes, self._failures = self._successes + 1, 0
         else:
@@ -302,7 +360,7 @@ class RBFBSPlus(AskTellOptimizer):
         self._incumbent = best
         if self._successes >= self.success_tolerance:
             self.length, self._successes = min(2.0 * self.length, self.length_max), 0
-        elif self._failures >= self.failure_tolerance:
+        elif self._failures >= self.failure_tolerance and not self._noisy:
             self.length, self._failures = self.length / 2.0, 0
         if self.length < self.length_min:
             self.length = self.length_init

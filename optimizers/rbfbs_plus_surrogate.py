@@ -32,11 +32,17 @@ import numpy as np
 from scipy.linalg import cho_solve
 from scipy.spatial.distance import cdist
 
-from optimizers.gp_nugget import NuggetGP, warp_values
+from optimizers.gp_nugget import NuggetGP, warp_log_jacobian, warp_values
 
 #: The multiquadric's smoothing grid, relative to the kernel's scale ``c`` (0 = interpolation).
 SMOOTHING_GRID = (0.0, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
-SURROGATES = ("auto", "rbf", "gp", "loo")
+SURROGATES = ("auto", "rbf", "gp", "loo", "noise")
+#: The warps ``warp="auto"`` chooses between for the GP (the multiquadric keeps Yeo-Johnson)
+AUTO_WARPS = ("none", "yeojohnson")
+#: Warps of ``rbfbs-plus`` beyond ``gp_nugget.WARPS``, chosen on every fit (``fit_gp``)
+CHOSEN_WARPS = ("auto", "noise")
+#: The noise-to-spread ratio (``noise_ratio``) from which a GP's data count as noise-dominated
+NOISY = 1.0
 #: ``"auto"`` takes the multiquadric when its cross-validated smoothing is at most this (relative
 #: to c): the data are interpolable as far as the design can tell
 INTERPOLABLE = 1e-6
@@ -97,6 +103,42 @@ def gp_loo_mse(gp: NuggetGP) -> float:
     return float(np.mean((gp._alpha / np.diag(Kinv)) ** 2))
 
 
+def noise_ratio(model: NuggetGP | SmoothingMultiquadric) -> float:
+    """The GP's noise sd over the spread (sd) of its posterior mean at its data: at 1 or more
+    the noise is as large as all the model can tell the points apart by. 0 for the
+    multiquadric (chosen only when the data are interpolable)."""
+    if not isinstance(model, NuggetGP):
+        return 0.0
+    spread = float(np.std(model.predict(model.U)))
+    noise = float(np.sqrt(model.nugget * model.signal_var))
+    return noise / spread if spread > 0 else float("inf")
+
+
+def fit_gp(
+    U: np.ndarray, y: np.ndarray, warp: str, start: tuple[float, float] | None = None
+) -> NuggetGP:
+    """The nugget GP under ``warp``. ``"auto"``: under no warp and under Yeo-Johnson, the one
+    of higher leave-one-out log predictive density of the standardised values (each warp's
+    density carried back by its Jacobian, ``warp_log_jacobian``). ``"noise"``: Yeo-Johnson,
+    refitted without a warp when that fit is noise-dominated (``noise_ratio`` at least
+    ``NOISY``): the exponent is then fitted to the noise's tails, not the function's shape."""
+    if warp == "noise":
+        gp = NuggetGP(U, y, warp="yeojohnson", start=start)
+        if noise_ratio(gp) >= NOISY:
+            gp = NuggetGP(U, y, warp="none", start=start)
+        return gp
+    if warp != "auto":
+        return NuggetGP(U, y, warp=warp, start=start)
+    best: tuple[float, NuggetGP] | None = None
+    for w in AUTO_WARPS:
+        gp = NuggetGP(U, y, warp=w, start=start)
+        score = float(np.sum(gp.loo_log_density() + warp_log_jacobian(y, w)))
+        if best is None or score > best[0]:
+            best = (score, gp)
+    assert best is not None
+    return best[1]
+
+
 def fit_surrogate(
     U: np.ndarray,
     y: np.ndarray,
@@ -108,21 +150,27 @@ def fit_surrogate(
     hyperparameters warm-start the next fit) and which model predicts (``"gp"`` or ``"rbf"``).
 
     ``"auto"``: the multiquadric when leave-one-out selects (near-)interpolation (smoothing at
-    most ``INTERPOLABLE``), else the GP with its nugget; ``"loo"``: the one of the two with the
-    lower leave-one-out error; ``"rbf"``, ``"gp"``: that one."""
+    most ``INTERPOLABLE``), else the GP with its nugget; ``"noise"``: as ``"auto"``, and the
+    (smoothing) multiquadric also when the GP is noise-dominated (``noise_ratio`` at least
+    ``NOISY``: it sees nothing but noise, often with its lengthscale at a bound, where the
+    multiquadric keeps the bowl's shape); ``"loo"``: the one of the two with the lower
+    leave-one-out error; ``"rbf"``, ``"gp"``: that one."""
     if surrogate not in SURROGATES:
         raise ValueError(f"surrogate: expected one of {SURROGATES}, got {surrogate!r}")
     rbf: SmoothingMultiquadric | None = None
+    rbf_warp = "yeojohnson" if warp in CHOSEN_WARPS else warp
     if surrogate != "gp" and len(U) >= 3:
         try:
-            rbf = SmoothingMultiquadric(U, y, warp=warp)
+            rbf = SmoothingMultiquadric(U, y, warp=rbf_warp)
         except np.linalg.LinAlgError:  # no smoothing of the grid solved: the GP instead
             rbf = None
     if rbf is not None and (
-        surrogate == "rbf" or (surrogate == "auto" and rbf.smoothing <= INTERPOLABLE)
+        surrogate == "rbf" or (surrogate in ("auto", "noise") and rbf.smoothing <= INTERPOLABLE)
     ):
         return rbf, None, "rbf"
-    gp = NuggetGP(U, y, warp=warp, start=start)
+    gp = fit_gp(U, y, warp, start)
     if surrogate == "loo" and rbf is not None and rbf.loo_mse < gp_loo_mse(gp):
+        return rbf, gp, "rbf"
+    if surrogate == "noise" and rbf is not None and noise_ratio(gp) >= NOISY:
         return rbf, gp, "rbf"
     return gp, gp, "gp"

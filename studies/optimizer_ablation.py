@@ -185,6 +185,22 @@ STUDIES: dict[str, tuple[list[str], list[Variant], list[int]]] = {
             ("no trust region", "rbfbs-plus", {"trust_region": False}),
             ("length_max 0.4", "rbfbs-plus", {"length_max": 0.4}),
             ("best-seen output", "rbfbs-plus", {"recommend": "best_seen"}),
+            # the sixth session: a region abandoned while the noise is as large as the
+            # spread of the predictions, and the GP's warp chosen by leave-one-out likelihood
+            ("noise 1", "rbfbs-plus", {"noise_threshold": 1.0}),
+            ("noise 1 widen", "rbfbs-plus", {"noise_threshold": 1.0, "noise_region": "widen"}),
+            ("noise 1 hold", "rbfbs-plus", {"noise_threshold": 1.0, "noise_region": "hold"}),
+            ("noise 0.5", "rbfbs-plus", {"noise_threshold": 0.5}),
+            ("warp auto", "rbfbs-plus", {"warp": "auto"}),
+            ("warp noise", "rbfbs-plus", {"warp": "noise"}),
+            ("warp noise, noise 1", "rbfbs-plus", {"warp": "noise", "noise_threshold": 1.0}),
+            ("surrogate noise", "rbfbs-plus", {"surrogate": "noise"}),
+            (
+                "surrogate noise, noise 1",
+                "rbfbs-plus",
+                {"surrogate": "noise", "noise_threshold": 1.0},
+            ),
+            ("noise 1, warp auto", "rbfbs-plus", {"noise_threshold": 1.0, "warp": "auto"}),
             ("rbfbs", "rbfbs", {}),
         ],
         [40, 80],
@@ -245,21 +261,36 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--study", required=True, choices=sorted(STUDIES))
     ap.add_argument("--seeds", type=positive_int, default=5)
+    ap.add_argument(
+        "--first-seed", type=int, default=0, help="seeds first..first+N-1 (to extend a run)"
+    )
     ap.add_argument("--batch-size", type=positive_int, default=3)
     ap.add_argument("--problems", nargs="*", help="override the study's problems")
     ap.add_argument("--variants", nargs="*", help="run only these variants (labels)")
+    ap.add_argument(
+        "--budgets",
+        nargs="*",
+        type=positive_int,
+        help="override the study's budgets (checkpoints of one run, the last its budget)",
+    )
     ap.add_argument("--out", type=Path, default=Path("results/ablations"))
     ap.add_argument("--tag", default="", help="suffix of the output files")
     args = ap.parse_args(argv)
     problems, variants, budgets = STUDIES[args.study]
     problems = args.problems or problems
+    budgets = sorted(args.budgets) if args.budgets else budgets
     if args.variants:
         variants = [v for v in variants if v[0] in args.variants]
-    runs = run_study(problems, variants, budgets, range(args.seeds), args.batch_size)
+    if args.first_seed < 0:
+        ap.error(f"--first-seed: expected a non-negative integer, got {args.first_seed}")
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    runs = run_study(problems, variants, budgets, seeds, args.batch_size)
     given = "".join(
         [
+            f" --first-seed {args.first_seed}" if args.first_seed else "",
             f" --problems {' '.join(args.problems)}" if args.problems else "",
             " --variants " + " ".join(f"'{v}'" for v in args.variants) if args.variants else "",
+            f" --budgets {' '.join(map(str, budgets))}" if args.budgets else "",
             f" --tag={args.tag}" if args.tag else "",
         ]
     )
