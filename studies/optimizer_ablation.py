@@ -28,12 +28,12 @@ import json
 import re
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.stats import qmc
+from scipy.stats import qmc, wilcoxon
 
 import optimizers
 import tethernet_gym
@@ -161,7 +161,36 @@ def summarise(runs: list[dict[str, Any]], budgets: Sequence[int]) -> str:
                 cells.append(f"{med:.4g} [{q1:.3g}, {q3:.3g}]")
             secs = np.median([r["optimizer_seconds"] for r in rs])
             lines.append(f"| {v} | " + " | ".join(cells) + f" | {secs:.1f} |")
+        lines.extend(paired_lines([r for r in runs if r["problem"] == p], variants, budgets))
     return "\n".join(lines) + "\n"
+
+
+def paired_lines(
+    runs: list[dict[str, Any]], variants: list[str], budgets: Sequence[int]
+) -> list[str]:
+    """Markdown rows: each variant against the first on the seeds both ran (the same seed is
+    the same initial design and the same noise draws, so the pairs share their luck): median
+    of the per-seed differences, how many seeds it won, and the two-sided Wilcoxon
+    signed-rank p (None below 6 pairs or when every difference is zero)."""
+    if len(variants) < 2:
+        return []
+    base = {r["seed"]: r for r in runs if r["variant"] == variants[0]}
+    lines = [
+        f"\nPaired by seed against `{variants[0]}` (difference = variant - it; lower is better):\n",
+        "| variant | " + " | ".join(f"{b} evals: median diff, won, p" for b in budgets) + " |",
+        "|---|" + "---|" * len(budgets),
+    ]
+    for v in variants[1:]:
+        pairs = [(r, base[r["seed"]]) for r in runs if r["variant"] == v and r["seed"] in base]
+        if not pairs:
+            continue
+        cells = []
+        for b in budgets:
+            d = np.array([r["scores"][b] - q["scores"][b] for r, q in pairs])
+            p_value = f"{wilcoxon(d).pvalue:.3g}" if len(d) >= 6 and np.any(d != 0.0) else "None"
+            cells.append(f"{np.median(d):+.4g}, {int(np.sum(d < 0))} of {len(d)}, {p_value}")
+        lines.append(f"| {v} | " + " | ".join(cells) + " |")
+    return lines
 
 
 #: name -> (problems, variants, budgets)
@@ -236,17 +265,29 @@ def run_study(
     seeds: Sequence[int],
     batch_size: int,
     progress: bool = True,
+    done: Sequence[dict] = (),
+    save: Callable[[list[dict]], None] | None = None,
 ) -> list[dict]:
+    """Every (problem, variant, seed) run; those in ``done`` (same options, budgets and batch
+    size) are kept, not rerun, and ``save`` gets the list after each new run (resumable)."""
+    finished = {_run_key(r): r for r in done}
     runs = []
     for p in problems:
         for v in variants:
             for s in seeds:
+                key = (p, v[0], v[1], json.dumps(v[2], sort_keys=True), s, batch_size)
+                key += (tuple(sorted(budgets)),)
+                if key in finished:
+                    runs.append(finished[key])
+                    continue
                 t0 = time.perf_counter()
                 try:
                     runs.append(run_one(p, v, s, budgets, batch_size))
                 except ValueError as exc:  # an optimiser refusing the settings: say so, go on
                     print(f"{p} | {v[0]} | seed {s}: not run: {exc}", file=sys.stderr)
                     continue
+                if save is not None:
+                    save(runs)
                 if progress:
                     print(
                         f"{p} | {v[0]} | seed {s}: {runs[-1]['scores']} "
@@ -254,6 +295,29 @@ def run_study(
                         file=sys.stderr,
                         flush=True,
                     )
+    return runs
+
+
+def _run_key(r: dict[str, Any]) -> tuple:
+    return (
+        r["problem"],
+        r["variant"],
+        r["optimizer"],
+        json.dumps(r["options"], sort_keys=True),
+        r["seed"],
+        r["batch_size"],
+        tuple(sorted(r["scores"])),
+    )
+
+
+def load_runs(path: Path) -> list[dict[str, Any]]:
+    """The runs of an earlier invocation's JSON (budgets back to int keys); [] if none."""
+    if not path.exists():
+        return []
+    runs = json.loads(path.read_text())
+    for r in runs:
+        r["scores"] = {int(k): v for k, v in r["scores"].items()}
+        r["best_seen"] = {int(k): v for k, v in r["best_seen"].items()}
     return runs
 
 
@@ -284,7 +348,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.first_seed < 0:
         ap.error(f"--first-seed: expected a non-negative integer, got {args.first_seed}")
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    runs = run_study(problems, variants, budgets, seeds, args.batch_size)
+    json_path = args.out / f"{args.study}{args.tag}.json"
+
+    def save(runs: list[dict]) -> None:
+        write_text_atomic(json_path, json.dumps(runs, indent=1, default=float))
+
+    # an interrupted invocation's finished runs are kept (same arguments: same file)
+    runs = run_study(
+        problems, variants, budgets, seeds, args.batch_size, done=load_runs(json_path), save=save
+    )
     given = "".join(
         [
             f" --first-seed {args.first_seed}" if args.first_seed else "",
@@ -299,9 +371,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{args.study} --seeds {args.seeds} --batch-size {args.batch_size}{given}`\n"
     )
     write_text_atomic(args.out / f"{args.study}{args.tag}.md", header + summarise(runs, budgets))
-    write_text_atomic(
-        args.out / f"{args.study}{args.tag}.json", json.dumps(runs, indent=1, default=float)
-    )
+    save(runs)
     print(summarise(runs, budgets))
     return 0
 

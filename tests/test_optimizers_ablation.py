@@ -54,3 +54,36 @@ def test_the_benchmarks_noisy_track_is_scored_without_noise():
     clean = float(get_function("ellipsoid-10d")(x[None, :])[0])
     assert float(objective(x[None, :])[0]) != pytest.approx(clean)
     assert score(x) == clean
+
+
+def test_an_interrupted_study_resumes_without_rerunning_finished_runs(tmp_path, monkeypatch):
+    """The second invocation with the same arguments reruns nothing and writes the same runs;
+    a changed budget is a different run. Fails if finished runs were recomputed (the first
+    release of the script kept everything in memory until the end)."""
+    import studies.optimizer_ablation as ab
+
+    argv = ["--study", "plus-peers", "--problems", "sphere-3d~0.1", "--variants", "random"]
+    argv += ["--seeds", "2", "--batch-size", "2", "--budgets", "4", "--out", str(tmp_path)]
+    assert ab.main(argv) == 0
+    first = ab.load_runs(tmp_path / "plus-peers.json")
+    calls = []
+    real = ab.run_one
+    monkeypatch.setattr(ab, "run_one", lambda *a, **k: calls.append(a) or real(*a, **k))
+    assert ab.main(argv) == 0
+    assert calls == [] and ab.load_runs(tmp_path / "plus-peers.json") == first
+    assert ab.main(argv[:-3] + ["6", "--out", str(tmp_path)]) == 0
+    assert len(calls) == 2
+
+
+def test_paired_rows_compare_each_variant_with_the_first_seed_by_seed():
+    """Differences are taken per seed (variant minus the first), not between medians."""
+    from studies.optimizer_ablation import paired_lines
+
+    runs = [
+        {"variant": v, "seed": s, "scores": {10: base + s + shift}}
+        for s in range(6)
+        for v, base, shift in (("a", 0.0, 0.0), ("b", 100.0, -100.0 - (s % 2)))
+    ]
+    text = "\n".join(paired_lines(runs, ["a", "b"], [10]))
+    # b - a = -(s % 2): median -0.5, three seeds won, p from three nonzero differences
+    assert "| b | -0.5, 3 of 6, " in text
