@@ -170,14 +170,14 @@ def paired_lines(
 ) -> list[str]:
     """Markdown rows: each variant against the first on the seeds both ran (the same seed is
     the same initial design and the same noise draws, so the pairs share their luck): median
-    of the per-seed differences, how many seeds it won, and the two-sided Wilcoxon
+    of the per-seed differences, how many seeds it won and lost, and the two-sided Wilcoxon
     signed-rank p (None below 6 pairs or when every difference is zero)."""
     if len(variants) < 2:
         return []
     base = {r["seed"]: r for r in runs if r["variant"] == variants[0]}
     lines = [
         f"\nPaired by seed against `{variants[0]}` (difference = variant - it; lower is better):\n",
-        "| variant | " + " | ".join(f"{b} evals: median diff, won, p" for b in budgets) + " |",
+        "| variant | " + " | ".join(f"{b} evals: median diff, won/lost, p" for b in budgets) + " |",
         "|---|" + "---|" * len(budgets),
     ]
     for v in variants[1:]:
@@ -188,7 +188,8 @@ def paired_lines(
         for b in budgets:
             d = np.array([r["scores"][b] - q["scores"][b] for r, q in pairs])
             p_value = f"{wilcoxon(d).pvalue:.3g}" if len(d) >= 6 and np.any(d != 0.0) else "None"
-            cells.append(f"{np.median(d):+.4g}, {int(np.sum(d < 0))} of {len(d)}, {p_value}")
+            won, lost = int(np.sum(d < 0)), int(np.sum(d > 0))
+            cells.append(f"{np.median(d):+.4g}, {won}/{lost} of {len(d)}, {p_value}")
         lines.append(f"| {v} | " + " | ".join(cells) + " |")
     return lines
 
@@ -337,7 +338,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         type=positive_int,
         help="override the study's budgets (checkpoints of one run, the last its budget)",
     )
-    ap.add_argument("--out", type=Path, default=Path("results/ablations"))
+    ap.add_argument("--out", type=Path, default=Path("results/optimizers/ablations"))
     ap.add_argument("--tag", default="", help="suffix of the output files")
     args = ap.parse_args(argv)
     problems, variants, budgets = STUDIES[args.study]

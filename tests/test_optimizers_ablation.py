@@ -86,4 +86,4 @@ def test_paired_rows_compare_each_variant_with_the_first_seed_by_seed():
     ]
     text = "\n".join(paired_lines(runs, ["a", "b"], [10]))
     # b - a = -(s % 2): median -0.5, three seeds won, p from three nonzero differences
-    assert "| b | -0.5, 3 of 6, " in text
+    assert "| b | -0.5, 3/0 of 6, " in text
