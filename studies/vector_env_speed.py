@@ -4,8 +4,8 @@
                                           [--out results/env]
 
 Both vector envs come from ``gym.make_vec("TetherNet-v0", num_envs=N, ...)``, one with
-``vectorization_mode="vector_entry_point"`` (the N deployments of a step in one batched,
-parallel kernel call), one with ``"sync"`` (N single envs stepped one after another). Both use
+``vectorization_mode="vector_entry_point"`` (the N deployments of a step in one
+``simulate_batch`` call, shared out over the cores), one with ``"sync"`` (N single envs stepped one after another). Both use
 ``AutoresetMode.SAME_STEP``, so every ``step`` deploys all N designs. Each repeat draws N
 designs uniformly in the design box and steps both envs with them, alternating which goes
 first (the machine is shared: drift hits both alike); the rewards must agree bit for bit.
@@ -155,7 +155,7 @@ def markdown(res: dict, machine: dict) -> str:
         f"load average before {res['load_average_before']}, after "
         f"{res['load_average_after']}. Cores used = CPU seconds of this process per wall "
         "second during the steps: the machine is shared, and a load above its CPU count "
-        "takes the parallel kernel's second core away, and the ratio with it.",
+        "takes the batch's second core away, and the ratio with it.",
         "",
     ]
     return "\n".join(lines)
