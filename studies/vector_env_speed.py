@@ -5,10 +5,11 @@
 
 Both vector envs come from ``gym.make_vec("TetherNet-v0", num_envs=N, ...)``, one with
 ``vectorization_mode="vector_entry_point"`` (the N deployments of a step in one
-``simulate_batch`` call, shared out over the cores), one with ``"sync"`` (N single envs stepped one after another). Both use
-``AutoresetMode.SAME_STEP``, so every ``step`` deploys all N designs. Each repeat draws N
-designs uniformly in the design box and steps both envs with them, alternating which goes
-first (the machine is shared: drift hits both alike); the rewards must agree bit for bit.
+``simulate_batch`` call, shared out over the cores), one with ``"sync"`` (N single envs
+stepped one after another). Both use ``AutoresetMode.SAME_STEP``, so every ``step`` deploys
+all N designs. Each repeat draws N designs uniformly in the design box and steps both envs
+with them, alternating which goes first (the machine is shared: drift hits both alike); the
+rewards must agree bit for bit.
 Medians over the repeats after a warm-up step; the ratio is sync time / vector time.
 
 Writes ``vector_env_speed.json`` and ``vector_env_speed.md`` into ``--out``, and
