@@ -108,13 +108,12 @@ def _floor(calls, pos, e_nodes, e_rest):
     taut = 0
     for _ in range(calls):
         for e in range(e_rest.shape[0]):
-            i = e_nodes[e, 0]
-            j = e_nodes[e, 1]
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
-            dz = pos[j, 2] - pos[i, 2]
-            if dx * dx + dy * dy + dz * dz > e_rest[e] * e_rest[e]:
-                taut += 1
+            a, b = e_nodes[e, 0], e_nodes[e, 1]
+            l2 = 0.0
+            for c in range(3):  # unrolled by LLVM: the same loads and flops as the kernel's
+                d = pos[b, c] - pos[a, c]
+                l2 += d * d
+            taut += l2 > e_rest[e] * e_rest[e]
     return taut
 
 
