@@ -216,10 +216,19 @@ def _why(label: str, which: str, summary: dict) -> str:
             "stitches are spent, which rests on the band geometry (band_end_ratio, stitch_lag, "
             "band_start_ratio) and band_damping_time, all calibrated."
         )
+    if label.startswith("pilot rebound") and which == "x = 0":
+        return (
+            f"The uncontrolled pilots come back at {f0['rebound_pilot_vxy']:.2f} m/s of the "
+            "14.14 m/s they were launched with, the paper's at 11.2: the reconstructed net "
+            "gives back more of the launch energy in its rebound. It lies within the +-25 % "
+            "that the reconstruction targets for it (docs/parameters.md), a target fitted "
+            "together with the rebound's peak force and its distance."
+        )
     if label.startswith("pilot rebound"):
         return (
-            "A residual of under 2 m/s from 14.14 m/s: the paper's qualitative claim (rebound "
-            "tamed) holds, the absolute number is small. It is the energy left in the net once "
+            f"A residual of {fx['rebound_pilot_vxy']:.2f} m/s from the 14.14 m/s of the launch: "
+            "the paper's qualitative claim (rebound tamed) holds, the absolute number is small "
+            "beside the launch speed. It is the energy left in the net once "
             "the stitches are spent, the same discrepancy as the flight distance (see there); "
             "it rests on the calibrated band geometry and damping."
         )

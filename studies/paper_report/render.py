@@ -274,8 +274,10 @@ SHORT_WHY = {
     "peak internal force (N)": "a 566 N peak needs lines about ten times stiffer than a net of "
     "0.21 kg allows (diagonal_EA, riser_EA calibrated; chen2019-stiff reaches it); the ratio "
     "to the uncontrolled peak agrees",
-    "pilot rebound speed in the xy plane (m/s)": "x*: a residual of under 2 m/s from "
-    "14.14 m/s, the same discrepancy as its flight distance",
+    "pilot rebound speed in the xy plane (m/s)": "x = 0, where over 15 %: within the "
+    "reconstruction's +-25 % target for it; x*: a small residual of the 14.14 m/s "
+    "launch speed (rebound tamed, as the paper says), the same discrepancy as its flight "
+    "distance",
 }
 
 
