@@ -7,15 +7,15 @@ from tethernet_gym import kernels as K
 
 
 def test_every_entry_point_is_stamped_with_all_kernel_sources():
-    """Fails with numba's own locator: ``run_deployment``'s stamp would then be the mtime and
-    size of kernels_deploy.py alone, so a change to the force laws it inlines (in
-    kernels_forces.py) would load the stale machine code."""
+    """Fails with numba's own locator: ``run_batch``'s stamp would then be the mtime and
+    size of kernels_batch.py alone, so a change to the force laws it inlines would load a
+    stale ``run_batch`` beside a recompiled ``run_deployment``."""
     digest = kernel_cache.sources_digest(kernel_cache.kernel_sources())
-    for entry in (K.run_deployment, K.band_force_series):
+    for entry in (K.run_deployment, K.run_batch, K.band_force_series):
         locator = entry._cache._impl._locator
         assert locator.get_source_stamp() == digest, entry
     names = {p.name for p in kernel_cache.kernel_sources()}
-    assert {"kernels_forces.py", "kernels_deploy.py", "kernels_tensile.py"} <= names
+    assert {"kernels_forces.py", "kernels_batch.py", "kernels_deploy.py"} <= names
 
 
 def test_the_digest_changes_with_any_source(tmp_path: Path):

@@ -25,7 +25,7 @@ from tethernet_gym.tensile import TensileConfig, run_tensile
 #: The compiled entry points by use: one deployment, a batch across the cores, a band pull.
 KERNELS = {
     "simulate": ("run_deployment",),
-    "batch": ("run_deployment",),  # threads over it (kernels_batch)
+    "batch": ("run_batch",),
     "tensile": ("band_force_series",),
 }
 

@@ -1,12 +1,11 @@
 """Numba's on-disk cache of the kernels, invalidated when any kernel source changes.
 
 Numba keys a cached entry point on the modification time and size of the one file that
-defines it, not on the files of the functions it inlines. ``run_deployment`` lives in
-``kernels_deploy.py`` but compiles every force law into itself, so after a change to
-``kernels_forces.py`` alone (an edit, a ``git pull`` or a branch switch in an editable
-install) numba would load the old machine code (seen in the sixth session, when a second
-entry point, a ``prange`` batch, kept the old force laws while the single run recompiled:
-``simulate_batch`` and ``simulate`` disagreed, silently). Here every
+defines it, not on the files of the functions it inlines. ``run_batch`` lives in
+``kernels_batch.py`` but compiles ``run_deployment`` and every force law into itself, so
+after a change to ``kernels_forces.py`` alone (an edit, a ``git pull`` or a branch switch
+in an editable install) numba would load the old ``run_batch`` while ``run_deployment``
+recompiles: ``simulate_batch`` and ``simulate`` would then disagree, silently. Here every
 cached function of this package gets one freshness stamp, the digest of all its kernel
 sources, so a change to any of them recompiles them all.
 

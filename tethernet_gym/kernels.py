@@ -1,14 +1,12 @@
 """The numba kernels' public face: the compiled entry points and the arrays' layout.
 
-Two compiled entry points, kept few because a clean clone compiles them once (``cache=True``):
+Three compiled entry points, kept few because a clean clone compiles them once (``cache=True``):
 
 ``run_deployment``  one deployment, the whole time loop compiled (:mod:`.kernels_deploy`);
+``run_batch``       many deployments of one net in parallel (``prange``), each by calling
+                    ``run_deployment``, so a design gives the same bits alone or in a batch;
 ``band_force_series`` a band pulled along a prescribed length history (the tensile test,
                     :mod:`.kernels_tensile`), through the same stitch law as the net.
-
-``run_batch`` (plain Python, :mod:`.kernels_batch`) runs many deployments of one net in
-parallel threads, each by ``run_deployment`` (which releases the GIL), so a design gives the
-same bits alone or in a batch.
 
 The force laws are in :mod:`.kernels_forces`, what is measured on the state (areas,
 distances, the field, energies) in :mod:`.kernels_geometry`, and in :mod:`.kernels_layout`

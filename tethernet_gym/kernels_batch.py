@@ -1,51 +1,43 @@
-"""Many deployments of one net in parallel, each by the single-run kernel (same bits).
-
-The runs of a batch differ in length (a design that stays open flies two or three times as
-long as one that closes early), so they are handed out one at a time to a pool of threads,
-each calling ``run_deployment``, which releases the GIL (``nogil=True``). A ``prange`` over
-the runs gives each thread an equal block of them instead: the batch then waits for the
-slowest block (64 designs on 2 cores: 1.58 times faster than 64 single calls, against 2 at
-best). Numba's own remedy, a chunk size of one, either launches numba's thread pool from
-Python (too early for a benchmark worker's ``NUMBA_NUM_THREADS``) or, set inside the
-kernel, keeps it out of numba's on-disk cache. Threads also leave one compiled entry point
-fewer for a clean clone.
-"""
+"""Many deployments of one net in parallel, each by the single-run kernel (same bits)."""
 
 from __future__ import annotations
 
-import concurrent.futures as cf
-
-import numba
+from numba import njit, prange
 
 from tethernet_gym.kernels_deploy import run_deployment
-from tethernet_gym.kernels_layout import Launch, Record, run_of
+from tethernet_gym.kernels_layout import Launch, Record
 
 
-def batch_threads() -> int:
-    """Threads for a batch: numba's thread count (``NUMBA_NUM_THREADS``, else the cores),
-    read from numba's configuration, so that asking does not launch numba's own pool."""
-    return max(1, int(numba.config.NUMBA_NUM_THREADS))
-
-
-def run_batch(net, launches: Launch, records: Record, threads: int | None = None) -> None:
+@njit(cache=True, parallel=True)
+def run_batch(net, launches, records):
     """``run_deployment`` for every run r of a batch: ``launches`` and ``records`` hold the
     runs' arrays stacked on axis 0 (a ``Launch`` and a ``Record`` of (R, ...) arrays).
 
     Runs share the net (masses, threads, bands' node pairs, the split into slow and fast
     elements) and differ in their initial state, stitch properties, drag, external field and
-    parameters. Each run writes only its own rows, so the order in which threads take them
-    changes nothing.
+    parameters.
     """
-    runs = launches.pos.shape[0]
-    workers = min(runs, batch_threads() if threads is None else threads)
+    for r in prange(launches.pos.shape[0]):
+        run_deployment(net, _launch_of(launches, r), _record_of(records, r))
 
-    def one(r: int) -> None:
-        run_deployment(net, run_of(launches, r), run_of(records, r))
 
-    if workers <= 1:
-        for r in range(runs):
-            one(r)
-        return
-    with cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="tethernet-batch") as pool:
-        # list() re-raises the first exception of any run
-        list(pool.map(one, range(runs)))
+@njit(cache=True, inline="always")
+def _launch_of(g, r):
+    # numba cannot iterate over a tuple of mixed arrays (Python's ``run_of`` does)
+    return Launch(
+        g.pos[r],
+        g.vel[r],
+        g.drag_factor[r],
+        g.s_rest[r],
+        g.s_break[r],
+        g.s_k[r],
+        g.s_c[r],
+        g.params[r],
+        g.field_matrix[r],
+        g.field_accel[r],
+    )
+
+
+@njit(cache=True, inline="always")
+def _record_of(g, r):
+    return Record(g.samples[r], g.snap_pos[r], g.snap_tension[r], g.snap_broken[r], g.summary[r])
