@@ -13,7 +13,7 @@ a shared machine moves less than wall seconds, per case:
 
 - ``chen2019`` at x = 0 and at x* (one deployment each);
 - ``chen2019-stiff`` at x* with the outer step 1e-4 s (its stiff lines sub-cycled);
-- ``simulate_batch`` of 8 designs (the runs shared out over threads).
+- ``simulate_batch`` of 8 designs (the parallel kernel).
 
 ``--compile`` also times, per checkout, a fresh process's first ``simulate`` and first
 ``simulate_batch`` with an empty numba cache (``NUMBA_CACHE_DIR`` a new folder): the time a

@@ -11,7 +11,7 @@ comes back (time series, snapshots, final state, the metrics as numbers), and ch
 
 - every registered preset at x = 0 and at x* (X_STAR, cut to the preset's design length),
   with its own start noise, snapshots and field;
-- one ``simulate_batch`` of four designs (the runs shared out over threads);
+- one ``simulate_batch`` of four designs (the parallel kernel);
 - ``chen2019-stiff`` sub-cycled (outer step 1e-4 s: its stiff lines at dt / substeps);
 - ``simulate_launches`` of launches with different start noise, seeds and launch speeds;
 - the drag and uniform-gravity branches and the half-step velocity (no predictor), on the

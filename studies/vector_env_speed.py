@@ -5,7 +5,7 @@
 
 Both vector envs come from ``gym.make_vec("TetherNet-v0", num_envs=N, ...)``, one with
 ``vectorization_mode="vector_entry_point"`` (the N deployments of a step in one
-``simulate_batch`` call, shared out over the cores), one with ``"sync"`` (N single envs
+``simulate_batch`` call, a parallel kernel over the cores), one with ``"sync"`` (N single envs
 stepped one after another). Both use ``AutoresetMode.SAME_STEP``, so every ``step`` deploys
 all N designs. Each repeat draws N designs uniformly in the design box and steps both envs
 with them, alternating which goes first (the machine is shared: drift hits both alike); the
@@ -156,7 +156,7 @@ def markdown(res: dict, machine: dict) -> str:
         f"load average before {res['load_average_before']}, after "
         f"{res['load_average_after']}. Cores used = CPU seconds of this process per wall "
         "second during the steps: the machine is shared, and a load above its CPU count "
-        "takes the batch's second core away, and the ratio with it.",
+        "takes the parallel kernel's second core away, and the ratio with it.",
         "",
     ]
     return "\n".join(lines)
