@@ -35,15 +35,23 @@ WARPS = ("rank", "yeojohnson", "none")
 _SQRT5 = np.sqrt(5.0)
 
 
+def _standardised(y: np.ndarray) -> np.ndarray:
+    return (y - np.mean(y)) / (float(np.std(y)) or 1.0)
+
+
+def _transformable(u: np.ndarray) -> bool:
+    """Whether Yeo-Johnson's exponent can be fitted to these values."""
+    return len(u) > 2 and bool(np.ptp(u) > 0)
+
+
 def warp_values(y: np.ndarray, warp: str) -> np.ndarray:
     """``y`` mapped by ``warp`` (see the module docstring), mean 0 and of order one."""
     y = np.asarray(y, dtype=float)
     if warp == "rank":
         return norm.ppf((rankdata(y) - 0.5) / len(y))
     if warp in ("none", "yeojohnson"):
-        sd = float(np.std(y)) or 1.0
-        z = (y - np.mean(y)) / sd
-        if warp == "yeojohnson" and len(z) > 2 and np.ptp(z) > 0:
+        z = _standardised(y)
+        if warp == "yeojohnson" and _transformable(z):
             z = np.asarray(yeojohnson(z)[0])
             z = (z - z.mean()) / (float(np.std(z)) or 1.0)
         return z
@@ -60,8 +68,8 @@ def warp_log_jacobian(y: np.ndarray, warp: str) -> np.ndarray:
         return np.zeros(len(y))
     if warp != "yeojohnson":
         raise ValueError(f"warp: a log Jacobian exists for 'none' and 'yeojohnson', got {warp!r}")
-    u = (y - np.mean(y)) / (float(np.std(y)) or 1.0)
-    if len(u) <= 2 or np.ptp(u) == 0:
+    u = _standardised(y)
+    if not _transformable(u):
         return np.zeros(len(y))
     w, lam = yeojohnson(u)
     sw = float(np.std(w)) or 1.0

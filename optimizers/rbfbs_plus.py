@@ -261,12 +261,9 @@ class RBFBSPlus(AskTellOptimizer):
         first = "x_f1" if (q > 1 or self.n_asks % 2 == 1) else "x_s"
         return self.from_unit(self._greedy(cand, f1, D, q, [first] + ["x_s"] * (q - 1)))
 
-    @staticmethod
-    def noise_ratio(model: Surrogate) -> float:
-        """``rbfbs_plus_surrogate.noise_ratio``: the GP's noise sd over the spread of its
-        predictions at the evaluated points (0 for the multiquadric); at 1 or more the best
-        predicted point is no reliable centre."""
-        return noise_ratio(model)
+    #: ``rbfbs_plus_surrogate.noise_ratio``: at 1 or more the best predicted point is no
+    #: reliable centre
+    noise_ratio = staticmethod(noise_ratio)
 
     @property
     def _local(self) -> bool:
