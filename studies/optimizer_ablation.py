@@ -276,8 +276,7 @@ def run_study(
     for p in problems:
         for v in variants:
             for s in seeds:
-                key = (p, v[0], v[1], json.dumps(v[2], sort_keys=True), s, batch_size)
-                key += (tuple(sorted(budgets)),)
+                key = _key(p, v[0], v[1], v[2], s, batch_size, budgets)
                 if key in finished:
                     runs.append(finished[key])
                     continue
@@ -299,15 +298,29 @@ def run_study(
     return runs
 
 
+def _key(
+    problem: str,
+    label: str,
+    name: str,
+    options: dict,
+    seed: int,
+    batch_size: int,
+    budgets: Sequence[int],
+) -> tuple:
+    """What makes two runs the same run."""
+    opts = json.dumps(options, sort_keys=True)
+    return (problem, label, name, opts, seed, batch_size, tuple(sorted(budgets)))
+
+
 def _run_key(r: dict[str, Any]) -> tuple:
-    return (
+    return _key(
         r["problem"],
         r["variant"],
         r["optimizer"],
-        json.dumps(r["options"], sort_keys=True),
+        r["options"],
         r["seed"],
         r["batch_size"],
-        tuple(sorted(r["scores"])),
+        r["scores"],
     )
 
 
@@ -350,14 +363,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         ap.error(f"--first-seed: expected a non-negative integer, got {args.first_seed}")
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     json_path = args.out / f"{args.study}{args.tag}.json"
+    previous = load_runs(json_path)
 
     def save(runs: list[dict]) -> None:
-        write_text_atomic(json_path, json.dumps(runs, indent=1, default=float))
+        # the file keeps every earlier run, also those this invocation did not ask for (other
+        # seeds of the same tag): a run once finished is never lost by a later invocation
+        mine = {_run_key(r) for r in runs}
+        kept = [r for r in previous if _run_key(r) not in mine]
+        write_text_atomic(json_path, json.dumps(runs + kept, indent=1, default=float))
 
     # an interrupted invocation's finished runs are kept (same arguments: same file)
-    runs = run_study(
-        problems, variants, budgets, seeds, args.batch_size, done=load_runs(json_path), save=save
-    )
+    runs = run_study(problems, variants, budgets, seeds, args.batch_size, done=previous, save=save)
     given = "".join(
         [
             f" --first-seed {args.first_seed}" if args.first_seed else "",

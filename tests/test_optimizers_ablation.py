@@ -87,3 +87,16 @@ def test_paired_rows_compare_each_variant_with_the_first_seed_by_seed():
     text = "\n".join(paired_lines(runs, ["a", "b"], [10]))
     # b - a = -(s % 2): median -0.5, three seeds won, p from three nonzero differences
     assert "| b | -0.5, 3/0 of 6, " in text
+
+
+def test_extending_a_study_to_other_seeds_keeps_the_earlier_seeds_runs(tmp_path):
+    """``--first-seed`` with the same tag extends the file: the earlier seeds' runs stay in
+    the JSON. Fails if a later invocation wrote only its own runs (the earlier ones lost)."""
+    import studies.optimizer_ablation as ab
+
+    argv = ["--study", "plus-peers", "--problems", "sphere-3d~0.1", "--variants", "random"]
+    argv += ["--batch-size", "2", "--budgets", "4", "--out", str(tmp_path)]
+    assert ab.main(argv + ["--seeds", "2"]) == 0
+    assert ab.main(argv + ["--seeds", "1", "--first-seed", "2"]) == 0
+    seeds = sorted(r["seed"] for r in ab.load_runs(tmp_path / "plus-peers.json"))
+    assert seeds == [0, 1, 2]
