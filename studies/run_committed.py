@@ -3,6 +3,7 @@
     python -m studies.run_committed                      # tethernet-v0: results/benchmark
     python -m studies.run_committed --suite functions    # results/benchmark-functions
     python -m studies.run_committed --suite robust       # results/benchmark-robust
+    python -m studies.run_committed --suite main-100     # results/benchmark-100
     python -m studies.run_committed --report-only        # rebuild report and README.md only
     python -m studies.run_committed --quick --out /tmp/rehearsal   # a few-minute rehearsal
 
@@ -20,7 +21,9 @@ machine (the committed run took 99 on a shared one), each further budget (100, 2
 double it, and tethernetrobust-v0 costs 4.4 times as much per
 evaluation. So the main suite is tethernet-v0 at 50 evaluations with K = 16 held-out seeds,
 the test functions run at q = 4 only, and the robust suite is defined but not part of the
-committed results (run it with ``--suite robust``: about four hours here). Killed, a suite
+committed results (run it with ``--suite robust``: about four hours here). The 100-evaluation
+budget is its own suite, ``main-100``: the q = 4 track only (the q = 1 track at 100 would
+take about four hours more), budgets 50 and 100 read off the same runs. Killed, a suite
 resumes where it stopped when started again; on a shared machine run it at low priority:
 ``nohup nice -n 5 python -m studies.run_committed > benchmark.log 2>&1 &``.
 """
@@ -87,6 +90,14 @@ SUITES = {
         (4,),
         16,
         "a noiseless and a noisy 10-D test function",
+    ),
+    "main-100": Suite(
+        Path("results") / "benchmark-100",
+        ("tethernet-v0",),
+        (50, 100),
+        (4,),
+        16,
+        "TetherNet-v0 at 50 and 100 evaluations, the q = 4 track",
     ),
     "robust": Suite(
         Path("results") / "benchmark-robust",
@@ -231,8 +242,8 @@ def main(argv: list[str] | None = None) -> int:
         "--suite",
         choices=sorted(SUITES),
         default="main",
-        help="main: results/benchmark; functions: results/benchmark-functions; robust: "
-        "results/benchmark-robust",
+        help="main: results/benchmark; main-100: results/benchmark-100; functions: "
+        "results/benchmark-functions; robust: results/benchmark-robust",
     )
     parser.add_argument("--out", type=Path, default=None, help="default: the suite's folder")
     parser.add_argument("--workers", type=int, default=2, help="process pool size (default 2)")
