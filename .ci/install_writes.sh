@@ -42,6 +42,7 @@ run chen2019_v2_targets --members 1 --opt-budget 2 --opt-members 1 --ledger-seed
 run vector_env_speed --num-envs 2 --repeats 1 --out "$out/vector_env_speed"
 run sim_speed --repeats 1 --batch 2 --out "$out/sim_speed/sim_speed.md"
 run step_profile --repeats 1 --calls 10 --out "$out/step_profile/step_profile.md"
+run batch_layout --repeats 1 --runs 1 2 --out "$out/batch_layout/batch_layout.md"
 verdict mts_check --members 1 --out "$out/mts_check"
 run refinement_report --members 1 --out "$out/refinement_report"
 verdict jade_check --runs 1 --out "$out/jade_check"
