@@ -42,7 +42,7 @@ from tethernet_gym.topology import net_topology
 STATES = (("x = 0", np.zeros(5), 0.5), ("x*", X_STAR, 0.5), ("x*", X_STAR, 1.5))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _segments(calls, pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, onset_dt):
     acc = 0.0
     for _ in range(calls):
@@ -56,7 +56,7 @@ def _segments(calls, pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, onset_
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _bands(calls, pos, vel, force, b_nodes, first0, s_rest, s_break, s_k, s_c, broken0, dt):
     acc = 0.0
     for _ in range(calls):
@@ -68,7 +68,7 @@ def _bands(calls, pos, vel, force, b_nodes, first0, s_rest, s_break, s_k, s_c, b
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _copies(calls, first0, broken0):
     acc = 0
     for _ in range(calls):
@@ -78,14 +78,14 @@ def _copies(calls, first0, broken0):
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _kick(calls, vel, v_pred, force, a_field, inv_mass, hp):
     for _ in range(calls):
         kick_predict(vel, v_pred, force, a_field, inv_mass, 0.0, hp)  # dt = 0: state kept
     return v_pred[0, 0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _drift(calls, pos, vel):
     for _ in range(calls):
         for i in range(pos.shape[0]):
@@ -94,7 +94,7 @@ def _drift(calls, pos, vel):
     return pos[0, 0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _metrics(calls, pos, vel, pilots, corners):
     acc = 0.0
     for _ in range(calls):
@@ -103,7 +103,7 @@ def _metrics(calls, pos, vel, pilots, corners):
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _floor(calls, pos, e_nodes, e_rest):
     taut = 0
     for _ in range(calls):

@@ -27,7 +27,12 @@ The external field (smooth, on orbit a millionth of g) is re-evaluated every
 ``P_FIELD_EVERY`` outer steps on the integrator's own clock, independent of the sampling,
 and held in between; its work is then exactly m a . (change of position) per interval.
 No ``fastmath``: results must not depend on how LLVM vectorises or inlines, which keeps
-runs bit-reproducible.
+runs bit-reproducible. Every kernel is compiled with ``error_model="numpy"``: Python's model
+guards each division with a test for zero that raises, a branch in every force loop that
+also keeps LLVM from vectorising it; the numpy model divides as IEEE 754 does, the same bits
+wherever the divisor is not zero (``.ci/kernel_identity.py``), and a zero divisor gives an
+inf or nan that the divergence check stops. An inlined kernel takes its caller's model, so
+a study's own ``njit`` around them (studies/step_profile.py) uses the same.
 """
 
 from tethernet_gym.kernels_batch import run_batch

@@ -8,7 +8,7 @@ from tethernet_gym.kernels_deploy import run_deployment
 from tethernet_gym.kernels_layout import Launch, Record
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def run_batch(net, launches, records):
     """``run_deployment`` for every run r of a batch: ``launches`` and ``records`` hold the
     runs' arrays stacked on axis 0 (a ``Launch`` and a ``Record`` of (R, ...) arrays).
@@ -21,7 +21,7 @@ def run_batch(net, launches, records):
         run_deployment(net, _launch_of(launches, r), _record_of(records, r))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _launch_of(g, r):
     # numba cannot iterate over a tuple of mixed arrays (Python's ``run_of`` does)
     return Launch(
@@ -38,6 +38,6 @@ def _launch_of(g, r):
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _record_of(g, r):
     return Record(g.samples[r], g.snap_pos[r], g.snap_tension[r], g.snap_broken[r], g.summary[r])

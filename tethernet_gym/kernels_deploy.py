@@ -41,7 +41,7 @@ from tethernet_gym.kernels_record import store_snapshot
 from tethernet_gym.kernels_substep import sub_cycle
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run_deployment(net, launch, record):
     """Integrate one deployment of ``net`` from ``launch``'s (pos, vel) in place; fill
     ``record``'s samples, snapshots and summary (the groups of :mod:`.kernels_layout`).

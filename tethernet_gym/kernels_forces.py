@@ -29,7 +29,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def stretch_rate(vel, i, j, dx, dy, dz, inv):
     """dl/dt of the line from node i to node j (separation d, inv = 1 / |d|): the relative
     velocity along the line."""
@@ -38,7 +38,7 @@ def stretch_rate(vel, i, j, dx, dy, dz, inv):
     ) * inv
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def add_pair_force(force, i, j, s, dx, dy, dz):
     """A line's pull on its two nodes: s d on node i, -s d on node j (d = pos j - pos i; s is
     the tension over the length)."""
@@ -50,7 +50,7 @@ def add_pair_force(force, i, j, s, dx, dy, dz):
     force[j, 2] -= s * dz
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def onset_weight(excess, rate, onset_dt):
     """Weight of the damping force of a line ``excess`` = l - l0 > 0 past its rest length
     (module docstring): 1, or (l - l0) / (dt dl/dt) + 1/2 in the step it came taut."""
@@ -60,7 +60,7 @@ def onset_weight(excess, rate, onset_dt):
     return 1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def stitch_force(length, rate, rest, brk, stiff, damp, broken):
     """Force of one stitch and whether it breaks now; returns (force, elastic, breaks)."""
     if broken or length <= rest:
@@ -73,7 +73,7 @@ def stitch_force(length, rate, rest, brk, stiff, damp, broken):
     return f, 0.0, False
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, lo, hi, onset_dt):
     """Add the forces of thread segments lo..hi-1; returns (largest tension, damper power).
 
@@ -108,7 +108,7 @@ def element_forces(pos, vel, force, e_nodes, e_rest, e_k, e_c, tension, lo, hi, 
     return t_max, p_diss
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def band_forces(pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_broken, onset_dt):
     """Add the forces of every band (eq. (5)); returns (damper power, energy released by
     stitches breaking now, number of stiff stitches broken now)."""
@@ -157,7 +157,7 @@ def band_forces(pos, vel, force, b_nodes, b_first, s_rest, s_break, s_k, s_c, s_
     return p_diss, released, n_new_broken
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def drag_forces(vel, force, drag_factor):
     """Add quadratic drag at every node; returns its (negative) power."""
     p_drag = 0.0
@@ -172,7 +172,7 @@ def drag_forces(vel, force, drag_factor):
     return p_drag
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def slow_forces(
     pos,
     vel,
@@ -209,7 +209,7 @@ def slow_forces(
     return t_peak, p_diss + p_band, released, p_drag, n_brk
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def fast_forces(pos, vel, f_fast, fast_nodes, e_nodes, e_rest, e_k, e_c, tension, n_slow, onset_dt):
     for q in range(fast_nodes.shape[0]):
         i = fast_nodes[q]

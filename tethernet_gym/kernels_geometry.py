@@ -11,7 +11,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def field(pos, field_matrix, field_accel, a_field):
     """Acceleration of the external field at every node: T r + g."""
     for i in range(pos.shape[0]):
@@ -24,7 +24,7 @@ def field(pos, field_matrix, field_accel, a_field):
             )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def field_work(pos, pos_ref, a_field, mass):
     """Work of a field held constant while the nodes moved from ``pos_ref`` to ``pos``."""
     w = 0.0
@@ -37,7 +37,7 @@ def field_work(pos, pos_ref, a_field, mass):
     return w
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def expanded_area(pos, nodes):
     """Area of the polygon through ``nodes`` in order, projected on the xy plane (shoelace)."""
     a = 0.0
@@ -49,7 +49,7 @@ def expanded_area(pos, nodes):
     return 0.5 * abs(a)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def forward_distance(pos, weight):
     """z of the centre of mass of the nodes that ``weight`` (m_i / their total mass) selects."""
     s = 0.0
@@ -58,7 +58,7 @@ def forward_distance(pos, weight):
     return s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def elastic_energy(pos, e_nodes, e_rest, e_k, b_nodes, s_rest, s_k, s_broken):
     """Elastic energy of every taut thread and every taut unbroken stitch."""
     energy = 0.0
@@ -86,7 +86,7 @@ def elastic_energy(pos, e_nodes, e_rest, e_k, b_nodes, s_rest, s_k, s_broken):
     return energy
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def pilot_velocities(pos, vel, pilots):
     """Mean over the pilots of (xy speed, z velocity, radial xy velocity outwards)."""
     vxy = 0.0

@@ -12,7 +12,7 @@ from __future__ import annotations
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def predict(vel, v_pred, force, a_field, inv_mass, hp):
     """v_pred = vel + hp (force / m + a_field) at every node (hp = 0: the leapfrog velocity)."""
     for i in range(vel.shape[0]):
@@ -21,7 +21,7 @@ def predict(vel, v_pred, force, a_field, inv_mass, hp):
             v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def kick_predict(vel, v_pred, force, a_field, inv_mass, dt, hp):
     """A kick of dt at every node, then ``predict`` from the kicked velocity."""
     for i in range(vel.shape[0]):

@@ -5,7 +5,7 @@ from __future__ import annotations
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def store_snapshot(k, pos, tension, s_broken, snap_pos, snap_tension, snap_broken):
     """Store the positions, tensions and broken-stitch counts per band as snapshot k."""
     snap_pos[k] = pos

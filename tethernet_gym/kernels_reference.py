@@ -18,7 +18,7 @@ from numba import njit
 from tethernet_gym.kernels_forces import add_pair_force
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def spring_steps(pos, vel, inv_mass, e_nodes, e_rest, e_k, dt, steps):
     """``steps`` velocity-Verlet steps of springs ``e_nodes`` in place; returns a checksum."""
     n = pos.shape[0]

@@ -7,7 +7,7 @@ from numba import njit
 from tethernet_gym.kernels_forces import fast_forces
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def sub_cycle(
     pos,
     vel,

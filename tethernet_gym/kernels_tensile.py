@@ -8,7 +8,7 @@ from numba import njit
 from tethernet_gym.kernels_forces import stitch_force
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def band_force_series(length, rate, s_rest, s_break, s_k, s_c, force, broken_count, elastic):
     """Force of one band along a prescribed length history, by the net's stitch law.
 
