@@ -140,19 +140,24 @@ class KernelInputs:
 
 def kernel_net(cfg: NetConfig, topo: NetTopology, plan: TimeStepPlan) -> K.Net:
     """The net as the kernel takes it: the element arrays in the plan's order (slow first),
-    its node groups and the weights of the distance."""
+    its node groups and the weights of the distance.
+
+    Node indices go in unsigned: numba wraps a negative index around, a test and a branch at
+    every gather of a signed one, which an unsigned index does not need (bit-identical;
+    `.ci/kernel_ab.py`: 0.87-0.91 of the signed step's CPU time, docs/engine_profile.md)."""
     o = plan.order
+    u = np.uintp
     return K.Net(
         topo.masses,
-        np.ascontiguousarray(topo.element_nodes[o]),
+        np.ascontiguousarray(topo.element_nodes[o], dtype=u),
         topo.element_rest[o],
         topo.element_stiffness[o],
         topo.element_damping[o],
-        plan.fast_nodes,
-        plan.slow_nodes,
-        topo.band_nodes,
-        topo.pilots,
-        topo.corners,
+        plan.fast_nodes.astype(u),
+        plan.slow_nodes.astype(u),
+        topo.band_nodes.astype(u),
+        topo.pilots.astype(u),
+        topo.corners.astype(u),
         distance_weights(cfg, topo),
     )
 
