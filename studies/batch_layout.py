@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 import tethernet_gym as tg
+from studies.sim_speed import bare_loop_arguments
 from tethernet_gym.cli._common import ArgumentParser, positive_int
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 from tethernet_gym.kernel_inputs import launch_state
@@ -44,14 +45,7 @@ def measure(preset: str, runs: list[int], repeats: int) -> dict:
     cfg = tg.get_preset(preset).replace(snapshot_interval=0.0)
     topo = net_topology(cfg)
     steps = int(tg.simulate(np.zeros(cfg.design_length), cfg).metrics["steps"])
-    args = (
-        1.0 / topo.masses,
-        topo.element_nodes,
-        topo.element_rest,
-        topo.element_stiffness,
-        cfg.dt,
-        steps,
-    )
+    args = bare_loop_arguments(cfg, topo, steps)
     rows = []
     for n_runs in runs:
         starts = [launch_state(cfg.replace(seed=s), topo) for s in range(1, n_runs + 1)]

@@ -75,20 +75,26 @@ def first_call_times(preset: str, repeats: int) -> tuple[float, float]:
     return float(np.median(imports)), float(np.median(calls))
 
 
+def bare_loop_arguments(cfg: tg.NetConfig, topo, steps: int) -> tuple:
+    """The bare loops' arguments after (pos, vel): the net's springs, its step and ``steps``;
+    node indices unsigned, as the kernel takes them (``kernel_inputs.kernel_net``)."""
+    return (
+        1.0 / topo.masses,
+        np.ascontiguousarray(topo.element_nodes, dtype=np.uintp),
+        topo.element_rest,
+        topo.element_stiffness,
+        cfg.dt,
+        steps,
+    )
+
+
 def reference_ratio(cfg: tg.NetConfig, repeats: int) -> dict:
     """Kernel and bare loop alternated on the same net and step count: medians and ratio."""
     topo = net_topology(cfg)
     zeros = np.zeros(cfg.design_length)
     steps = tg.simulate(zeros, cfg).metrics["steps"]
     pos0, vel0 = launch_state(cfg, topo)
-    args = (
-        1.0 / topo.masses,
-        topo.element_nodes,
-        topo.element_rest,
-        topo.element_stiffness,
-        cfg.dt,
-        steps,
-    )
+    args = bare_loop_arguments(cfg, topo, steps)
     spring_steps(pos0.copy(), vel0.copy(), *args)  # compile or load
     kernel, bare = [], []
     for _ in range(repeats):

@@ -18,7 +18,8 @@ def test_runs_together_are_bit_identical_to_one_run_at_a_time():
     starts = [launch_state(cfg.replace(seed=s), topo) for s in (1, 2)]
     pos, vel = launch_state(cfg.replace(seed=3), topo)
     starts.append((pos, 0.5 * vel))
-    args = (1.0 / topo.masses, topo.element_nodes, topo.element_rest, topo.element_stiffness)
+    nodes = np.ascontiguousarray(topo.element_nodes, dtype=np.uintp)  # as the kernel takes them
+    args = (1.0 / topo.masses, nodes, topo.element_rest, topo.element_stiffness)
     steps = 5000  # the net opens: segments come taut at different times in the runs
     alone = []
     for p, v in starts:
