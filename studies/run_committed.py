@@ -4,6 +4,7 @@
     python -m studies.run_committed --suite functions    # results/benchmark-functions
     python -m studies.run_committed --suite robust       # results/benchmark-robust
     python -m studies.run_committed --suite main-100     # results/benchmark-100
+    python -m studies.run_committed --suite robust-q4    # results/benchmark-robust-q4
     python -m studies.run_committed --report-only        # rebuild report and README.md only
     python -m studies.run_committed --quick --out /tmp/rehearsal   # a few-minute rehearsal
 
@@ -23,7 +24,8 @@ evaluation. So the main suite is tethernet-v0 at 50 evaluations with K = 16 held
 the test functions run at q = 4 only, and the robust suite is defined but not part of the
 committed results (run it with ``--suite robust``: about four hours here). The 100-evaluation
 budget is its own suite, ``main-100``: the q = 4 track only (the q = 1 track at 100 would
-take about four hours more), budgets 50 and 100 read off the same runs. Killed, a suite
+take about four hours more), budgets 50 and 100 read off the same runs; ``robust-q4`` is the
+robust suite's q = 4 track alone (about two hours). Killed, a suite
 resumes where it stopped when started again; on a shared machine run it at low priority:
 ``nohup nice -n 5 python -m studies.run_committed > benchmark.log 2>&1 &``.
 """
@@ -98,6 +100,14 @@ SUITES = {
         (4,),
         16,
         "TetherNet-v0 at 50 and 100 evaluations, the q = 4 track",
+    ),
+    "robust-q4": Suite(
+        Path("results") / "benchmark-robust-q4",
+        ("tethernetrobust-v0",),
+        (50,),
+        (4,),
+        16,
+        "tethernetrobust-v0, the q = 4 track",
     ),
     "robust": Suite(
         Path("results") / "benchmark-robust",
@@ -243,7 +253,8 @@ def main(argv: list[str] | None = None) -> int:
         choices=sorted(SUITES),
         default="main",
         help="main: results/benchmark; main-100: results/benchmark-100; functions: "
-        "results/benchmark-functions; robust: results/benchmark-robust",
+        "results/benchmark-functions; robust: results/benchmark-robust; robust-q4: "
+        "results/benchmark-robust-q4",
     )
     parser.add_argument("--out", type=Path, default=None, help="default: the suite's folder")
     parser.add_argument("--workers", type=int, default=2, help="process pool size (default 2)")
