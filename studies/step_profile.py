@@ -2,19 +2,19 @@
 
     python -m studies.step_profile [--repeats 9] [--calls 20000] [--out results/step_profile.md]
 
-The default preset's deployment is run to a time of interest (x = 0 at 0.5 s, x* at 0.5 s
-and 1.5 s), its state frozen, and each piece of the step that ``run_deployment`` takes
-(:mod:`tethernet_gym.kernels_deploy`) called ``--calls`` times on that state by the
-package's own inlined kernels: the thread segments (``element_forces``, with the force
-zeroing), the bands (``band_forces``; their stitch state copied before each call, the copy
-timed alone and taken off), the kick with the damping predictor (``kick_predict``), the
-drift, and the per-step metrics (the two shoelace areas and the pilots' velocities). Beside
-them: the whole step (a full deployment's CPU time over its steps), and a *floor*, the least
-any force loop over this layout does (each segment's two nodes read and l^2 compared with
-l0^2, nothing applied). CPU time of this thread (``time.thread_time``), median and minimum
-over ``--repeats`` after a warm-up: the machine is shared, so the pieces are compared with
-each other and with the whole step measured in the same run, not with other days' numbers.
-"""
+The default preset's deployment is run to a time of interest (x = 0 at 0.5 s, just open, and
+1.0 s, open with its lines taut; x* at 0.5 s and 1.5 s), its state frozen, and each piece of
+the step that ``run_deployment`` takes (:mod:`tethernet_gym.kernels_deploy`) called
+``--calls`` times on that state by the package's own inlined kernels: the thread segments
+(``element_forces``, with the force zeroing), the bands (``band_forces``; their stitch state
+copied before each call, the copy timed alone and taken off), the kick with the damping
+predictor (``kick_predict``), the drift, and the per-step metrics (the two shoelace areas
+and the pilots' velocities). Beside them: the whole step (a full deployment's CPU time over
+its steps), and a *floor*, the least any force loop over this layout does (each segment's
+two nodes read and l^2 compared with l0^2, nothing applied). CPU time of this thread
+(``time.thread_time``), median and minimum over ``--repeats`` after a warm-up: the machine
+is shared, so the pieces are compared with each other and with the whole step measured in
+the same run, not with other days' numbers."""
 
 from __future__ import annotations
 
@@ -39,7 +39,12 @@ from tethernet_gym.kernels_kick import kick_predict
 from tethernet_gym.topology import net_topology
 
 #: (label, design, time of the frozen state in s)
-STATES = (("x = 0", np.zeros(5), 0.5), ("x*", X_STAR, 0.5), ("x*", X_STAR, 1.5))
+STATES = (
+    ("x = 0", np.zeros(5), 0.5),
+    ("x = 0", np.zeros(5), 1.0),
+    ("x*", X_STAR, 0.5),
+    ("x*", X_STAR, 1.5),
+)
 
 
 @njit(cache=True, error_model="numpy")
