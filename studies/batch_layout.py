@@ -35,6 +35,13 @@ from tethernet_gym.kernels_reference import spring_steps, spring_steps_runs
 from tethernet_gym.topology import net_topology
 
 
+def stacked_runs(starts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """(pos, vel) of each run stacked into the (n, 3, R) arrays ``spring_steps_runs`` takes."""
+    pos = np.ascontiguousarray(np.stack([p for p, _ in starts], axis=-1))
+    vel = np.ascontiguousarray(np.stack([v for _, v in starts], axis=-1))
+    return pos, vel
+
+
 def _cpu(fn) -> float:
     tic = time.thread_time()
     fn()
@@ -49,8 +56,7 @@ def measure(preset: str, runs: list[int], repeats: int) -> dict:
     rows = []
     for n_runs in runs:
         starts = [launch_state(cfg.replace(seed=s), topo) for s in range(1, n_runs + 1)]
-        pos_runs = np.ascontiguousarray(np.stack([p for p, _ in starts], axis=-1))
-        vel_runs = np.ascontiguousarray(np.stack([v for _, v in starts], axis=-1))
+        pos_runs, vel_runs = stacked_runs(starts)
 
         def one_at_a_time(starts=starts) -> None:
             for p, v in starts:
@@ -132,9 +138,10 @@ def main(argv: list[str] | None = None) -> int:
         "" if args.repeats == 7 else f" --repeats {args.repeats}"
     )
     res["command"] = command
+    text = render(res, command)
     write_json_atomic(args.out.with_suffix(".json"), res)
-    write_text_atomic(args.out, render(res, command))
-    print(render(res, command))
+    write_text_atomic(args.out, text)
+    print(text)
     return 0
 
 

@@ -3,6 +3,8 @@
 import numpy as np
 
 import tethernet_gym as tg
+from studies.batch_layout import stacked_runs
+from studies.sim_speed import bare_loop_arguments
 from tethernet_gym.kernel_inputs import launch_state
 from tethernet_gym.kernels_reference import spring_steps, spring_steps_runs
 from tethernet_gym.topology import net_topology
@@ -18,17 +20,15 @@ def test_runs_together_are_bit_identical_to_one_run_at_a_time():
     starts = [launch_state(cfg.replace(seed=s), topo) for s in (1, 2)]
     pos, vel = launch_state(cfg.replace(seed=3), topo)
     starts.append((pos, 0.5 * vel))
-    nodes = np.ascontiguousarray(topo.element_nodes, dtype=np.uintp)  # as the kernel takes them
-    args = (1.0 / topo.masses, nodes, topo.element_rest, topo.element_stiffness)
-    steps = 5000  # the net opens: segments come taut at different times in the runs
+    # 5000 steps: the net opens, segments come taut at different times in the runs
+    args = bare_loop_arguments(cfg, topo, 5000)
     alone = []
     for p, v in starts:
         p, v = p.copy(), v.copy()
-        spring_steps(p, v, *args, cfg.dt, steps)
+        spring_steps(p, v, *args)
         alone.append(p)
-    pos_runs = np.ascontiguousarray(np.stack([p for p, _ in starts], axis=-1))
-    vel_runs = np.ascontiguousarray(np.stack([v for _, v in starts], axis=-1))
-    spring_steps_runs(pos_runs, vel_runs, *args, cfg.dt, steps)
+    pos_runs, vel_runs = stacked_runs(starts)
+    spring_steps_runs(pos_runs, vel_runs, *args)
     for r, p in enumerate(alone):
         np.testing.assert_array_equal(pos_runs[:, :, r], p)
     # the runs really differ in their taut segments, or the test would not test the branch

@@ -43,9 +43,6 @@ def spring_steps(pos, vel, inv_mass, e_nodes, e_rest, e_k, dt, steps):
     return pos.sum()
 
 
-# error_model="numpy": Python's model checks every division for zero, and that branch inside
-# the loop over runs keeps LLVM from vectorising it (no packed square root or division in the
-# machine code without it); the values are the same bits either way
 @njit(cache=True, error_model="numpy")
 def spring_steps_runs(pos, vel, inv_mass, e_nodes, e_rest, e_k, dt, steps):
     """``spring_steps`` for R runs of one net at once, the run index innermost: ``pos`` and
