@@ -36,7 +36,7 @@ from tethernet_gym.kernels_geometry import (
     forward_distance,
     pilot_velocities,
 )
-from tethernet_gym.kernels_kick import kick_predict, predict
+from tethernet_gym.kernels_kick import drift, kick, kick_predict, per_component, predict
 from tethernet_gym.kernels_record import store_snapshot
 from tethernet_gym.kernels_substep import sub_cycle
 
@@ -90,6 +90,7 @@ def run_deployment(net, launch, record):
     inv_mass = np.empty(n)
     for i in range(n):
         inv_mass[i] = 1.0 / mass[i]
+    inv_mass3 = per_component(inv_mass)
     force = np.zeros((n, 3))
     f_fast = np.zeros((n, 3))
     tension = np.zeros(n_el)
@@ -176,13 +177,9 @@ def run_deployment(net, launch, record):
     t = 0.0
 
     # leapfrog form: vel holds v(n) plus the slow half kick
-    for i in range(n):
-        a = h * inv_mass[i]
-        vel[i, 0] += a * force[i, 0] + h * a_field[i, 0]
-        vel[i, 1] += a * force[i, 1] + h * a_field[i, 1]
-        vel[i, 2] += a * force[i, 2] + h * a_field[i, 2]
+    kick(vel, force, a_field, inv_mass3, h)
     if not has_fast:  # the predictor comes with each kick (kernels_kick)
-        predict(vel, v_pred, force, a_field, inv_mass, hp)
+        predict(vel, v_pred, force, a_field, inv_mass3, hp)
 
     while True:
         # -- v(n) for reports and the divergence check, amortised over 64 steps ------------
@@ -237,7 +234,7 @@ def run_deployment(net, launch, record):
             pos_ref[:] = pos
             field(pos, field_matrix, field_accel, a_field)
             if not has_fast:
-                predict(vel, v_pred, force, a_field, inv_mass, hp)
+                predict(vel, v_pred, force, a_field, inv_mass3, hp)
 
         # -- fast elements: velocity Verlet at dt / substeps on their own nodes ------------
         peak = 0.0
@@ -280,9 +277,7 @@ def run_deployment(net, launch, record):
                     pos[i, c] += dt * vel[i, c]
                     v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
         else:  # every node, its predictor already made by the kick
-            for i in range(n):
-                for c in range(3):
-                    pos[i, c] += dt * vel[i, c]
+            drift(pos, vel, dt)
         p_diss_old = p_diss
         p_drag_old = p_drag
         t_slow, p_diss, released, p_drag, n_brk = slow_forces(
@@ -364,13 +359,9 @@ def run_deployment(net, launch, record):
             rebound_vxy = max(rebound_vxy, vxy)
 
         if has_fast:
-            for i in range(n):
-                a = dt * inv_mass[i]
-                vel[i, 0] += a * force[i, 0] + dt * a_field[i, 0]
-                vel[i, 1] += a * force[i, 1] + dt * a_field[i, 1]
-                vel[i, 2] += a * force[i, 2] + dt * a_field[i, 2]
+            kick(vel, force, a_field, inv_mass3, dt)
         else:
-            kick_predict(vel, v_pred, force, a_field, inv_mass, dt, hp)
+            kick_predict(vel, v_pred, force, a_field, inv_mass3, dt, hp)
 
     vel[:] = v_now  # hand back v(n), not the leapfrog velocity
     if has_field:

@@ -1,32 +1,73 @@
-"""The integrator's whole-net velocity loops: the kick and the damping's velocity predictor.
+"""The integrator's whole-net loops: the kick, the drift and the damping's velocity predictor.
 
 The predictor v(n+1) ~ v(n+1/2) + (dt/2) a(n) needs the leapfrog velocity after the kick
 and the same force and field arrays the kick read, so the kick computes it while they are
 loaded (one pass over the nodes instead of two); only a re-evaluated field (every
 ``P_FIELD_EVERY`` steps) needs it recomputed. Same operations in the same order as
 computing it in the drift, so the same bits.
+
+Each loop runs over the (n, 3) arrays as one flat run of 3 n numbers, with the inverse mass
+repeated for each component (``inv_mass3``, :func:`per_component`): a loop over nodes with
+an inner loop over the three components is not vectorised by LLVM, the flat one is, and
+each number gets the same operations in the same order (the same bits; the kick took half
+the time, results/step_profile.md).
 """
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def predict(vel, v_pred, force, a_field, inv_mass, hp):
-    """v_pred = vel + hp (force / m + a_field) at every node (hp = 0: the leapfrog velocity)."""
-    for i in range(vel.shape[0]):
-        ap = hp * inv_mass[i]
-        for c in range(3):
-            v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
+def per_component(inv_mass):
+    """Each node's inverse mass three times (x, y, z), the layout of the flat loops."""
+    out = np.empty(3 * inv_mass.shape[0])
+    for i in range(inv_mass.shape[0]):
+        out[3 * i] = inv_mass[i]
+        out[3 * i + 1] = inv_mass[i]
+        out[3 * i + 2] = inv_mass[i]
+    return out
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def kick_predict(vel, v_pred, force, a_field, inv_mass, dt, hp):
+def predict(vel, v_pred, force, a_field, inv_mass3, hp):
+    """v_pred = vel + hp (force / m + a_field) at every node (hp = 0: the leapfrog velocity)."""
+    v = vel.reshape(-1)
+    p = v_pred.reshape(-1)
+    f = force.reshape(-1)
+    g = a_field.reshape(-1)
+    for k in range(v.shape[0]):
+        p[k] = v[k] + (hp * inv_mass3[k]) * f[k] + hp * g[k]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def kick(vel, force, a_field, inv_mass3, dt):
+    """A kick of dt at every node: vel += dt (force / m + a_field)."""
+    v = vel.reshape(-1)
+    f = force.reshape(-1)
+    g = a_field.reshape(-1)
+    for k in range(v.shape[0]):
+        v[k] += (dt * inv_mass3[k]) * f[k] + dt * g[k]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def kick_predict(vel, v_pred, force, a_field, inv_mass3, dt, hp):
     """A kick of dt at every node, then ``predict`` from the kicked velocity."""
-    for i in range(vel.shape[0]):
-        a = dt * inv_mass[i]
-        ap = hp * inv_mass[i]
-        for c in range(3):
-            vel[i, c] += a * force[i, c] + dt * a_field[i, c]
-            v_pred[i, c] = vel[i, c] + ap * force[i, c] + hp * a_field[i, c]
+    v = vel.reshape(-1)
+    p = v_pred.reshape(-1)
+    f = force.reshape(-1)
+    g = a_field.reshape(-1)
+    for k in range(v.shape[0]):
+        vk = v[k] + ((dt * inv_mass3[k]) * f[k] + dt * g[k])
+        v[k] = vk
+        p[k] = vk + (hp * inv_mass3[k]) * f[k] + hp * g[k]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def drift(pos, vel, dt):
+    """A drift of dt at every node: pos += dt vel."""
+    x = pos.reshape(-1)
+    v = vel.reshape(-1)
+    for k in range(x.shape[0]):
+        x[k] += dt * v[k]
