@@ -35,7 +35,7 @@ from tethernet_gym.io import write_json_atomic, write_text_atomic
 from tethernet_gym.kernel_inputs import kernel_net, prepare
 from tethernet_gym.kernels_forces import band_forces, element_forces
 from tethernet_gym.kernels_geometry import expanded_area, pilot_velocities
-from tethernet_gym.kernels_kick import kick_predict
+from tethernet_gym.kernels_kick import drift, kick_predict
 from tethernet_gym.topology import net_topology
 
 #: (label, design, time of the frozen state in s)
@@ -84,18 +84,16 @@ def _copies(calls, first0, broken0):
 
 
 @njit(cache=True, error_model="numpy")
-def _kick(calls, vel, v_pred, force, a_field, inv_mass, hp):
+def _kick(calls, vel, v_pred, force, a_field, inv_mass3, hp):
     for _ in range(calls):
-        kick_predict(vel, v_pred, force, a_field, inv_mass, 0.0, hp)  # dt = 0: state kept
+        kick_predict(vel, v_pred, force, a_field, inv_mass3, 0.0, hp)  # dt = 0: state kept
     return v_pred[0, 0]
 
 
 @njit(cache=True, error_model="numpy")
 def _drift(calls, pos, vel):
     for _ in range(calls):
-        for i in range(pos.shape[0]):
-            for c in range(3):
-                pos[i, c] += 0.0 * vel[i, c]
+        drift(pos, vel, 0.0)
     return pos[0, 0]
 
 
@@ -148,7 +146,7 @@ def profile_state(design: np.ndarray, t_state: float, repeats: int, calls: int) 
     # a band that exerts nothing counts as spent, as in the kernel
     acts = np.any((s_k != 0.0) | (s_c != 0.0), axis=1)
     first = np.where(acts, n_broken, n_st).astype(np.int64)
-    inv_mass, a_field, v_pred = 1.0 / net.mass, np.zeros((n, 3)), vel.copy()
+    inv_mass3, a_field, v_pred = np.repeat(1.0 / net.mass, 3), np.zeros((n, 3)), vel.copy()
     dt = cfg.dt
     args_seg = (pos, vel, force, net.e_nodes, net.e_rest, net.e_k, net.e_c, tension, dt)
     args_band = (pos, vel, force, net.b_nodes, first, s_rest, s_break, s_k, s_c, broken, dt)
@@ -157,7 +155,7 @@ def profile_state(design: np.ndarray, t_state: float, repeats: int, calls: int) 
         "bands, less the copy of their state": lambda: _bands(calls, *args_band),
         "copy of the bands' state (taken off)": lambda: _copies(calls, first, broken),
         "kick with the damping predictor": lambda: _kick(
-            calls, vel, v_pred, force, a_field, inv_mass, 0.5 * dt
+            calls, vel, v_pred, force, a_field, inv_mass3, 0.5 * dt
         ),
         "drift": lambda: _drift(calls, pos, vel),
         "per-step metrics (two areas, pilots)": lambda: _metrics(

@@ -36,7 +36,7 @@ from tethernet_gym.kernels_geometry import (
     forward_distance,
     pilot_velocities,
 )
-from tethernet_gym.kernels_kick import drift, kick, kick_predict, per_component, predict
+from tethernet_gym.kernels_kick import drift, kick, kick_predict, predict
 from tethernet_gym.kernels_record import store_snapshot
 from tethernet_gym.kernels_substep import sub_cycle
 
@@ -90,7 +90,7 @@ def run_deployment(net, launch, record):
     inv_mass = np.empty(n)
     for i in range(n):
         inv_mass[i] = 1.0 / mass[i]
-    inv_mass3 = per_component(inv_mass)
+    inv_mass3 = np.repeat(inv_mass, 3)
     force = np.zeros((n, 3))
     f_fast = np.zeros((n, 3))
     tension = np.zeros(n_el)

@@ -7,7 +7,7 @@ loaded (one pass over the nodes instead of two); only a re-evaluated field (ever
 computing it in the drift, so the same bits.
 
 Each loop runs over the (n, 3) arrays as one flat run of 3 n numbers, with the inverse mass
-repeated for each component (``inv_mass3``, :func:`per_component`): a loop over nodes with
+repeated for each component (``inv_mass3 = np.repeat(inv_mass, 3)``): a loop over nodes with
 an inner loop over the three components is not vectorised by LLVM, the flat one is, and
 each number gets the same operations in the same order (the same bits; the kick took half
 the time, results/step_profile.md).
@@ -15,19 +15,7 @@ the time, results/step_profile.md).
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def per_component(inv_mass):
-    """Each node's inverse mass three times (x, y, z), the layout of the flat loops."""
-    out = np.empty(3 * inv_mass.shape[0])
-    for i in range(inv_mass.shape[0]):
-        out[3 * i] = inv_mass[i]
-        out[3 * i + 1] = inv_mass[i]
-        out[3 * i + 2] = inv_mass[i]
-    return out
 
 
 @njit(cache=True, error_model="numpy", inline="always")
