@@ -1,21 +1,22 @@
 """Multiple time stepping against one rate: chen2019-stiff ensembles, both ways.
 
-    python -m studies.mts_check [--members 16] [--outer-dt 1e-4] [--out results/mts_check]
+    python -m studies.mts_check [--members 16] [--outer-dt 1e-4] [--ladder 4e-5 1e-5 5e-6]
+                                [--out results/mts_check]
 
 For x = 0 and the paper's x*, a start-noise ensemble (seeds 0 .. members-1, common to both
 schemes) is run with sub-cycling at the outer step ``--outer-dt`` (the stiff diagonals and
 risers sub-cycled, the rest at the outer step) and with every element at the single rate
 ``--reference-dt`` (2e-5 s, the preset's own). The ensemble means of de, the peak force, its
 distance and the rebound speed must agree within 2 standard errors of their difference
-(sqrt(se_a^2 + se_b^2)); the deployment is chaotic, so single runs are not compared. A second
-single-rate reference at ``--second-dt`` (4e-5 s) shows how far the reference itself moves
-with its time step. Writes ``mts_check.json`` and ``mts_check.md`` into ``--out`` and exits 1
-when a mean disagrees with the 2e-5 reference.
+(sqrt(se_a^2 + se_b^2)); the deployment is chaotic, so single runs are not compared. Single-
+rate runs at the steps of ``--ladder`` show how far the reference itself moves with its time
+step: both the sub-cycled means and the reference's are compared with each rung, the finest
+rung standing for the converged solution. Writes ``mts_check.json`` and ``mts_check.md``
+into ``--out`` and exits 1 when a mean disagrees with the 2e-5 reference.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -24,6 +25,7 @@ import numpy as np
 
 import tethernet_gym as tg
 from studies.paper_values import X_STAR
+from tethernet_gym.cli._common import ArgumentParser, output_dir, positive_float, positive_int
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 from tethernet_gym.simulation import simulate_launches
 from tethernet_gym.stability import time_step_plan
@@ -56,11 +58,10 @@ def _rows(a: dict, b: dict, members: int) -> dict:
     return rows
 
 
-def compare(members: int, outer_dt: float, reference_dt: float, second_dt: float) -> dict:
+def compare(members: int, outer_dt: float, reference_dt: float, ladder: list[float]) -> dict:
     base = tg.get_preset("chen2019-stiff").replace(snapshot_interval=0.0)
     multi = base.replace(dt=outer_dt, multiple_time_stepping=True)
     single = base.replace(dt=reference_dt, multiple_time_stepping=False)
-    second = base.replace(dt=second_dt, multiple_time_stepping=False)
     plan = time_step_plan(multi, np.zeros((1, 1)), np.zeros((1, 1)))
     out: dict = {
         "members": members,
@@ -68,23 +69,25 @@ def compare(members: int, outer_dt: float, reference_dt: float, second_dt: float
         "reference_dt": reference_dt,
         "substeps": plan.substeps,
         "fast_elements": plan.n_fast,
-        "second_dt": second_dt,
+        "ladder": ladder,
         "designs": {},
-        "second_reference": {},
+        "ladder_comparisons": {},
     }
     for name, x in (("x=0", np.zeros(5)), ("x*", np.asarray(X_STAR, dtype=float))):
         a, wall_a = ensemble(multi, x, members)
         b, wall_b = ensemble(single, x, members)
-        c, _ = ensemble(second, x, members)
         out["designs"][name] = {
             "metrics": _rows(a, b, members),
             "wall_multiple_s": wall_a,
             "wall_single_s": wall_b,
         }
-        out["second_reference"][name] = {
-            "sub_cycled_vs_second": _rows(a, c, members),
-            "reference_vs_second": _rows(b, c, members),
-        }
+        out["ladder_comparisons"][name] = {}
+        for dt in ladder:
+            c, _ = ensemble(base.replace(dt=dt, multiple_time_stepping=False), x, members)
+            out["ladder_comparisons"][name][f"{dt:g}"] = {
+                "sub_cycled_vs_rung": _rows(a, c, members),
+                "reference_vs_rung": _rows(b, c, members),
+            }
     out["all_within_2_se"] = all(
         r["within_2_se"] for d in out["designs"].values() for r in d["metrics"].values()
     )
@@ -112,19 +115,22 @@ def markdown(res: dict, command: str) -> str:
             )
     lines += [
         "",
-        f"How far the single-rate reference moves itself: against one rate at "
-        f"{res['second_dt']:g} s (difference / 2 s.e.):",
+        "How far the single-rate reference moves itself: the sub-cycled means and the "
+        f"{res['reference_dt']:g} s reference against one rate at each step of the ladder "
+        "(difference / 2 s.e.; the finest step stands for the converged solution):",
         "",
-        "| design | metric | sub-cycled - it | reference - it |",
-        "|---|---|---|---|",
+        "| design | metric | single rate at | its mean | sub-cycled - it | reference - it |",
+        "|---|---|---|---|---|---|",
     ]
-    for name, d in res["second_reference"].items():
+    for name, rungs in res["ladder_comparisons"].items():
         for k in METRICS:
-            a, b = d["sub_cycled_vs_second"][k], d["reference_vs_second"][k]
-            lines.append(
-                f"| {name} | {k} | {a['difference']:+.3f} / {2 * a['standard_error']:.3f}"
-                f" | {b['difference']:+.3f} / {2 * b['standard_error']:.3f} |"
-            )
+            for dt, d in rungs.items():
+                a, b = d["sub_cycled_vs_rung"][k], d["reference_vs_rung"][k]
+                lines.append(
+                    f"| {name} | {k} | {dt} s | {a['single_mean']:.3f} +- {a['single_sd']:.3f}"
+                    f" | {a['difference']:+.3f} / {2 * a['standard_error']:.3f}"
+                    f" | {b['difference']:+.3f} / {2 * b['standard_error']:.3f} |"
+                )
     lines += ["", "Wall time of each ensemble (batch over the cores, shared machine):", ""]
     for name, d in res["designs"].items():
         lines.append(
@@ -136,14 +142,16 @@ def markdown(res: dict, command: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--members", type=int, default=16)
-    ap.add_argument("--outer-dt", type=float, default=1e-4)
-    ap.add_argument("--reference-dt", type=float, default=2e-5)
-    ap.add_argument("--second-dt", type=float, default=4e-5)
-    ap.add_argument("--out", type=Path, default=Path("results/mts_check"))
+    ap = ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--members", type=positive_int, default=16)
+    ap.add_argument("--outer-dt", type=positive_float, default=1e-4)
+    ap.add_argument("--reference-dt", type=positive_float, default=2e-5)
+    ap.add_argument("--ladder", type=positive_float, nargs="+", default=[4e-5, 1e-5, 5e-6])
+    ap.add_argument("--out", type=output_dir, default=Path("results/mts_check"))
     args = ap.parse_args(argv)
-    res = compare(args.members, args.outer_dt, args.reference_dt, args.second_dt)
+    if args.members < 2:
+        ap.error(f"--members: a standard error needs two members at least, got {args.members}")
+    res = compare(args.members, args.outer_dt, args.reference_dt, args.ladder)
     command = (
         "python -m studies.mts_check " + " ".join(argv if argv is not None else sys.argv[1:])
     ).strip()
