@@ -7,10 +7,9 @@ loaded (one pass over the nodes instead of two); only a re-evaluated field (ever
 computing it in the drift, so the same bits.
 
 Each loop runs over the (n, 3) arrays as one flat run of 3 n numbers, with the inverse mass
-repeated for each component (``inv_mass3 = np.repeat(inv_mass, 3)``): a loop over nodes with
-an inner loop over the three components is not vectorised by LLVM, the flat one is, and
-each number gets the same operations in the same order (the same bits; the kick took half
-the time, results/step_profile.md).
+repeated for each component (``inv_mass3 = np.repeat(inv_mass, 3)``): the same operations on
+each number in the same order as a loop over nodes with an inner loop over x, y, z (the same
+bits), in half the time (results/step_profile.md: LLVM can vectorise the flat loop).
 """
 
 from __future__ import annotations
