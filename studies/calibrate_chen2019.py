@@ -38,7 +38,13 @@ from studies.paper_values import FITTED_METRICS, X_STAR
 from studies.paper_values import OPTIMUM as PAPER_XSTAR
 from studies.paper_values import RATIOS as PAPER_RATIOS
 from studies.paper_values import UNCONTROLLED as PAPER_X0
-from tethernet_gym.cli._common import ArgumentParser
+from tethernet_gym.cli._common import (
+    ArgumentParser,
+    nonnegative_float,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+)
 from tethernet_gym.io import write_bytes_atomic
 from tethernet_gym.simulation import simulate_launches
 
@@ -189,17 +195,19 @@ def main(argv: list[str] | None = None) -> int:
     import cma  # noqa: PLC0415
 
     ap = ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--budget", type=int, default=1200, help="loss evaluations")
-    ap.add_argument("--members", type=int, default=4, help="noisy starts per ensemble")
-    ap.add_argument("--noise", type=float, default=1e-4, help="start noise (m)")
-    ap.add_argument("--max-omega-dt", type=float, default=0.6)
-    ap.add_argument("--t-max", type=float, default=15.0, help="t_max during the search (s)")
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--budget", type=positive_int, default=1200, help="loss evaluations")
+    ap.add_argument("--members", type=positive_int, default=4, help="noisy starts per ensemble")
+    ap.add_argument("--noise", type=nonnegative_float, default=1e-4, help="start noise (m)")
+    ap.add_argument("--max-omega-dt", type=positive_float, default=0.6)
+    ap.add_argument(
+        "--t-max", type=positive_float, default=15.0, help="t_max during the search (s)"
+    )
+    ap.add_argument("--seed", type=nonnegative_int, default=1)
     ap.add_argument("--diagonals", default="corner", help="topology of the diagonal lines")
     ap.add_argument("--x0", type=str, default=None, help="JSON file of starting parameters")
     ap.add_argument(
         "--screen",
-        type=int,
+        type=nonnegative_int,
         default=0,
         help="first evaluate this many Latin-hypercube points (one noisy start "
         "each) and start CMA-ES from the best",

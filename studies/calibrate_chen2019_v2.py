@@ -37,7 +37,13 @@ import numpy as np
 import tethernet_gym as tg
 from studies.ensembles import ensemble, local_optimality, summary
 from studies.paper_values import OPTIMUM, RATIOS, X_STAR
-from tethernet_gym.cli._common import ArgumentParser
+from tethernet_gym.cli._common import (
+    ArgumentParser,
+    nonnegative_float,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+)
 from tethernet_gym.io import write_json_atomic
 from tethernet_gym.presets import TESTED_BAND_DAMPING_TIME as TESTED_DAMPING_TIME
 from tethernet_gym.presets import TESTED_STITCH_LAG as TESTED_LAG
@@ -128,18 +134,26 @@ def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, default=Path("results/chen2019-v2/calibration"))
     ap.add_argument("--base", default="chen2019-v2", help="preset whose net is kept")
-    ap.add_argument("--dt", type=float, default=None, help="time step during the search (s)")
-    ap.add_argument("--budget", type=int, default=42, help="loss evaluations")
-    ap.add_argument("--popsize", type=int, default=6)
-    ap.add_argument("--members", type=int, default=6, help="start-noise members per ensemble")
-    ap.add_argument("--z-allow", type=float, default=1.0)
-    ap.add_argument("--side-weight", type=float, default=0.5)
-    ap.add_argument("--t-max", type=float, default=15.0, help="t_max during the search (s)")
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument(
+        "--dt", type=positive_float, default=None, help="time step during the search (s)"
+    )
+    ap.add_argument("--budget", type=positive_int, default=42, help="loss evaluations")
+    ap.add_argument("--popsize", type=positive_int, default=6)
+    ap.add_argument(
+        "--members", type=positive_int, default=6, help="start-noise members per ensemble"
+    )
+    ap.add_argument("--z-allow", type=nonnegative_float, default=1.0)
+    ap.add_argument("--side-weight", type=nonnegative_float, default=0.5)
+    ap.add_argument(
+        "--t-max", type=positive_float, default=15.0, help="t_max during the search (s)"
+    )
+    ap.add_argument("--seed", type=nonnegative_int, default=1)
     ap.add_argument(
         "--start", default="0.43,0.0044,0.356", help="starting point on the unit box (3 values)"
     )
-    ap.add_argument("--sigma", type=float, default=0.1, help="CMA-ES initial step (unit box)")
+    ap.add_argument(
+        "--sigma", type=positive_float, default=0.1, help="CMA-ES initial step (unit box)"
+    )
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     base = tg.get_preset(args.base).replace(

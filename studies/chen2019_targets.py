@@ -23,7 +23,7 @@ import tethernet_gym as tg
 from studies.paper_values import OPTIMUM as PAPER_XSTAR
 from studies.paper_values import UNCONTROLLED as PAPER_X0
 from studies.paper_values import X_STAR
-from tethernet_gym.cli._common import ArgumentParser
+from tethernet_gym.cli._common import ArgumentParser, nonnegative_float, positive_int
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 from tethernet_gym.simulation import simulate_launches
 from tethernet_gym.tensile import run_tensile
@@ -83,8 +83,8 @@ def _row(label, key, paper, tol, single, ens):
 def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--preset", default="chen2019-stiff")
-    ap.add_argument("--members", type=int, default=16)
-    ap.add_argument("--noise", type=float, default=1e-4)
+    ap.add_argument("--members", type=positive_int, default=16)
+    ap.add_argument("--noise", type=nonnegative_float, default=1e-4)
     ap.add_argument("--out", type=Path, default=Path("results/chen2019-stiff"))
     args = ap.parse_args(argv)
     cfg = tg.get_preset(args.preset).replace(snapshot_interval=0.0)

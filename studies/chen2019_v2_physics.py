@@ -25,7 +25,7 @@ import numpy as np
 import tethernet_gym as tg
 from studies.ensembles import ensemble, summary
 from studies.paper_values import X_STAR
-from tethernet_gym.cli._common import ArgumentParser
+from tethernet_gym.cli._common import ArgumentParser, positive_int
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 from tethernet_gym.lines import line_mass
 from tethernet_gym.presets import ROPE_MATERIAL, TESTED_BAND_DAMPING_TIME, TESTED_STITCH_LAG
@@ -83,7 +83,7 @@ def experiments() -> list[tuple[str, str, tg.NetConfig, np.ndarray]]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--members", type=int, default=8)
+    ap.add_argument("--members", type=positive_int, default=8)
     ap.add_argument("--out", type=Path, default=Path("results/chen2019-v2"))
     args = ap.parse_args(argv)
     tic = time.time()

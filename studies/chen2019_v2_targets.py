@@ -24,7 +24,7 @@ import tethernet_gym as tg
 from studies.band_ledger import energy_ledger
 from studies.ensembles import ensemble, local_optimality, summary
 from studies.paper_values import OPTIMUM, RATIOS, UNCONTROLLED, X_STAR
-from tethernet_gym.cli._common import ArgumentParser
+from tethernet_gym.cli._common import ArgumentParser, nonnegative_int, positive_int
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 from tethernet_gym.presets import DESIGN_UPPER
 
@@ -203,11 +203,13 @@ def ledger_lines(cfg: tg.NetConfig, seeds: int) -> tuple[dict, list[str]]:
 def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--preset", default="chen2019")
-    ap.add_argument("--members", type=int, default=16)
-    ap.add_argument("--opt-budget", type=int, default=30, help="designs the optimisation tries")
-    ap.add_argument("--opt-members", type=int, default=8)
-    ap.add_argument("--ledger-seeds", type=int, default=4)
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--members", type=positive_int, default=16)
+    ap.add_argument(
+        "--opt-budget", type=positive_int, default=30, help="designs the optimisation tries"
+    )
+    ap.add_argument("--opt-members", type=positive_int, default=8)
+    ap.add_argument("--ledger-seeds", type=positive_int, default=4)
+    ap.add_argument("--seed", type=nonnegative_int, default=1)
     ap.add_argument("--out", type=Path, default=Path("results/chen2019"))
     args = ap.parse_args(argv)
     tic = time.time()

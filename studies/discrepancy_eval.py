@@ -40,6 +40,7 @@ if str(ROOT) not in sys.path:
 from studies.discrepancy_calibration import calibration_table, check_thresholds  # noqa: E402
 from studies.discrepancy_cases import calibration_cases, cases, run_case  # noqa: E402
 from studies.discrepancy_tables import write_tables  # noqa: E402
+from tethernet_gym.cli._common import positive_int  # noqa: E402
 from tethernet_gym.io import write_json_atomic  # noqa: E402
 
 
@@ -129,7 +130,7 @@ def main(argv=None) -> int:
         help="only this experiment's cases (two invocations may share one --out)",
     )
     ap.add_argument("--no-single-call", action="store_true", help="skip the timed single CLI calls")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=positive_int, default=2)
     args = ap.parse_args(argv)
     size = "quick" if args.quick else args.size
     out = Path(args.out) / ("calibration" if args.calibrate else "")

@@ -39,7 +39,7 @@ from benchmarks.functions import get_function
 from optimizers.jade import jade
 from optimizers.nsde import nsde
 from optimizers.rbf import RBFSurrogate
-from tethernet_gym.cli._common import ArgumentParser, positive_int
+from tethernet_gym.cli._common import ArgumentParser, positive_float, positive_int
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 
 CASES = ((5, 200, 0.5), (20, 500, 2.0))  # dimension, evaluated points, target seconds
@@ -215,7 +215,7 @@ def main(argv: list[str] | None = None) -> int:
         help="time one iteration of every optimiser (see the module docstring)",
     )
     parser.add_argument("--optimizers", nargs="*", help="with --iterations: only these")
-    parser.add_argument("--state-seconds", type=float, default=300.0)
+    parser.add_argument("--state-seconds", type=positive_float, default=300.0)
     args = parser.parse_args(argv)
     if args.iterations:
         return iterations_main(args)

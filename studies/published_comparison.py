@@ -35,7 +35,7 @@ import pandas as pd
 
 import optimizers
 from benchmarks.functions import get_function
-from tethernet_gym.cli._common import ArgumentParser, positive_int
+from tethernet_gym.cli._common import ArgumentParser, nonnegative_int, positive_int
 from tethernet_gym.io import write_csv_atomic, write_text_atomic
 
 #: Published medians at 20-D, 500 evaluations (GPEME paper, Table of its comparison).
@@ -207,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--out", type=Path, default=Path("results/optimizers"))
     parser.add_argument("--report-only", action="store_true")
-    parser.add_argument("--nice", type=int, default=10, help="niceness of the workers")
+    parser.add_argument("--nice", type=nonnegative_int, default=10, help="niceness of the workers")
     args = parser.parse_args(argv)
 
     dim, budget, seeds, out = 20, 500, args.seeds, args.out

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 import tethernet_gym as tg
+from tethernet_gym.cli._common import positive_int
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 from tethernet_gym.lines import linear_densities
 from tethernet_gym.simulation import simulate_launches
@@ -62,7 +63,7 @@ def variants() -> dict[str, tg.NetConfig]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--members", type=int, default=16)
+    ap.add_argument("--members", type=positive_int, default=16)
     ap.add_argument("--out", type=Path, default=Path("results/refinement"))
     args = ap.parse_args(argv)
     res = {name: _ensemble(cfg, args.members) for name, cfg in variants().items()}

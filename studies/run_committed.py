@@ -43,7 +43,7 @@ import pandas as pd
 from benchmarks import cli
 from benchmarks.store import write_text_atomic
 from benchmarks.tables import budget_pivot, markdown_table
-from tethernet_gym.cli._common import ArgumentParser
+from tethernet_gym.cli._common import ArgumentParser, positive_int
 
 #: every optimiser of the optimiser issue (the paper's RBFBS, its peers, the project's own)
 OPTIMIZERS = (
@@ -257,7 +257,9 @@ def main(argv: list[str] | None = None) -> int:
         "results/benchmark-robust-q4",
     )
     parser.add_argument("--out", type=Path, default=None, help="default: the suite's folder")
-    parser.add_argument("--workers", type=int, default=2, help="process pool size (default 2)")
+    parser.add_argument(
+        "--workers", type=positive_int, default=2, help="process pool size (default 2)"
+    )
     parser.add_argument(
         "--report-only",
         action="store_true",

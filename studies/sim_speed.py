@@ -31,6 +31,7 @@ import numpy as np
 
 import tethernet_gym as tg
 from studies.paper_values import X_STAR
+from tethernet_gym.cli._common import nonnegative_int, positive_float, positive_int
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 from tethernet_gym.kernel_inputs import launch_state
 from tethernet_gym.kernels_reference import spring_steps
@@ -240,10 +241,10 @@ def markdown(res: dict, preset: str, command: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--preset", default="chen2019")
-    ap.add_argument("--repeats", type=int, default=7)
-    ap.add_argument("--batch", type=int, default=64)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--stiff-dt", type=float, default=1e-4)
+    ap.add_argument("--repeats", type=positive_int, default=7)
+    ap.add_argument("--batch", type=positive_int, default=64)
+    ap.add_argument("--seed", type=nonnegative_int, default=0)
+    ap.add_argument("--stiff-dt", type=positive_float, default=1e-4)
     ap.add_argument("--out", type=Path, default=Path("results/sim_speed.md"))
     args = ap.parse_args(argv)
     load_before = os.getloadavg()[0]

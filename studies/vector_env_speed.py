@@ -30,7 +30,7 @@ from gymnasium.vector import AutoresetMode
 
 import tethernet_gym as tg
 from studies.paper_values import X_STAR
-from tethernet_gym.cli._common import ArgumentParser
+from tethernet_gym.cli._common import ArgumentParser, positive_int
 from tethernet_gym.io import write_bytes_atomic, write_json_atomic, write_text_atomic
 
 #: The paper's optimum, eq. (13) order (band next to the corner first).
@@ -164,8 +164,8 @@ def markdown(res: dict, machine: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--num-envs", type=int, default=8)
-    p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--num-envs", type=positive_int, default=8)
+    p.add_argument("--repeats", type=positive_int, default=7)
     p.add_argument("--preset", default="chen2019", choices=tg.PRESETS)
     p.add_argument("--out", default="results/env")
     p.add_argument("--no-frame", action="store_true", help="skip the rendered frame PNG")

@@ -181,6 +181,14 @@ def _int_at_least(text: str, low: int) -> int:
     return value
 
 
+def nonnegative_float(text: str) -> float:
+    """A finite number >= 0 (a start noise, a weight)."""
+    value = finite_float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
 def finite_float(text: str) -> float:
     """A finite number (no NaN or infinity)."""
     try:

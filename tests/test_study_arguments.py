@@ -1,0 +1,46 @@
+"""The studies refuse out-of-range arguments before they run anything.
+
+Each case passes one bad value; the study must exit with status 2, name the flag on stderr and
+leave its output folder unwritten. Before the studies' numbers were typed, ``--members 0``
+ran to the end with nothing to average (chen2019_targets, exit 0), ``--members -1`` wrote a
+table of NaN (refinement_report), ``--repeats 0`` ran until killed (sim_speed) and
+``--num-envs 0`` ended in a traceback (vector_env_speed); those cases fail here then.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import pytest
+
+CASES = [
+    ("calibrate_chen2019", ["--budget", "0"]),
+    ("calibrate_chen2019", ["--noise", "-1e-4"]),
+    ("calibrate_chen2019", ["--t-max", "nan"]),
+    ("calibrate_chen2019_v2", ["--popsize", "0"]),
+    ("calibrate_chen2019_v2", ["--sigma", "0"]),
+    ("chen2019_targets", ["--members", "0"]),
+    ("chen2019_v2_physics", ["--members", "-2"]),
+    ("chen2019_v2_targets", ["--opt-budget", "0"]),
+    ("discrepancy_eval", ["--workers", "0"]),
+    ("mts_check", ["--members", "1"]),
+    ("mts_check", ["--ladder", "0"]),
+    ("optimizer_overhead", ["--state-seconds", "-5"]),
+    ("published_comparison", ["--nice", "-1"]),
+    ("refinement_report", ["--members", "-1"]),
+    ("run_committed", ["--workers", "0"]),
+    ("sim_speed", ["--repeats", "0"]),
+    ("sim_speed", ["--stiff-dt", "inf"]),
+    ("vector_env_speed", ["--num-envs", "0"]),
+]
+
+
+@pytest.mark.parametrize(("study", "argv"), CASES, ids=[f"{s} {' '.join(a)}" for s, a in CASES])
+def test_bad_argument_exits_2_and_writes_nothing(study, argv, tmp_path, capsys):
+    module = importlib.import_module(f"studies.{study}")
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as exc:
+        module.main([*argv, "--out", str(out / "result.md" if study == "sim_speed" else out)])
+    assert exc.value.code == 2
+    assert argv[0] in capsys.readouterr().err
+    assert not out.exists()
