@@ -5,6 +5,7 @@
     python -m studies.run_committed --suite robust       # results/benchmark-robust
     python -m studies.run_committed --suite main-100     # results/benchmark-100
     python -m studies.run_committed --suite robust-q4    # results/benchmark-robust-q4
+    python -m studies.run_committed --suite robust-q1    # results/benchmark-robust-q1
     python -m studies.run_committed --report-only        # rebuild report and README.md only
     python -m studies.run_committed --quick --out /tmp/rehearsal   # a few-minute rehearsal
 
@@ -25,7 +26,8 @@ the test functions run at q = 4 only, and the robust suite is defined but not pa
 committed results (run it with ``--suite robust``: about four hours here). The 100-evaluation
 budget is its own suite, ``main-100``: the q = 4 track only (the q = 1 track at 100 would
 take about four hours more), budgets 50 and 100 read off the same runs; ``robust-q4`` is the
-robust suite's q = 4 track alone (about two hours). Killed, a suite
+robust suite's q = 4 track alone (about two hours, measured 228 minutes), ``robust-q1`` its
+q = 1 track alone. Killed, a suite
 resumes where it stopped when started again; on a shared machine run it at low priority:
 ``nohup nice -n 5 python -m studies.run_committed > benchmark.log 2>&1 &``.
 """
@@ -108,6 +110,14 @@ SUITES = {
         (4,),
         16,
         "tethernetrobust-v0, the q = 4 track",
+    ),
+    "robust-q1": Suite(
+        Path("results") / "benchmark-robust-q1",
+        ("tethernetrobust-v0",),
+        (50,),
+        (1,),
+        16,
+        "tethernetrobust-v0, the q = 1 track",
     ),
     "robust": Suite(
         Path("results") / "benchmark-robust",
@@ -254,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
         default="main",
         help="main: results/benchmark; main-100: results/benchmark-100; functions: "
         "results/benchmark-functions; robust: results/benchmark-robust; robust-q4: "
-        "results/benchmark-robust-q4",
+        "results/benchmark-robust-q4; robust-q1: results/benchmark-robust-q1",
     )
     parser.add_argument("--out", type=Path, default=None, help="default: the suite's folder")
     parser.add_argument(
