@@ -101,12 +101,14 @@ def test_damped_taut_net_is_second_order_at_one_rate():
 
 
 def test_undamped_taut_net_is_second_order_sub_cycled():
-    """chen2019-stiff with its 18 stiff diagonal segments sub-cycled five times inside the
-    outer step (the plan of dt = 2e-4 s), run at outer dt = 2e-5 s and finer, no damping:
+    """chen2019-stiff with its 18 stiff diagonal segments and their buffer ring (90 elements)
+    sub-cycled eight times inside the outer step (the plan of dt = 2e-4 s), run at outer
+    dt = 2e-5 s and finer, no damping:
     r-RESPA is second order (measured 2.00 and 2.00). A wrong half kick, a lost drift of
     the slow nodes or fast forces stepped at the outer step would show order 1 or none."""
     po, vo, runs = _orders("chen2019-stiff", 2e-5, 6e-4, plan_dt=2e-4, **UNDAMPED)
-    assert runs[0][3].substeps == 5 and runs[0][3].n_fast == 18
+    plan = runs[0][3]
+    assert (plan.substeps, plan.n_stiff, plan.n_fast) == (8, 18, 90)
     assert all(_onsets(r[2]) == 0 for r in runs)
     assert min(po, vo) >= 1.9, (po, vo)
 

@@ -10,11 +10,17 @@ conservative.
 
 Multiple time stepping (``multiple_time_stepping=True``, the default): when the whole net's
 bound is below ``dt``, the elements whose own bound (the same formula for the element and its
-two end masses alone) is below ``FAST_FACTOR * dt`` are sub-cycled; the rest (the soft mesh
-and the bands) must then be stable at ``dt`` by themselves, and the fast group takes
-``substeps = ceil(min(B_slow, 4 dt) / B_fast)`` inner steps: each group runs at the same
-fraction of its own bound as the other, but the fast one never below a quarter of its bound
-(omega dt <= 0.5, where the undamped energy error was 0.5 %). Two rates, not one per
+two end masses alone) is below ``FAST_FACTOR * dt`` are stiff. They are sub-cycled together
+with every element that shares a node with one (the fast group), so that no slow force acts
+on a stiff element's nodes: in r-RESPA a slow force reaches the fast nodes as two kicks per
+outer step, and a tension-only mesh thread coming taut at a diagonal knot then excites the
+stiff line in a way no substep count undoes (chen2019-stiff at outer dt = 1e-4 s: x*'s
+ensemble-mean peak force converged to 441-444 N as the substeps grew, against 432 N at one
+rate; with the buffer ring 434-436 N; docs/model.md). The rest (the soft mesh away from the
+stiff lines, and the bands) must then be stable at ``dt`` by themselves, and the fast group
+takes ``substeps = ceil(min(B_slow, 4 dt) / B_fast)`` inner steps: each group runs at the
+same fraction of its own bound as the other, but the fast one never below a quarter of its
+bound (omega dt <= 0.5, where the undamped energy error was 0.5 %). Two rates, not one per
 element: every fast element shares the fastest one's sub-step (in the nets here they are of
 one or two families).
 """
@@ -35,7 +41,8 @@ from tethernet_gym.topology import NetTopology, topology_for, topology_key
 #: 2 leaves a margin.
 FAST_FACTOR = 2.0
 #: Sub-cycling pays when few elements are stiff: with more than this share of them too stiff
-#: for dt, or more than MAX_SUBSTEPS inner steps needed, dt itself is too large.
+#: for dt (the stiff ones themselves, not their buffer ring), or more than MAX_SUBSTEPS inner
+#: steps needed, dt itself is too large.
 MAX_FAST_SHARE = 0.25
 MAX_SUBSTEPS = 16
 
@@ -139,7 +146,8 @@ def element_bounds(topo: NetTopology) -> np.ndarray:
 @dataclass(frozen=True, eq=False)
 class TimeStepPlan:
     """How the kernel steps the net: elements in ``order`` (slow first), ``n_slow`` of them
-    at dt, the rest at dt / ``substeps``; ``fast_nodes`` are their nodes."""
+    at dt, the rest at dt / ``substeps``; ``fast_nodes`` are their nodes; ``n_stiff`` of the
+    fast elements are stiff themselves, the others their buffer ring."""
 
     order: np.ndarray
     n_slow: int
@@ -148,6 +156,7 @@ class TimeStepPlan:
     slow_nodes: np.ndarray
     slow_bound: float
     fast_bound: float
+    n_stiff: int = 0
 
     @property
     def n_fast(self) -> int:
@@ -189,14 +198,15 @@ def _plan(key: NetConfig, dt: float, multiple: bool, k_band: float, c_band: floa
             f"this net and design (stiffest and most damped element); use dt <= {bound:.3g} "
             "or multiple_time_stepping=True"
         )
-    fast = element_bounds(topo) < FAST_FACTOR * dt
+    stiff = element_bounds(topo) < FAST_FACTOR * dt
+    fast = np.isin(topo.element_nodes, topo.element_nodes[stiff]).any(axis=1)
     slow_bound = _group_bound(topo, ~fast, k_band, c_band)
     fast_bound = _group_bound(topo, fast, 0.0, 0.0)
     substeps = max(2, math.ceil(min(slow_bound, 4.0 * dt) / fast_bound))
-    if slow_bound < dt or fast.sum() > MAX_FAST_SHARE * n_el or substeps > MAX_SUBSTEPS:
+    if slow_bound < dt or stiff.sum() > MAX_FAST_SHARE * n_el or substeps > MAX_SUBSTEPS:
         raise ConfigError(
             f"dt={dt!r}: above the stability bound {bound:.3g} s of this net and design, and "
-            f"sub-cycling cannot take it ({int(fast.sum())} of {n_el} elements too stiff, at "
+            f"sub-cycling cannot take it ({int(stiff.sum())} of {n_el} elements too stiff, at "
             f"most {MAX_FAST_SHARE:.0%}; {substeps} inner steps, at most {MAX_SUBSTEPS}; the "
             f"rest stable up to {slow_bound:.3g} s); use a smaller dt"
         )
@@ -204,5 +214,12 @@ def _plan(key: NetConfig, dt: float, multiple: bool, k_band: float, c_band: floa
     fast_nodes = np.unique(topo.element_nodes[fast])
     slow_nodes = np.setdiff1d(np.arange(topo.n_nodes, dtype=np.int64), fast_nodes)
     return TimeStepPlan(
-        order, int((~fast).sum()), int(substeps), fast_nodes, slow_nodes, slow_bound, fast_bound
+        order,
+        int((~fast).sum()),
+        int(substeps),
+        fast_nodes,
+        slow_nodes,
+        slow_bound,
+        fast_bound,
+        int(stiff.sum()),
     )
