@@ -5,14 +5,15 @@
 
 For x = 0 and the paper's x*, a start-noise ensemble (seeds 0 .. members-1, common to both
 schemes) is run with sub-cycling at the outer step ``--outer-dt`` (the stiff diagonals and
-risers sub-cycled, the rest at the outer step) and with every element at the single rate
-``--reference-dt`` (2e-5 s, the preset's own). The ensemble means of de, the peak force, its
-distance and the rebound speed must agree within 2 standard errors of their difference
-(sqrt(se_a^2 + se_b^2)); the deployment is chaotic, so single runs are not compared. Single-
-rate runs at the steps of ``--ladder`` show how far the reference itself moves with its time
-step: both the sub-cycled means and the reference's are compared with each rung, the finest
-rung standing for the converged solution. Writes ``mts_check.json`` and ``mts_check.md``
-into ``--out`` and exits 1 when a mean disagrees with the 2e-5 reference.
+the elements sharing a node with them sub-cycled, the rest at the outer step) and with every
+element at the single rate ``--reference-dt`` (2e-5 s, the preset's own). The ensemble
+means of de, the peak force, its distance and the rebound speed must agree within 2 standard
+errors of their difference (sqrt(se_a^2 + se_b^2)); the deployment is chaotic, so single
+runs are not compared. Single-rate runs at the steps of ``--ladder`` show how far the
+reference itself moves with its time step: both the sub-cycled means and the reference's are
+compared with each rung, the finest rung standing for the converged solution. Writes
+``mts_check.json`` and ``mts_check.md`` into ``--out`` and exits 1 when a mean disagrees
+with the 2e-5 reference.
 """
 
 from __future__ import annotations
@@ -68,6 +69,7 @@ def compare(members: int, outer_dt: float, reference_dt: float, ladder: list[flo
         "outer_dt": outer_dt,
         "reference_dt": reference_dt,
         "substeps": plan.substeps,
+        "stiff_elements": plan.n_stiff,
         "fast_elements": plan.n_fast,
         "ladder": ladder,
         "designs": {},
@@ -100,7 +102,8 @@ def markdown(res: dict, command: str) -> str:
         "",
         f"Written by `{command}`. {res['members']}-member start-noise ensembles (seeds 0 .. "
         f"{res['members'] - 1}, common to both), mean +- sd. Sub-cycled: outer dt = "
-        f"{res['outer_dt']:g} s, {res['fast_elements']} stiff elements at dt / "
+        f"{res['outer_dt']:g} s, {res['stiff_elements']} stiff elements and the "
+        f"{res['fast_elements'] - res['stiff_elements']} that share a node with one at dt / "
         f"{res['substeps']}; reference: every element at {res['reference_dt']:g} s.",
         "",
         "| design | metric | sub-cycled | single rate | difference | 2 s.e. | agree |",

@@ -148,3 +148,28 @@ def test_damped_deployment_is_second_order_with_onsets_located():
     assert max(po, vo) <= 1.3, (po, vo)
     po, vo, _ = _orders("chen2019", 5e-6, 0.18, taut=False, **UNDAMPED)
     assert min(po, vo) >= 1.9, (po, vo)
+
+
+def test_no_slow_force_acts_on_a_stiff_elements_nodes(x_star):
+    """The plan sub-cycles each stiff element with every element that shares a node with
+    it (chen2019-stiff at dt = 1e-4 and 2e-4 s, x = 0 and x*; chen2019 at 1.5e-4 s). A slow
+    element on a stiff line's knot would kick that knot twice per outer step, the splitting
+    error that biased x*'s peak force by +2 % whatever the substeps (docs/model.md); were
+    the buffer ring dropped from the plan, the intersection below would not be empty."""
+    from tethernet_gym.stability import FAST_FACTOR, element_bounds
+
+    for preset, dt, design in (
+        ("chen2019-stiff", 1e-4, np.zeros(5)),
+        ("chen2019-stiff", 1e-4, x_star),
+        ("chen2019-stiff", 2e-4, x_star),
+        ("chen2019", 1.5e-4, x_star),
+    ):
+        cfg = resolve_config(preset, dict(dt=dt))
+        plan = prepare(cfg, design[None, :]).plan
+        topo = net_topology(cfg)
+        stiff = np.flatnonzero(element_bounds(topo) < FAST_FACTOR * dt)
+        slow = plan.order[: plan.n_slow]
+        assert plan.substeps >= 2 and plan.n_stiff == stiff.size > 0, (preset, dt)
+        assert not np.isin(stiff, slow).any(), (preset, dt)
+        shared = np.intersect1d(topo.element_nodes[slow], topo.element_nodes[stiff])
+        assert shared.size == 0, (preset, dt, shared)
