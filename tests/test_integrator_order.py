@@ -120,7 +120,8 @@ def test_damped_taut_net_is_second_order_sub_cycled():
     (``kernels_substep.sub_cycle``). Fails without it: the fast dampers, evaluated at the
     end of each substep only, then see a bias of order dt in the damping impulse that
     does not average out (measured before the fix: positions -0.57, velocities 1.92 from
-    outer dt = 2e-5 s; 0.59 and 1.83 from 1e-5 s, both tending to 1). With it: 2.00, 2.02."""
+    outer dt = 2e-5 s; 0.59 and 1.83 from 1e-5 s, both tending to 1). With it: 1.99, 2.01
+    (2.00 and 2.02 before the buffer ring)."""
     po, vo, runs = _orders("chen2019-stiff", 2e-5, 6e-4, plan_dt=2e-4)
     assert all(_onsets(r[2]) == 0 for r in runs)
     assert min(po, vo) >= 1.9, (po, vo)
@@ -128,7 +129,8 @@ def test_damped_taut_net_is_second_order_sub_cycled():
 
 def test_damped_sub_cycled_half_step_velocity_is_first_order():
     """The control for the sub-cycled case: without the predictor the damped r-RESPA run
-    is first order (measured 0.92 and 1.15). Fails if the sub-cycled run stops converging."""
+    is first order (measured 1.01 and 1.04; 0.92 and 1.15 before the buffer ring). Fails if
+    the sub-cycled run stops converging."""
     po, vo, _ = _orders("chen2019-stiff", 2e-5, 6e-4, plan_dt=2e-4, damping_predictor=False)
     assert 0.8 <= min(po, vo) and max(po, vo) <= 1.3, (po, vo)
 
