@@ -150,6 +150,7 @@ def table(df: pd.DataFrame, rules: list[str]) -> list[dict[str, Any]]:
                 "median": float(de.median()),
                 "mean": float(de.mean()),
                 "median_difference": float(np.median(diff)),
+                "stored_heldout_median": float(-g["heldout_f"].median()),
                 "wins": int((diff > 0).sum()),
                 "losses": int((diff < 0).sum()),
                 "wilcoxon_p": p,
@@ -169,14 +170,15 @@ def markdown(res: dict, command: str, k: int, seed: int) -> str:
         "larger is better; against `stored` (the run's own recommendation): median paired "
         "difference, wins / losses over the seeds, Wilcoxon signed-rank p.",
         "",
-        "| optimizer | rule | runs | median de | mean de | vs stored | wins / losses | p |",
-        "|---|---|---|---|---|---|---|---|",
+        "| optimizer | rule | runs | median de | mean de | vs stored | wins / losses | p | "
+        "benchmark's held-out median of stored |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in res["table"]:
         lines.append(
             f"| {r['optimizer']} | {r['rule']} | {r['runs']} | {r['median']:.2f} | "
             f"{r['mean']:.2f} | {r['median_difference']:+.2f} | {r['wins']} / {r['losses']} | "
-            f"{r['wilcoxon_p']:.3g} |"
+            f"{r['wilcoxon_p']:.3g} | {r['stored_heldout_median']:.2f} |"
         )
     return "\n".join(lines) + "\n"
 
