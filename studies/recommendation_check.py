@@ -127,7 +127,13 @@ def replay(store: Path, names: list[str], rules: list[str], k: int, seed: int) -
                     "heldout_f": float(final.loc[run_id, "heldout_f"]),
                 }
             )
-    return {"budget": budget, "rows": rows, "table": table(pd.DataFrame(rows), rules)}
+    df = pd.DataFrame(rows)
+    own = df[df["rule"] == "stored"]
+    agreement = {
+        "correlation": float(np.corrcoef(own["heldout_f"], own["validation_f"])[0, 1]),
+        "difference_sd": float((own["validation_f"] - own["heldout_f"]).std(ddof=1)),
+    }
+    return {"budget": budget, "rows": rows, "table": table(df, rules), "agreement": agreement}
 
 
 def table(df: pd.DataFrame, rules: list[str]) -> list[dict[str, Any]]:
@@ -180,6 +186,13 @@ def markdown(res: dict, command: str, k: int, seed: int) -> str:
             f"{r['mean']:.2f} | {r['median_difference']:+.2f} | {r['wins']} / {r['losses']} | "
             f"{r['wilcoxon_p']:.3g} | {r['stored_heldout_median']:.2f} |"
         )
+    a = res["agreement"]
+    lines += [
+        "",
+        "The two scores of the runs' own recommendations, the benchmark's held-out one and "
+        f"this validation one, per run: correlation {a['correlation']:.2f}, their difference's "
+        f"sd {a['difference_sd']:.2f} (the launch sets' share of a run's score).",
+    ]
     return "\n".join(lines) + "\n"
 
 
