@@ -6,8 +6,8 @@
 
 A run's score is the held-out value of what it recommends; the search that produced its
 evaluations and the rule that picks the recommendation from them are two things. This study
-keeps each stored run's evaluations (``evaluations.parquet``, the full budget) and applies
-every rule of ``--rules`` to them:
+keeps each stored run's evaluations (``evaluations.parquet``, the full budget; a store of one
+batch track) and applies every rule of ``--rules`` to them:
 
 - ``stored``: the run's own recommendation (``summary.csv``);
 - ``best_seen``: the evaluated point of the best observed value;
@@ -89,6 +89,12 @@ def replay(store: Path, names: list[str], rules: list[str], k: int, seed: int) -
     missing = sorted(set(names) - set(evals["optimizer"]))
     if missing:
         raise ValueError(f"--optimizers: {', '.join(missing)} not in {store}")
+    tracks = sorted(set(evals["track_batch_size"].astype(int)))
+    if len(tracks) > 1:  # one track a table: q = 1 and q = 4 runs are not the same search
+        raise ValueError(
+            f"--store: {store} holds the batch tracks q = {tracks}; this study reads a store "
+            "of one track"
+        )
     budget = int(summary["budget"].max())
     final = summary[summary["budget"] == budget].set_index("run_id")
     rows: list[dict[str, Any]] = []
