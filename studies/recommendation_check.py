@@ -7,7 +7,8 @@
 A run's score is the held-out value of what it recommends; the search that produced its
 evaluations and the rule that picks the recommendation from them are two things. This study
 keeps each stored run's evaluations (``evaluations.parquet``, the full budget; a store of one
-batch track) and applies every rule of ``--rules`` to them:
+batch track, and of one problem: ``--problem`` names it when the store holds several) and
+applies every rule of ``--rules`` to them:
 
 - ``stored``: the run's own recommendation (``summary.csv``);
 - ``best_seen``: the evaluated point of the best observed value;
@@ -77,7 +78,14 @@ def pick(rule: str, X: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.n
     return int(np.argmin(model.predict(U)))
 
 
-def replay(store: Path, names: list[str], rules: list[str], k: int, seed: int) -> dict:
+def replay(
+    store: Path,
+    names: list[str],
+    rules: list[str],
+    k: int,
+    seed: int,
+    problem: str | None = None,
+) -> dict:
     config = json.loads((store / "config.json").read_text())["config"]
     if seed == int(config["heldout"]["seed"]) or seed <= MAX_INSTANCE:
         raise ValueError(
@@ -89,6 +97,13 @@ def replay(store: Path, names: list[str], rules: list[str], k: int, seed: int) -
     missing = sorted(set(names) - set(evals["optimizer"]))
     if missing:
         raise ValueError(f"--optimizers: {', '.join(missing)} not in {store}")
+    problems = sorted(set(evals["problem"]))
+    if problem is None and len(problems) > 1:
+        raise ValueError(f"--problem: {store} holds {', '.join(problems)}; name the one to replay")
+    if problem is not None and problem not in problems:
+        raise ValueError(f"--problem: {problem!r} not in {store} ({', '.join(problems)})")
+    evals = evals[evals["problem"] == (problem or problems[0])]
+    summary = summary[summary["problem"] == (problem or problems[0])]
     tracks = sorted(set(evals["track_batch_size"].astype(int)))
     if len(tracks) > 1:  # one track a table: q = 1 and q = 4 runs are not the same search
         raise ValueError(
@@ -172,18 +187,29 @@ def table(df: pd.DataFrame, rules: list[str]) -> list[dict[str, Any]]:
     return sorted(out, key=lambda r: (r["optimizer"], order[r["rule"]]))
 
 
-def markdown(res: dict, command: str, k: int, seed: int) -> str:
+def markdown(res: dict, command: str, k: int, seed: int, tethernet: bool = True) -> str:
+    """The table; for a test function the score is -f, the noise-free value negated, which is
+    also the benchmark's held-out score."""
+    if tethernet:
+        name, scored = (
+            "de",
+            (
+                f"on {k} validation scenarios drawn from seed {seed} (neither the benchmark's "
+                "held-out seed nor an instance's). de in metres"
+            ),
+        )
+    else:
+        name, scored = "-f", "by the noise-free function (the benchmark's own held-out score)"
     lines = [
         "# Recommendation rules replayed on stored runs",
         "",
         f"Written by `{command}`. Each run's evaluations up to its full budget "
-        f"({res['budget']}); every rule's point scored on {k} validation scenarios drawn from "
-        f"seed {seed} (neither the benchmark's held-out seed nor an instance's). de in metres, "
-        "larger is better; against `stored` (the run's own recommendation): median paired "
-        "difference, wins / losses over the seeds, Wilcoxon signed-rank p.",
+        f"({res['budget']}); every rule's point scored {scored}, larger is better; against "
+        "`stored` (the run's own recommendation): median paired difference, wins / losses "
+        "over the seeds, Wilcoxon signed-rank p.",
         "",
-        "| optimizer | rule | runs | median de | mean de | vs stored | wins / losses | p | "
-        "benchmark's held-out median of stored |",
+        f"| optimizer | rule | runs | median {name} | mean {name} | vs stored | wins / losses "
+        "| p | benchmark's held-out median of stored |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in res["table"]:
@@ -192,19 +218,26 @@ def markdown(res: dict, command: str, k: int, seed: int) -> str:
             f"{r['mean']:.2f} | {r['median_difference']:+.2f} | {r['wins']} / {r['losses']} | "
             f"{r['wilcoxon_p']:.3g} | {r['stored_heldout_median']:.2f} |"
         )
-    a = res["agreement"]
-    lines += [
-        "",
-        "The two scores of the runs' own recommendations, the benchmark's held-out one and "
-        f"this validation one, per run: correlation {a['correlation']:.2f}, their difference's "
-        f"sd {a['difference_sd']:.2f} (the launch sets' share of a run's score).",
-    ]
+    if tethernet:
+        a = res["agreement"]
+        lines += [
+            "",
+            "The two scores of the runs' own recommendations, the benchmark's held-out one and "
+            f"this validation one, per run: correlation {a['correlation']:.2f}, their "
+            f"difference's sd {a['difference_sd']:.2f} (the launch sets' share of a run's "
+            "score).",
+        ]
     return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--store", type=store_dir, default=Path("results/benchmark-robust-q4"))
+    ap.add_argument(
+        "--problem",
+        default=None,
+        help="the store's problem to replay (needed when it holds several)",
+    )
     ap.add_argument("--optimizers", default="rbfbs-plus,botorch-qlognei,pysot-dycors,random")
     ap.add_argument("--rules", default=",".join(RULES))
     ap.add_argument("--validation-k", type=positive_int, default=32)
@@ -217,7 +250,9 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--rules: expected names among {RULES}, 'stored' included, got {args.rules!r}")
     names = [o.strip() for o in args.optimizers.split(",") if o.strip()]
     try:
-        res = replay(args.store, names, rules, args.validation_k, args.validation_seed)
+        res = replay(
+            args.store, names, rules, args.validation_k, args.validation_seed, args.problem
+        )
     except ValueError as exc:
         ap.error(str(exc))
     command = (
@@ -225,7 +260,9 @@ def main(argv: list[str] | None = None) -> int:
         + " ".join(argv if argv is not None else sys.argv[1:])
     ).strip()
     write_json_atomic(args.out / "recommendation.json", {"command": command, **res})
-    text = markdown(res, command, args.validation_k, args.validation_seed)
+    problems = json.loads((args.store / "config.json").read_text())["config"]["problems"]
+    tethernet = str(args.problem or problems[0]).startswith("tethernet")
+    text = markdown(res, command, args.validation_k, args.validation_seed, tethernet)
     write_text_atomic(args.out / "recommendation.md", text)
     print(text)
     return 0

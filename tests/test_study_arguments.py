@@ -33,6 +33,7 @@ CASES = [
     ("recommendation_check", ["--store", "no/such/store"]),
     ("recommendation_check", ["--optimizers", "no-such-optimizer"]),
     ("recommendation_check", ["--store", "results/benchmark"]),  # two batch tracks
+    ("recommendation_check", ["--problem", "no-such-problem"]),
     ("refinement_report", ["--members", "-1"]),
     ("run_committed", ["--workers", "0"]),
     ("sim_speed", ["--repeats", "0"]),
