@@ -22,6 +22,7 @@ Two regimes of the deployment are told apart:
 import math
 
 import numpy as np
+import pytest
 
 from tethernet_gym import kernels as K
 from tethernet_gym.kernel_inputs import kernel_net, launch_state, prepare
@@ -175,3 +176,23 @@ def test_no_slow_force_acts_on_a_stiff_elements_nodes(x_star):
         assert not np.isin(stiff, slow).any(), (preset, dt)
         shared = np.intersect1d(topo.element_nodes[slow], topo.element_nodes[stiff])
         assert shared.size == 0, (preset, dt, shared)
+
+
+def test_plan_override_changes_the_plan_inside_its_block_only():
+    """``plan_override`` (for studies of the scheme) sets the substeps and drops the ring
+    inside the block, and the plan outside is the rule's again (the plans are cached: a
+    cache keyed without the override would hand the overridden plan out afterwards)."""
+    from tethernet_gym.stability import plan_override
+
+    cfg = resolve_config("chen2019-stiff", dict(dt=1e-4))
+    design = np.zeros((1, 5))
+    before = prepare(cfg, design).plan
+    with plan_override(8, buffer_ring=False):
+        inside = prepare(cfg, design).plan
+    after = prepare(cfg, design).plan
+    assert (before.substeps, before.n_fast) == (5, 90)
+    assert (inside.substeps, inside.n_stiff, inside.n_fast) == (8, 18, 18)
+    assert (after.substeps, after.n_fast) == (before.substeps, before.n_fast)
+    with pytest.raises(ValueError, match="substeps"):
+        with plan_override(1):
+            pass

@@ -28,6 +28,8 @@ one or two families).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -163,11 +165,42 @@ class TimeStepPlan:
         return self.order.shape[0] - self.n_slow
 
 
+@dataclass(frozen=True)
+class PlanOverride:
+    """A change to the sub-cycling rule, for studies of the scheme itself
+    (``studies.mts_sweep``), never for results: a fixed number of inner steps, or the stiff
+    elements sub-cycled without their buffer ring (the scheme before the eleventh session)."""
+
+    substeps: int | None = None
+    buffer_ring: bool = True
+
+
+_OVERRIDE = PlanOverride()
+
+
+@contextmanager
+def plan_override(substeps: int | None = None, buffer_ring: bool = True) -> Iterator[None]:
+    """Within the block, every sub-cycled plan uses ``substeps`` inner steps (None: the rule's
+    own) and, with ``buffer_ring=False``, sub-cycles the stiff elements alone."""
+    global _OVERRIDE
+    if substeps is not None and not 2 <= int(substeps) <= MAX_SUBSTEPS:
+        raise ValueError(f"substeps: expected 2 .. {MAX_SUBSTEPS} or None, got {substeps!r}")
+    previous, _OVERRIDE = _OVERRIDE, PlanOverride(substeps, bool(buffer_ring))
+    try:
+        yield
+    finally:
+        _OVERRIDE = previous
+
+
 def time_step_plan(cfg: NetConfig, s_k: np.ndarray, s_c: np.ndarray) -> TimeStepPlan:
     """The plan for ``cfg`` with the stiffest of these stitches, or a ConfigError when dt is
     above what the scheme can take."""
     return _plan(
-        topology_key(cfg), cfg.dt, cfg.multiple_time_stepping, *band_constants(cfg, s_k, s_c)
+        topology_key(cfg),
+        cfg.dt,
+        cfg.multiple_time_stepping,
+        *band_constants(cfg, s_k, s_c),
+        _OVERRIDE,
     )
 
 
@@ -185,7 +218,14 @@ def single_rate_plan(topo: NetTopology, bound: float = math.nan) -> TimeStepPlan
 
 
 @lru_cache(maxsize=64)
-def _plan(key: NetConfig, dt: float, multiple: bool, k_band: float, c_band: float) -> TimeStepPlan:
+def _plan(
+    key: NetConfig,
+    dt: float,
+    multiple: bool,
+    k_band: float,
+    c_band: float,
+    override: PlanOverride = PlanOverride(),
+) -> TimeStepPlan:
     topo = topology_for(key)
     n_el = topo.n_elements
     bound = _time_step_bound(key, k_band, c_band)
@@ -200,9 +240,11 @@ def _plan(key: NetConfig, dt: float, multiple: bool, k_band: float, c_band: floa
         )
     stiff = element_bounds(topo) < FAST_FACTOR * dt
     fast = np.isin(topo.element_nodes, topo.element_nodes[stiff]).any(axis=1)
+    if not override.buffer_ring:
+        fast = stiff
     slow_bound = _group_bound(topo, ~fast, k_band, c_band)
     fast_bound = _group_bound(topo, fast, 0.0, 0.0)
-    substeps = max(2, math.ceil(min(slow_bound, 4.0 * dt) / fast_bound))
+    substeps = override.substeps or max(2, math.ceil(min(slow_bound, 4.0 * dt) / fast_bound))
     if slow_bound < dt or stiff.sum() > MAX_FAST_SHARE * n_el or substeps > MAX_SUBSTEPS:
         raise ConfigError(
             f"dt={dt!r}: above the stability bound {bound:.3g} s of this net and design, and "
