@@ -16,13 +16,13 @@ on a stiff element's nodes: in r-RESPA a slow force reaches the fast nodes as tw
 outer step, and a tension-only mesh thread coming taut at a diagonal knot then excites the
 stiff line in a way no substep count undoes (chen2019-stiff at outer dt = 1e-4 s: x*'s
 ensemble-mean peak force converged to 441-444 N as the substeps grew, against 432 N at one
-rate; with the buffer ring 434-436 N; docs/model.md). The rest (the soft mesh away from the
-stiff lines, and the bands) must then be stable at ``dt`` by themselves, and the fast group
-takes ``substeps = ceil(min(B_slow, 4 dt) / B_fast)`` inner steps: each group runs at the
-same fraction of its own bound as the other, but the fast one never below a quarter of its
-bound (omega dt <= 0.5, where the undamped energy error was 0.5 %). Two rates, not one per
-element: every fast element shares the fastest one's sub-step (in the nets here they are of
-one or two families).
+rate; with the buffer ring 434-438 N; studies.mts_sweep, docs/model.md). The rest (the soft
+mesh away from the stiff lines, and the bands) must then be stable at ``dt`` by themselves,
+and the fast group takes ``substeps = ceil(min(B_slow, 4 dt) / B_fast)`` inner steps: each
+group runs at the same fraction of its own bound as the other, but the fast one never below a
+quarter of its bound (omega dt <= 0.5, where the undamped energy error was 0.5 %). Two rates,
+not one per element: every fast element shares the fastest one's sub-step (in the nets here
+they are of one or two families).
 """
 
 from __future__ import annotations
