@@ -102,8 +102,9 @@ def replay(
         raise ValueError(f"--problem: {store} holds {', '.join(problems)}; name the one to replay")
     if problem is not None and problem not in problems:
         raise ValueError(f"--problem: {problem!r} not in {store} ({', '.join(problems)})")
-    evals = evals[evals["problem"] == (problem or problems[0])]
-    summary = summary[summary["problem"] == (problem or problems[0])]
+    problem = problem or problems[0]
+    evals = evals[evals["problem"] == problem]
+    summary = summary[summary["problem"] == problem]
     tracks = sorted(set(evals["track_batch_size"].astype(int)))
     if len(tracks) > 1:  # one track a table: q = 1 and q = 4 runs are not the same search
         raise ValueError(
@@ -112,27 +113,24 @@ def replay(
         )
     budget = int(summary["budget"].max())
     final = summary[summary["budget"] == budget].set_index("run_id")
+    spec = get_spec(problem)
+    lower, upper = (np.asarray(b, dtype=float) for b in spec.build().bounds)
+    scorer = spec.heldout(k, seed)
     rows: list[dict[str, Any]] = []
-    scorers: dict[str, Any] = {}
     for run_id, run in evals[evals["optimizer"].isin(names)].groupby("run_id", sort=True):
         run = run.sort_values("eval_index")
         ok = ~run["failed"].to_numpy(bool) & np.isfinite(run["f"].to_numpy(float))
         X = np.stack(run["x"].to_numpy())[ok].astype(float)
         f = run["f"].to_numpy(float)[ok]
-        problem = str(run["problem"].iloc[0])
-        spec = get_spec(problem)
-        lower, upper = (np.asarray(b, dtype=float) for b in spec.build().bounds)
         points = {"stored": np.asarray(json.loads(final.loc[run_id, "recommended_x"]), float)}
         for rule in rules:
             if rule != "stored":
                 points[rule] = X[pick(rule, X, f, lower, upper)]
-        if problem not in scorers:
-            scorers[problem] = spec.heldout(k, seed)
         unique = {tuple(p): p for p in points.values()}
         values = dict(
             zip(
                 unique,
-                np.asarray(scorers[problem](np.array(list(unique.values()))), float),
+                np.asarray(scorer(np.array(list(unique.values()))), float),
                 strict=True,
             )
         )

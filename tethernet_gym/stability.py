@@ -239,8 +239,9 @@ def _plan(
             "or multiple_time_stepping=True"
         )
     stiff = element_bounds(topo) < FAST_FACTOR * dt
-    fast = np.isin(topo.element_nodes, topo.element_nodes[stiff]).any(axis=1)
-    if not override.buffer_ring:
+    if override.buffer_ring:
+        fast = np.isin(topo.element_nodes, topo.element_nodes[stiff]).any(axis=1)
+    else:
         fast = stiff
     slow_bound = _group_bound(topo, ~fast, k_band, c_band)
     fast_bound = _group_bound(topo, fast, 0.0, 0.0)
