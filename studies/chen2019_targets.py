@@ -82,7 +82,7 @@ def _row(label, key, paper, tol, single, ens):
 
 def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--preset", default="chen2019-stiff")
+    ap.add_argument("--preset", default="chen2019-stiff", choices=sorted(tg.PRESETS))
     ap.add_argument("--members", type=positive_int, default=16)
     ap.add_argument("--noise", type=nonnegative_float, default=1e-4)
     ap.add_argument("--out", type=Path, default=Path("results/chen2019-stiff"))

@@ -202,7 +202,7 @@ def ledger_lines(cfg: tg.NetConfig, seeds: int) -> tuple[dict, list[str]]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--preset", default="chen2019")
+    ap.add_argument("--preset", default="chen2019", choices=sorted(tg.PRESETS))
     ap.add_argument("--members", type=positive_int, default=16)
     ap.add_argument(
         "--opt-budget", type=positive_int, default=30, help="designs the optimisation tries"

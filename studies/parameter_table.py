@@ -109,7 +109,7 @@ def render(preset: str, calibration: Path | None) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--preset", default="chen2019")
+    ap.add_argument("--preset", default="chen2019", choices=sorted(tg.PRESETS))
     ap.add_argument("--calibration", type=Path, default=Path("results/calibration/chen2019.json"))
     ap.add_argument(
         "--out",

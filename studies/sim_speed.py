@@ -240,7 +240,7 @@ def markdown(res: dict, preset: str, command: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--preset", default="chen2019")
+    ap.add_argument("--preset", default="chen2019", choices=sorted(tg.PRESETS))
     ap.add_argument("--repeats", type=positive_int, default=7)
     ap.add_argument("--batch", type=positive_int, default=64)
     ap.add_argument("--seed", type=nonnegative_int, default=0)

@@ -4,7 +4,9 @@ Each case passes one bad value; the study must exit with status 2, name the flag
 leave its output folder unwritten. Before the studies' numbers were typed, ``--members 0``
 ran to the end with nothing to average (chen2019_targets, exit 0), ``--members -1`` wrote a
 table of NaN (refinement_report), ``--repeats 0`` ran until killed (sim_speed) and
-``--num-envs 0`` ended in a traceback (vector_env_speed); those cases fail here then.
+``--num-envs 0`` ended in a traceback (vector_env_speed); those cases fail here then. An
+unknown ``--preset`` ended in a ConfigError traceback from four studies until they listed the
+presets as the choices.
 """
 
 from __future__ import annotations
@@ -20,8 +22,10 @@ CASES = [
     ("calibrate_chen2019_v2", ["--popsize", "0"]),
     ("calibrate_chen2019_v2", ["--sigma", "0"]),
     ("chen2019_targets", ["--members", "0"]),
+    ("chen2019_targets", ["--preset", "no-such-preset"]),
     ("chen2019_v2_physics", ["--members", "-2"]),
     ("chen2019_v2_targets", ["--opt-budget", "0"]),
+    ("chen2019_v2_targets", ["--preset", "no-such-preset"]),
     ("discrepancy_eval", ["--workers", "0"]),
     ("mts_check", ["--members", "1"]),
     ("mts_check", ["--ladder", "0"]),
@@ -29,6 +33,7 @@ CASES = [
     ("mts_sweep", ["--substeps", "1"]),
     ("mts_sweep", ["--ring-substeps", "17"]),
     ("optimizer_overhead", ["--state-seconds", "-5"]),
+    ("parameter_table", ["--preset", "no-such-preset"]),
     ("published_comparison", ["--nice", "-1"]),
     ("recommendation_check", ["--validation-k", "0"]),
     ("recommendation_check", ["--validation-seed", "20190"]),
@@ -41,6 +46,7 @@ CASES = [
     ("run_committed", ["--workers", "0"]),
     ("sim_speed", ["--repeats", "0"]),
     ("sim_speed", ["--stiff-dt", "inf"]),
+    ("sim_speed", ["--preset", "no-such-preset"]),
     ("vector_env_speed", ["--num-envs", "0"]),
 ]
 
