@@ -39,6 +39,7 @@ run calibrate_chen2019 --budget 3 --members 1 --t-max 3 --out "$out/calibrate_ch
 run calibrate_chen2019_v2 --budget 2 --popsize 2 --members 1 --t-max 3 --out "$out/calibrate_chen2019_v2"
 run chen2019_v2_physics --members 1 --out "$out/chen2019_v2_physics"
 run chen2019_v2_targets --members 1 --opt-budget 2 --opt-members 1 --ledger-seeds 1 --out "$out/chen2019_v2_targets"
+run chen2019_v2_tradeoff --units 4.54 --end-ratios 0.413 --members 2 --optimality-members 0 --out "$out/chen2019_v2_tradeoff"
 run vector_env_speed --num-envs 2 --repeats 1 --out "$out/vector_env_speed"
 run sim_speed --repeats 1 --batch 2 --out "$out/sim_speed/sim_speed.md"
 run step_profile --repeats 1 --calls 10 --out "$out/step_profile/step_profile.md"

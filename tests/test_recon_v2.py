@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -87,3 +89,28 @@ def test_phase_peaks_reads_the_rebound_window():
     assert peaks["rebound_peak"] == 500.0
     assert peaks["rebound_peak_distance"] == pytest.approx(5.0)
     assert peaks["peak_phase"] == "rebound"
+
+
+def test_tradeoff_keeps_measured_cells_when_its_grid_grows(tmp_path, monkeypatch):
+    from studies import chen2019_v2_tradeoff as study
+
+    calls = []
+    real_cell = study.cell
+
+    def counting_cell(cfg, *args):
+        calls.append((cfg.stiffness_unit, cfg.band_end_ratio))
+        return real_cell(cfg, *args)
+
+    monkeypatch.setattr(study, "cell", counting_cell)
+    common = ["--members", "2", "--optimality-members", "0", "--end-ratios", "0.413"]
+    assert study.main([*common, "--units", "4.54", "--out", str(tmp_path)]) == 0
+    first = json.loads((tmp_path / "tradeoff.json").read_text())["cells"]
+    assert study.main([*common, "--units", "4.54,8", "--out", str(tmp_path)]) == 0
+    assert calls == [(4.54, 0.413), (8.0, 0.413)]  # the first cell was not run again
+    cells = json.loads((tmp_path / "tradeoff.json").read_text())["cells"]
+    assert cells[0] == first[0] and len(cells) == 2
+    # a larger unit at the same LN holds the band's stitches longer: fewer break
+    assert cells[1]["broken"] < cells[0]["broken"]
+    report = (tmp_path / "tradeoff.md").read_text()
+    assert "| 4.54 (preset) | 0.413 |" in report and "| 8 | 0.413 |" in report
+    assert (tmp_path / "tradeoff.png").stat().st_size > 0

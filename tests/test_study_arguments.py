@@ -26,6 +26,11 @@ CASES = [
     ("chen2019_v2_physics", ["--members", "-2"]),
     ("chen2019_v2_targets", ["--opt-budget", "0"]),
     ("chen2019_v2_targets", ["--preset", "no-such-preset"]),
+    ("chen2019_v2_tradeoff", ["--units", "0,4.54"]),
+    ("chen2019_v2_tradeoff", ["--end-ratios", "0.001"]),  # below the preset's L0
+    ("chen2019_v2_tradeoff", ["--members", "1"]),
+    ("chen2019_v2_tradeoff", ["--optimality-members", "1"]),
+    ("chen2019_v2_tradeoff", ["--preset", "no-such-preset"]),
     ("discrepancy_eval", ["--workers", "0"]),
     ("mts_check", ["--members", "1"]),
     ("mts_check", ["--ladder", "0"]),

@@ -1,0 +1,280 @@
+"""x*'s figures over the bands' two free parameters: the wall behind chen2019 v2's misses.
+
+    python -m studies.chen2019_v2_tradeoff --out results/chen2019-v2/tradeoff
+
+chen2019 v2 ties its stitches to the tested band (lag a and Cs / Ks, section III.B), so what
+is left free is the unit of x (``stiffness_unit``, Ks per unit of the design) and the band
+length at which the last stitch breaks (``band_end_ratio``, L_N_xi as a fraction of its
+segment). On a grid of the two, every other field the preset's, this study measures the
+paper's optimum x* on start-noise ensembles (mean +- sd, seeds 1..members): its gain
+de(x*) / de(0), flight distance, pilot rebound speed, peak force against the uncontrolled
+net's, the fraction of stitches broken, and (with ``--optimality-members`` > 0) the largest z
+of the single-coordinate moves of ``studies.ensembles.local_optimality``. A cell meets the
+reconstruction issue's x* targets when the gain is >= 2.5, the peak below the uncontrolled,
+the flight within 30 % of 120 m, the rebound speed <= 2.06 m/s and the largest z <= 2.
+
+x = 0 carries no stitch stiffness, so its ensemble is computed once. The JSON is rewritten
+after every cell, and a rerun with the same preset and member counts keeps the cells already
+measured (so a grid can be resumed or extended); the report lists the grid asked for.
+Writes ``tradeoff.md``, ``tradeoff.json`` and ``tradeoff.png`` under ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import tethernet_gym as tg
+from studies.ensembles import ensemble, local_optimality, summary
+from studies.paper_values import OPTIMUM, X_STAR
+from tethernet_gym.cli._common import ArgumentParser, float_list, nonnegative_int, positive_int
+from tethernet_gym.io import write_json_atomic, write_text_atomic
+
+UNITS = (1.5, 2.0, 3.0, 4.54, 6.0, 8.0, 11.0)
+END_RATIOS = (0.2, 0.3, 0.413, 0.5, 0.6, 0.75, 0.9)
+#: The x* targets of the reconstruction issue: (key, label, test on the cell's numbers).
+CHECKS = (
+    ("ratio", "gain >= 2.5", lambda c: c["ratio"] >= 2.5),
+    ("peak_ratio", "peak below x = 0's", lambda c: c["peak_ratio"] < 1.0),
+    (
+        "flight",
+        "flight 120 m +-30 %",
+        lambda c: abs(c["flight"]["mean"] / OPTIMUM["flight_distance"] - 1.0) <= 0.30,
+    ),
+    (
+        "rebound",
+        "rebound <= 2.06 m/s",
+        lambda c: c["rebound"]["mean"] <= 2.0 * OPTIMUM["rebound_pilot_vxy"],
+    ),
+    ("largest_z", "largest z <= 2", lambda c: c.get("largest_z", math.inf) <= 2.0),
+)
+
+
+def _positive_list(text: str) -> list[float]:
+    values = float_list(text)
+    if (values <= 0).any():
+        raise argparse.ArgumentTypeError(f"expected numbers > 0, got {text!r}")
+    return sorted(set(map(float, values)))
+
+
+def cell(cfg: tg.NetConfig, uncontrolled: dict, members: int, optimality_members: int) -> dict:
+    """x*'s ensemble on ``cfg`` against the uncontrolled net's summary."""
+    rows = ensemble(cfg, X_STAR, members)
+    s = summary(rows)
+    out = {
+        "stiffness_unit": cfg.stiffness_unit,
+        "band_end_ratio": cfg.band_end_ratio,
+        "de": s["de"],
+        "ratio": s["de"]["mean"] / uncontrolled["de"]["mean"],
+        "flight": s["flight_distance"],
+        "rebound": s["rebound_pilot_vxy"],
+        "peak_ratio": s["max_tension"]["mean"] / uncontrolled["max_tension"]["mean"],
+        "broken": s["broken_fraction"]["mean"],
+        "w_max": s["w_max"]["mean"],
+    }
+    if optimality_members:
+        centre = rows if optimality_members == members else None
+        opt = local_optimality(cfg, X_STAR, optimality_members, centre=centre)
+        best = opt["best_move"]
+        out["largest_z"] = opt["largest_z"]
+        out["best_move"] = f"x[{best['coordinate']}] {best['step']:+.0f}"
+    out["met"] = [key for key, _, test in CHECKS if test(out)]
+    return out
+
+
+def _figure(cells: list[dict], units: list[float], ends: list[float], preset, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from tethernet_gym.plots import save_figure
+
+    panels = [
+        ("ratio", "de(x*) / de(0)", lambda c: c["ratio"]),
+        ("flight", "x*'s flight distance (m)", lambda c: c["flight"]["mean"]),
+        ("rebound", "x*'s rebound speed (m/s)", lambda c: c["rebound"]["mean"]),
+        ("largest_z", "largest z of the moves", lambda c: c.get("largest_z", math.nan)),
+    ]
+    index = {(c["stiffness_unit"], c["band_end_ratio"]): c for c in cells}
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), constrained_layout=True)
+    for ax, (key, title, get) in zip(axes.flat, panels, strict=True):
+        grid = np.array(
+            [[get(index[(u, e)]) if (u, e) in index else math.nan for u in units] for e in ends]
+        )
+        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        fig.colorbar(im, ax=ax)
+        for i, e in enumerate(ends):
+            for j, u in enumerate(units):
+                c = index.get((u, e))
+                if c is None:
+                    continue
+                mark = "*" if key in c["met"] else ""
+                ax.text(
+                    j,
+                    i,
+                    f"{grid[i, j]:.3g}{mark}",
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    bbox={"facecolor": "white", "alpha": 0.6, "lw": 0, "pad": 1},
+                )
+        ax.set_xticks(range(len(units)), [f"{u:g}" for u in units])
+        ax.set_yticks(range(len(ends)), [f"{e:g}" for e in ends])
+        ax.set_xlabel("stiffness_unit (N/m per unit of x)")
+        ax.set_ylabel("band_end_ratio (LN / segment)")
+        ax.set_title(f"{title}  (* meets its target)", fontsize=9)
+        if preset in index:
+            j, i = units.index(preset[0]), ends.index(preset[1])
+            ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="red", lw=2))
+    save_figure(fig, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--preset", default="chen2019-v2", choices=sorted(tg.PRESETS))
+    ap.add_argument(
+        "--units",
+        type=_positive_list,
+        default=list(UNITS),
+        help="stiffness_unit values (N/m per unit of x), comma-separated",
+    )
+    ap.add_argument(
+        "--end-ratios",
+        type=_positive_list,
+        default=list(END_RATIOS),
+        help="band_end_ratio values (of the segment), comma-separated",
+    )
+    ap.add_argument("--members", type=positive_int, default=16)
+    ap.add_argument(
+        "--optimality-members",
+        type=nonnegative_int,
+        default=16,
+        help="members per move of the local-optimality check (0: skip it)",
+    )
+    ap.add_argument("--out", type=Path, default=Path("results/chen2019-v2/tradeoff"))
+    args = ap.parse_args(argv)
+    if args.members < 2:
+        ap.error(f"--members: a standard deviation needs two members at least, got {args.members}")
+    if args.optimality_members == 1:
+        ap.error("--optimality-members: a move's z needs two members at least (0 skips it), got 1")
+    base = tg.get_preset(args.preset)
+    for e in args.end_ratios:
+        if e <= base.band_start_ratio:
+            ap.error(
+                f"--end-ratios: {e!r} is not above the preset's band_start_ratio "
+                f"{base.band_start_ratio!r}"
+            )
+    tic = time.time()
+    settings = {
+        "preset": args.preset,
+        "units": args.units,
+        "end_ratios": args.end_ratios,
+        "members": args.members,
+        "optimality_members": args.optimality_members,
+    }
+    path = args.out / "tradeoff.json"
+    done: dict = {}
+    if path.exists():
+        old = json.loads(path.read_text())
+        same = ("preset", "members", "optimality_members")
+        if all(old.get("settings", {}).get(k) == settings[k] for k in same):
+            done = {(c["stiffness_unit"], c["band_end_ratio"]): c for c in old["cells"]}
+    uncontrolled = summary(ensemble(base, np.zeros(base.design_length), args.members))
+    cells = []
+    for e in args.end_ratios:
+        for u in args.units:
+            c = done.get((u, e))
+            if c is None:
+                cfg = base.replace(stiffness_unit=u, band_end_ratio=e)
+                c = cell(cfg, uncontrolled, args.members, args.optimality_members)
+                print(
+                    f"unit {u:g} LN {e:g}: ratio {c['ratio']:.2f} flight "
+                    f"{c['flight']['mean']:.1f} rebound {c['rebound']['mean']:.2f} "
+                    f"z {c.get('largest_z', math.nan):.1f}",
+                    file=sys.stderr,
+                    flush=True,
+                )
+                done[(u, e)] = c
+                # every cell measured so far, the grid asked for or not, so none is lost
+                write_json_atomic(
+                    path,
+                    {
+                        "settings": settings,
+                        "uncontrolled": uncontrolled,
+                        "cells": list(done.values()),
+                    },
+                )
+            cells.append(c)
+    lines = _report(args, base, uncontrolled, cells, time.time() - tic)
+    write_text_atomic(args.out / "tradeoff.md", "\n".join(lines) + "\n")
+    _figure(
+        cells,
+        args.units,
+        args.end_ratios,
+        (base.stiffness_unit, base.band_end_ratio),
+        args.out / "tradeoff.png",
+    )
+    print("\n".join(lines))
+    return 0
+
+
+def _report(args, base, uncontrolled, cells, seconds) -> list[str]:
+    labels = [label for _, label, _ in CHECKS if args.optimality_members or label[0] != "l"]
+    checked = len(labels)
+    best = max(cells, key=lambda c: (len(c["met"]), c["ratio"]))
+
+    def f(stat):
+        return f"{stat['mean']:.3g} +- {stat['sd']:.2g}"
+
+    lines = [
+        f"# x* over the bands' free parameters (`{args.preset}`)",
+        "",
+        f"Written by `python -m studies.chen2019_v2_tradeoff --preset {args.preset} --members "
+        f"{args.members} --optimality-members {args.optimality_members} --out {args.out}` in "
+        f"{seconds:.0f} s (cells kept from an earlier run count their own time). Ensembles of "
+        f"{args.members} start-noise members (seeds 1..{args.members}), mean +- sd; every "
+        f"field but `stiffness_unit` and `band_end_ratio` is the preset's (stitch lag "
+        f"{base.stitch_lag:g}, Cs / Ks {base.band_damping_time:.3g} s, L0 "
+        f"{base.band_start_ratio:g}). The uncontrolled net: de "
+        f"{f(uncontrolled['de'])} m, peak {f(uncontrolled['max_tension'])} N.",
+        "",
+        "Targets (x*): " + "; ".join(labels) + ".",
+        "",
+        "| unit (N/m) | LN | de(x*) (m) | gain | flight (m) | rebound (m/s) | peak / x = 0 "
+        "| broken | w_max | largest z (move) | met |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c in cells:
+        z = f"{c['largest_z']:+.1f} ({c['best_move']})" if "largest_z" in c else ""
+        mark = (
+            " (preset)"
+            if (c["stiffness_unit"], c["band_end_ratio"])
+            == (base.stiffness_unit, base.band_end_ratio)
+            else ""
+        )
+        lines.append(
+            f"| {c['stiffness_unit']:g}{mark} | {c['band_end_ratio']:g} | {f(c['de'])} | "
+            f"{c['ratio']:.2f} | {f(c['flight'])} | {f(c['rebound'])} | {c['peak_ratio']:.0%} "
+            f"| {c['broken']:.2f} | {c['w_max']:.2f} | {z} | {len(c['met'])} of {checked} |"
+        )
+    both = [c for c in cells if {"ratio", "flight", "rebound"} <= set(c["met"])]
+    lines += [
+        "",
+        f"Most targets met: {len(best['met'])} of {checked}, at unit {best['stiffness_unit']:g}"
+        f", LN {best['band_end_ratio']:g} ({', '.join(best['met'])}). Cells meeting the gain, "
+        f"the flight and the rebound at once: {len(both)} of {len(cells)}.",
+        "",
+        "![x* over the grid](tradeoff.png)",
+    ]
+    return lines
+
+
+if __name__ == "__main__":
+    sys.exit(main())
