@@ -25,7 +25,8 @@ evaluation. So the main suite is tethernet-v0 at 50 evaluations with K = 16 held
 the test functions run at q = 4 only, and the robust suite is defined but not part of the
 committed results (run it with ``--suite robust``: about four hours here). The 100-evaluation
 budget is its own suite, ``main-100``: the q = 4 track only (the q = 1 track at 100 would
-take about four hours more), budgets 50 and 100 read off the same runs; ``robust-q4`` is the
+take about four hours more: it is ``main-100-q1``), budgets 50 and 100 read off the same runs;
+``robust-q4`` is the
 robust suite's q = 4 track alone (about two hours, measured 228 minutes), ``robust-q1`` its
 q = 1 track alone. Killed, a suite
 resumes where it stopped when started again; on a shared machine run it at low priority:
@@ -102,6 +103,14 @@ SUITES = {
         (4,),
         16,
         "TetherNet-v0 at 50 and 100 evaluations, the q = 4 track",
+    ),
+    "main-100-q1": Suite(
+        Path("results") / "benchmark-100-q1",
+        ("tethernet-v0",),
+        (50, 100),
+        (1,),
+        16,
+        "TetherNet-v0 at 50 and 100 evaluations, the q = 1 track",
     ),
     "robust-q4": Suite(
         Path("results") / "benchmark-robust-q4",
@@ -262,7 +271,8 @@ def main(argv: list[str] | None = None) -> int:
         "--suite",
         choices=sorted(SUITES),
         default="main",
-        help="main: results/benchmark; main-100: results/benchmark-100; functions: "
+        help="main: results/benchmark; main-100: results/benchmark-100; main-100-q1: "
+        "results/benchmark-100-q1; functions: "
         "results/benchmark-functions; robust: results/benchmark-robust; robust-q4: "
         "results/benchmark-robust-q4; robust-q1: results/benchmark-robust-q1",
     )
