@@ -16,7 +16,12 @@ the flight within 30 % of 120 m, the rebound speed <= 2.06 m/s and the largest z
 x = 0 carries no stitch stiffness, so its ensemble is computed once. The JSON is rewritten
 after every cell, and a rerun with the same preset and member counts keeps the cells already
 measured (so a grid can be resumed or extended); the report lists the grid asked for.
-Writes ``tradeoff.md``, ``tradeoff.json`` and ``tradeoff.png`` under ``--out``.
+Every cell that meets the gain and passes the local-optimality check, and the preset's, is
+checked again on a disjoint and larger member set (``--recheck-seed``, ``--recheck-members``):
+picked for its small z out of many cells, a cell is expected to do worse on fresh members. A
+cell whose stitches are too stiff for the preset's time step runs at half (or a quarter of)
+it, marked in the table. Writes ``tradeoff.md``,
+``tradeoff.json`` and ``tradeoff.png`` under ``--out``.
 """
 
 from __future__ import annotations
@@ -34,10 +39,11 @@ import tethernet_gym as tg
 from studies.ensembles import ensemble, local_optimality, summary
 from studies.paper_values import OPTIMUM, X_STAR
 from tethernet_gym.cli._common import ArgumentParser, float_list, nonnegative_int, positive_int
+from tethernet_gym.config import ConfigError
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 
-UNITS = (1.5, 2.0, 3.0, 4.54, 6.0, 8.0, 11.0)
-END_RATIOS = (0.2, 0.3, 0.413, 0.5, 0.6, 0.75, 0.9)
+UNITS = (0.75, 1.0, 1.25, 1.5, 2.0, 3.0, 4.54, 6.0, 8.0, 11.0, 15.0, 20.0)
+END_RATIOS = (0.2, 0.3, 0.413, 0.5, 0.6, 0.75, 0.9, 0.97)
 #: The x* targets of the reconstruction issue: (key, label, test on the cell's numbers).
 CHECKS = (
     ("ratio", "gain >= 2.5", lambda c: c["ratio"] >= 2.5),
@@ -64,12 +70,25 @@ def _positive_list(text: str) -> list[float]:
 
 
 def cell(cfg: tg.NetConfig, uncontrolled: dict, members: int, optimality_members: int) -> dict:
-    """x*'s ensemble on ``cfg`` against the uncontrolled net's summary."""
+    """x*'s ensemble on ``cfg`` against the uncontrolled net's summary, at ``cfg.dt`` or, if
+    its stitches are too stiff for that step, the largest of dt / 2 and dt / 4 that runs."""
+    for dt in (cfg.dt, cfg.dt / 2, cfg.dt / 4):
+        try:
+            return _cell(cfg.replace(dt=dt), uncontrolled, members, optimality_members)
+        except ConfigError as err:
+            if "stability bound" not in str(err):
+                raise
+            last = err
+    raise last
+
+
+def _cell(cfg: tg.NetConfig, uncontrolled: dict, members: int, optimality_members: int) -> dict:
     rows = ensemble(cfg, X_STAR, members)
     s = summary(rows)
     out = {
         "stiffness_unit": cfg.stiffness_unit,
         "band_end_ratio": cfg.band_end_ratio,
+        "dt": cfg.dt,
         "de": s["de"],
         "ratio": s["de"]["mean"] / uncontrolled["de"]["mean"],
         "flight": s["flight_distance"],
@@ -158,10 +177,32 @@ def main(argv: list[str] | None = None) -> int:
         default=16,
         help="members per move of the local-optimality check (0: skip it)",
     )
+    ap.add_argument(
+        "--recheck-seed",
+        type=nonnegative_int,
+        default=101,
+        help="first seed of a second, disjoint member set on which every cell that meets the "
+        "gain and passes the local-optimality check (and the preset's) is checked again "
+        "(0: no recheck)",
+    )
+    ap.add_argument(
+        "--recheck-members",
+        type=positive_int,
+        default=64,
+        help="members per design of the recheck (default 64: its standard errors half those "
+        "of 16 members)",
+    )
     ap.add_argument("--out", type=Path, default=Path("results/chen2019-v2/tradeoff"))
     args = ap.parse_args(argv)
     if args.members < 2:
         ap.error(f"--members: a standard deviation needs two members at least, got {args.members}")
+    if 0 < args.recheck_seed <= max(args.members, args.optimality_members):
+        ap.error(
+            f"--recheck-seed: {args.recheck_seed} overlaps the first member set (seeds 1.."
+            f"{max(args.members, args.optimality_members)}); use a larger seed or 0"
+        )
+    if args.recheck_members < 2:
+        ap.error(f"--recheck-members: a z needs two members at least, got {args.recheck_members}")
     if args.optimality_members == 1:
         ap.error("--optimality-members: a move's z needs two members at least (0 skips it), got 1")
     base = tg.get_preset(args.preset)
@@ -187,6 +228,12 @@ def main(argv: list[str] | None = None) -> int:
         if all(old.get("settings", {}).get(k) == settings[k] for k in same):
             done = {(c["stiffness_unit"], c["band_end_ratio"]): c for c in old["cells"]}
     uncontrolled = summary(ensemble(base, np.zeros(base.design_length), args.members))
+
+    def save():
+        # every cell measured so far, the grid asked for or not, so none is lost
+        payload = {"settings": settings, "uncontrolled": uncontrolled, "cells": [*done.values()]}
+        write_json_atomic(path, payload)
+
     cells = []
     for e in args.end_ratios:
         for u in args.units:
@@ -202,16 +249,29 @@ def main(argv: list[str] | None = None) -> int:
                     flush=True,
                 )
                 done[(u, e)] = c
-                # every cell measured so far, the grid asked for or not, so none is lost
-                write_json_atomic(
-                    path,
-                    {
-                        "settings": settings,
-                        "uncontrolled": uncontrolled,
-                        "cells": list(done.values()),
-                    },
-                )
+                save()
             cells.append(c)
+    if args.optimality_members and args.recheck_seed:
+        preset_cell = (base.stiffness_unit, base.band_end_ratio)
+        for c in cells:
+            key = (c["stiffness_unit"], c["band_end_ratio"])
+            wanted = {"ratio", "largest_z"} <= set(c["met"]) or key == preset_cell
+            asked = {"seed0": args.recheck_seed, "members": args.recheck_members}
+            old_check = c.pop("recheck", {}) if not wanted else c.get("recheck", {})
+            if wanted and {k: old_check.get(k) for k in asked} != asked:
+                cfg = base.replace(stiffness_unit=key[0], band_end_ratio=key[1], dt=c["dt"])
+                opt = local_optimality(cfg, X_STAR, args.recheck_members, args.recheck_seed)
+                move = opt["best_move"]
+                c["recheck"] = {
+                    **asked,
+                    "difference": move["difference"],
+                    "de_mean": opt["de_mean"],
+                    "de_sd": opt["de_sd"],
+                    "largest_z": opt["largest_z"],
+                    "best_move": f"x[{move['coordinate']}] {move['step']:+.0f}",
+                }
+                save()
+        save()
     lines = _report(args, base, uncontrolled, cells, time.time() - tic)
     write_text_atomic(args.out / "tradeoff.md", "\n".join(lines) + "\n")
     _figure(
@@ -233,11 +293,17 @@ def _report(args, base, uncontrolled, cells, seconds) -> list[str]:
     def f(stat):
         return f"{stat['mean']:.3g} +- {stat['sd']:.2g}"
 
+    grid = ""
+    if tuple(args.units) != UNITS or tuple(args.end_ratios) != END_RATIOS:
+        grid = f" --units {','.join(map(str, args.units))} --end-ratios " + ",".join(
+            map(str, args.end_ratios)
+        )
     lines = [
         f"# x* over the bands' free parameters (`{args.preset}`)",
         "",
         f"Written by `python -m studies.chen2019_v2_tradeoff --preset {args.preset} --members "
-        f"{args.members} --optimality-members {args.optimality_members} --out {args.out}` in "
+        f"{args.members} --optimality-members {args.optimality_members} --recheck-seed "
+        f"{args.recheck_seed} --recheck-members {args.recheck_members}{grid} --out {args.out}` in "
         f"{seconds:.0f} s (cells kept from an earlier run count their own time). Ensembles of "
         f"{args.members} start-noise members (seeds 1..{args.members}), mean +- sd; every "
         f"field but `stiffness_unit` and `band_end_ratio` is the preset's (stitch lag "
@@ -259,18 +325,61 @@ def _report(args, base, uncontrolled, cells, seconds) -> list[str]:
             == (base.stiffness_unit, base.band_end_ratio)
             else ""
         )
+        if c["dt"] != base.dt:
+            mark += f" (dt {c['dt']:g} s)"
         lines.append(
             f"| {c['stiffness_unit']:g}{mark} | {c['band_end_ratio']:g} | {f(c['de'])} | "
             f"{c['ratio']:.2f} | {f(c['flight'])} | {f(c['rebound'])} | {c['peak_ratio']:.0%} "
             f"| {c['broken']:.2f} | {c['w_max']:.2f} | {z} | {len(c['met'])} of {checked} |"
         )
     both = [c for c in cells if {"ratio", "flight", "rebound"} <= set(c["met"])]
+    longest = max(cells, key=lambda c: c["flight"]["mean"])
+    slowest = min(cells, key=lambda c: c["rebound"]["mean"])
+
+    def at(c):
+        return f"unit {c['stiffness_unit']:g}, LN {c['band_end_ratio']:g}"
+
     lines += [
         "",
-        f"Most targets met: {len(best['met'])} of {checked}, at unit {best['stiffness_unit']:g}"
-        f", LN {best['band_end_ratio']:g} ({', '.join(best['met'])}). Cells meeting the gain, "
-        f"the flight and the rebound at once: {len(both)} of {len(cells)}.",
+        f"Most targets met: {len(best['met'])} of {checked}, at {at(best)} "
+        f"({', '.join(best['met'])}). Cells meeting the gain, the flight and the rebound at "
+        f"once: {len(both)} of {len(cells)}. Longest flight: {f(longest['flight'])} m "
+        f"({at(longest)}); slowest rebound: {f(slowest['rebound'])} m/s ({at(slowest)}).",
         "",
+    ]
+    rechecked = [c for c in cells if "recheck" in c]
+    if rechecked:
+        seed0, members = rechecked[0]["recheck"]["seed0"], rechecked[0]["recheck"]["members"]
+        lines += [
+            f"## The local-optimality check again: {members} members, seeds {seed0}.."
+            f"{seed0 + members - 1}",
+            "",
+            "Every cell that meets the gain and passes the check on the first members, and the "
+            "preset's: the same check on a disjoint and larger set of start-noise members. A cell "
+            "picked for its small z out of many is expected to score higher on fresh members (the "
+            "winner's curse), and a move that raises the mean a little shows at a larger z when "
+            "the standard errors shrink.",
+            "",
+            "| unit (N/m) | LN | largest z, first members | de(x*), recheck (m) "
+            "| largest z, recheck (move: its gain in m) |",
+            "|---|---|---|---|---|",
+        ]
+        for c in rechecked:
+            r = c["recheck"]
+            lines.append(
+                f"| {c['stiffness_unit']:g} | {c['band_end_ratio']:g} | {c['largest_z']:+.1f} | "
+                f"{r['de_mean']:.3g} +- {r['de_sd']:.2g} | {r['largest_z']:+.1f} "
+                f"({r['best_move']}: {r['difference']:+.2f}) |"
+            )
+        held = [c for c in rechecked if c["largest_z"] <= 2.0 and c["recheck"]["largest_z"] <= 2.0]
+        lines += [
+            "",
+            f"Cells passing on both member sets: {len(held)}"
+            + (f" ({'; '.join(at(c) for c in held)})" if held else "")
+            + ".",
+            "",
+        ]
+    lines += [
         "![x* over the grid](tradeoff.png)",
     ]
     return lines

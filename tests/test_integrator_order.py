@@ -155,7 +155,7 @@ def test_damped_deployment_is_second_order_with_onsets_located():
 
 def test_no_slow_force_acts_on_a_stiff_elements_nodes(x_star):
     """The plan sub-cycles each stiff element with every element that shares a node with
-    it (chen2019-stiff at dt = 1e-4 and 2e-4 s, x = 0 and x*; chen2019 at 1.5e-4 s). A slow
+    it (chen2019-stiff at dt = 1e-4 and 2e-4 s, x = 0 and x*; chen2019-v2 at 1.5e-4 s). A slow
     element on a stiff line's knot would kick that knot twice per outer step, the splitting
     error that biased x*'s peak force by +2 % whatever the substeps (docs/model.md); were
     the buffer ring dropped from the plan, the intersection below would not be empty."""
@@ -165,7 +165,7 @@ def test_no_slow_force_acts_on_a_stiff_elements_nodes(x_star):
         ("chen2019-stiff", 1e-4, np.zeros(5)),
         ("chen2019-stiff", 1e-4, x_star),
         ("chen2019-stiff", 2e-4, x_star),
-        ("chen2019", 1.5e-4, x_star),
+        ("chen2019-v2", 1.5e-4, x_star),
     ):
         cfg = resolve_config(preset, dict(dt=dt))
         plan = prepare(cfg, design[None, :]).plan

@@ -114,3 +114,16 @@ def test_tradeoff_keeps_measured_cells_when_its_grid_grows(tmp_path, monkeypatch
     report = (tmp_path / "tradeoff.md").read_text()
     assert "| 4.54 (preset) | 0.413 |" in report and "| 8 | 0.413 |" in report
     assert (tmp_path / "tradeoff.png").stat().st_size > 0
+
+
+def test_tradeoff_rechecks_the_presets_cell_on_disjoint_members(tmp_path):
+    from studies import chen2019_v2_tradeoff as study
+
+    argv = ["--units", "4.54", "--end-ratios", "0.413", "--members", "2"]
+    argv += ["--optimality-members", "2", "--recheck-seed", "5", "--recheck-members", "3"]
+    assert study.main([*argv, "--out", str(tmp_path)]) == 0
+    (c,) = json.loads((tmp_path / "tradeoff.json").read_text())["cells"]
+    assert c["recheck"]["seed0"] == 5 and c["recheck"]["members"] == 3
+    # other members, so other numbers: the recheck is not the first check read twice
+    assert c["recheck"]["de_mean"] != c["de"]["mean"]
+    assert "3 members, seeds 5..7" in (tmp_path / "tradeoff.md").read_text()

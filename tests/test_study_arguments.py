@@ -30,6 +30,8 @@ CASES = [
     ("chen2019_v2_tradeoff", ["--end-ratios", "0.001"]),  # below the preset's L0
     ("chen2019_v2_tradeoff", ["--members", "1"]),
     ("chen2019_v2_tradeoff", ["--optimality-members", "1"]),
+    ("chen2019_v2_tradeoff", ["--recheck-seed", "16"]),  # overlaps seeds 1..16
+    ("chen2019_v2_tradeoff", ["--recheck-members", "1"]),
     ("chen2019_v2_tradeoff", ["--preset", "no-such-preset"]),
     ("discrepancy_eval", ["--workers", "0"]),
     ("mts_check", ["--members", "1"]),

@@ -71,7 +71,7 @@ def test_runs_at_the_bound_are_stable():
 
 
 def test_the_bound_is_computed_for_every_time_step_without_an_arpack_error(x_star):
-    """chen2019 at x* and dt = 1.5e-4 s asked ARPACK for the largest eigenvalue of a group
+    """chen2019-v2 (then the default) at x* and dt = 1.5e-4 s asked ARPACK for the largest eigenvalue of a group
     whose constant start vector had no component along it: "ARPACK error -9: Starting
     vector is zero" from deep inside scipy. The net's 312 degrees of freedom are now solved
     dense (``stability.DENSE_DOF``); the plan sub-cycles 14 stiff elements and their buffer
@@ -79,7 +79,7 @@ def test_the_bound_is_computed_for_every_time_step_without_an_arpack_error(x_sta
     naming dt."""
     from tethernet_gym.kernel_inputs import prepare
 
-    cfg = tg.get_preset("chen2019")
+    cfg = tg.get_preset("chen2019-v2")
     plan = prepare(cfg.replace(dt=1.5e-4), np.asarray([x_star])).plan
     assert (plan.substeps, plan.n_stiff, plan.n_slow) == (2, 14, 124)
     with pytest.raises(ValueError, match="dt=0.0002"):

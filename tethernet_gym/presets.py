@@ -1,11 +1,12 @@
 """Named configurations: ``chen2019`` (the paper's net, its lost Table 1 reconstructed; the
-default, today ``chen2019-v2``), the earlier reconstruction ``chen2019-v1``, and variants for
-tests and quick experiments.
+default, today ``chen2019-v3``), the earlier reconstructions ``chen2019-v2`` and
+``chen2019-v1``, and variants for tests and quick experiments.
 
 Every value is listed with its origin (paper, inferred, calibrated or chosen) in
 ``docs/parameters.md``. ``studies/calibrate_chen2019.py`` calibrated v1's unknowns,
-``studies/calibrate_chen2019_v2.py`` v2's bands; ``studies/chen2019_v2_targets.py`` checks a
-preset against every target and picks the default by the rule in docs/parameters.md.
+``studies/calibrate_chen2019_v2.py`` v2's bands, ``studies/chen2019_v2_tradeoff.py`` the grid
+on which v3's were chosen; ``studies/chen2019_v2_targets.py`` checks a preset against every
+target and picks the default by the rule in docs/parameters.md.
 """
 
 from __future__ import annotations
@@ -109,14 +110,22 @@ _CHEN2019_V2 = _with_materials(
     dt=1.0e-4,
 )
 
+# chen2019 v3: v2 with the bands' two free parameters moved along the ridge of x*'s gain to
+# where x* is a local optimum of the ensemble-mean de (studies/chen2019_v2_tradeoff.py,
+# results/chen2019-v2/tradeoff/): a softer unit of x and stitches that keep breaking until the
+# segment is 90 % open, so that the bands brake through the whole opening. docs/parameters.md.
+_CHEN2019_V3 = _CHEN2019_V2.replace(name="chen2019-v3", stiffness_unit=1.5, band_end_ratio=0.9)
+
 _PRESETS: dict[str, NetConfig] = {
-    # The default: chen2019-v2 meets every must-show target of the reconstruction issue that
-    # v1 meets and the uncontrolled peak force besides (results/chen2019/targets.md).
-    "chen2019": _CHEN2019_V2.replace(name="chen2019"),
+    # The default: chen2019-v3 meets every must-show target of the reconstruction issue, and
+    # of the full table the most (10 of 12: x* a local optimum besides; v2 and v1 meet 9)
+    # (results/chen2019/targets.md; the rule is in docs/parameters.md).
+    "chen2019": _CHEN2019_V3.replace(name="chen2019"),
     # The first reconstruction, frozen so that the numbers published with it stay
     # reproducible (it was chen2019 until v2 replaced it).
     "chen2019-v1": _CHEN2019.replace(name="chen2019-v1"),
     "chen2019-v2": _CHEN2019_V2,
+    "chen2019-v3": _CHEN2019_V3,
     # The other end of the trade-off (docs/parameters.md, "Which preset is the default"): the
     # v2 net with v1's heavily damped bands (Cs / Ks 21 times the tested band's, a = 0.894).
     # It keeps x*'s flight and rebound but its gain comes from stitch damping, and its band
