@@ -71,12 +71,12 @@ def test_runs_at_the_bound_are_stable():
 
 
 def test_the_bound_is_computed_for_every_time_step_without_an_arpack_error(x_star):
-    """chen2019-v2 (then the default) at x* and dt = 1.5e-4 s asked ARPACK for the largest eigenvalue of a group
-    whose constant start vector had no component along it: "ARPACK error -9: Starting
-    vector is zero" from deep inside scipy. The net's 312 degrees of freedom are now solved
-    dense (``stability.DENSE_DOF``); the plan sub-cycles 14 stiff elements and their buffer
-    ring (78 in all) twice, and the step that is too large is refused with a ConfigError
-    naming dt."""
+    """chen2019-v2 (then the default) at x* and dt = 1.5e-4 s asked ARPACK for the largest
+    eigenvalue of a group whose constant start vector had no component along it: "ARPACK
+    error -9: Starting vector is zero" from deep inside scipy. The net's 312 degrees of
+    freedom are now solved dense (``stability.DENSE_DOF``); the plan sub-cycles 14 stiff
+    elements and their buffer ring (78 in all) twice, and the step that is too large is
+    refused with a ConfigError naming dt."""
     from tethernet_gym.kernel_inputs import prepare
 
     cfg = tg.get_preset("chen2019-v2")
