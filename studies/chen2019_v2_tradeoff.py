@@ -72,9 +72,11 @@ def _positive_list(text: str) -> list[float]:
 def cell(cfg: tg.NetConfig, uncontrolled: dict, members: int, optimality_members: int) -> dict:
     """x*'s ensemble on ``cfg`` against the uncontrolled net's summary, at ``cfg.dt`` or, if
     its stitches are too stiff for that step, the largest of dt / 2 and dt / 4 that runs."""
+    tic = time.time()
     for dt in (cfg.dt, cfg.dt / 2, cfg.dt / 4):
         try:
-            return _cell(cfg.replace(dt=dt), uncontrolled, members, optimality_members)
+            out = _cell(cfg.replace(dt=dt), uncontrolled, members, optimality_members)
+            return {**out, "seconds": time.time() - tic}
         except ConfigError as err:
             if "stability bound" not in str(err):
                 raise
@@ -107,7 +109,21 @@ def _cell(cfg: tg.NetConfig, uncontrolled: dict, members: int, optimality_member
     return out
 
 
-def _figure(cells: list[dict], units: list[float], ends: list[float], preset, path: Path):
+def presets_on_grid(base: tg.NetConfig) -> dict[tuple[float, float], list[str]]:
+    """The registered presets that differ from ``base`` in the unit and LN alone, by cell."""
+    out: dict[tuple[float, float], list[str]] = {}
+    for name in tg.PRESETS:
+        p = tg.get_preset(name)
+        key = (p.stiffness_unit, p.band_end_ratio)
+        same = p.replace(
+            name=base.name, stiffness_unit=base.stiffness_unit, band_end_ratio=base.band_end_ratio
+        )
+        if same == base:
+            out.setdefault(key, []).append(name)
+    return out
+
+
+def _figure(cells: list[dict], units: list[float], ends: list[float], marked, path: Path):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -115,30 +131,47 @@ def _figure(cells: list[dict], units: list[float], ends: list[float], preset, pa
 
     from tethernet_gym.plots import save_figure
 
-    panels = [
-        ("ratio", "de(x*) / de(0)", lambda c: c["ratio"]),
-        ("flight", "x*'s flight distance (m)", lambda c: c["flight"]["mean"]),
-        ("rebound", "x*'s rebound speed (m/s)", lambda c: c["rebound"]["mean"]),
-        ("largest_z", "largest z of the moves", lambda c: c.get("largest_z", math.nan)),
+    panels = [  # key, title, value, text format, colour range (z capped: it reaches hundreds)
+        ("ratio", "de(x*) / de(0)", lambda c: c["ratio"], "{:.2f}", (None, None)),
+        (
+            "flight",
+            "x*'s flight distance (m)",
+            lambda c: c["flight"]["mean"],
+            "{:.0f}",
+            (None, None),
+        ),
+        (
+            "rebound",
+            "x*'s rebound speed (m/s)",
+            lambda c: c["rebound"]["mean"],
+            "{:.1f}",
+            (None, None),
+        ),
+        (
+            "largest_z",
+            "largest z of the moves (colour capped at 10)",
+            lambda c: c.get("largest_z", math.nan),
+            "{:.1f}",
+            (-2.0, 10.0),
+        ),
     ]
     index = {(c["stiffness_unit"], c["band_end_ratio"]): c for c in cells}
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), constrained_layout=True)
-    for ax, (key, title, get) in zip(axes.flat, panels, strict=True):
+    fig, axes = plt.subplots(2, 2, figsize=(13, 9), constrained_layout=True)
+    for ax, (key, title, get, fmt, (lo, hi)) in zip(axes.flat, panels, strict=True):
         grid = np.array(
             [[get(index[(u, e)]) if (u, e) in index else math.nan for u in units] for e in ends]
         )
-        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis", vmin=lo, vmax=hi)
         fig.colorbar(im, ax=ax)
         for i, e in enumerate(ends):
             for j, u in enumerate(units):
-                c = index.get((u, e))
-                if c is None:
+                if (u, e) not in index:
                     continue
-                mark = "*" if key in c["met"] else ""
+                mark = "*" if key in index[(u, e)]["met"] else ""
                 ax.text(
                     j,
                     i,
-                    f"{grid[i, j]:.3g}{mark}",
+                    fmt.format(grid[i, j]) + mark,
                     ha="center",
                     va="center",
                     fontsize=7,
@@ -148,10 +181,19 @@ def _figure(cells: list[dict], units: list[float], ends: list[float], preset, pa
         ax.set_yticks(range(len(ends)), [f"{e:g}" for e in ends])
         ax.set_xlabel("stiffness_unit (N/m per unit of x)")
         ax.set_ylabel("band_end_ratio (LN / segment)")
-        ax.set_title(f"{title}  (* meets its target)", fontsize=9)
-        if preset in index:
-            j, i = units.index(preset[0]), ends.index(preset[1])
-            ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="red", lw=2))
+        ax.set_title(f"{title}; * meets its target", fontsize=9)
+        for (u, e), names in marked.items():
+            if u in units and e in ends:
+                j, i = units.index(u), ends.index(e)
+                ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="red", lw=2))
+                ax.annotate(
+                    ", ".join(names),
+                    (j, i + 0.5),
+                    ha="center",
+                    va="bottom",
+                    fontsize=6,
+                    color="red",
+                )
     save_figure(fig, path)
 
 
@@ -274,18 +316,13 @@ def main(argv: list[str] | None = None) -> int:
         save()
     lines = _report(args, base, uncontrolled, cells, time.time() - tic)
     write_text_atomic(args.out / "tradeoff.md", "\n".join(lines) + "\n")
-    _figure(
-        cells,
-        args.units,
-        args.end_ratios,
-        (base.stiffness_unit, base.band_end_ratio),
-        args.out / "tradeoff.png",
-    )
+    _figure(cells, args.units, args.end_ratios, presets_on_grid(base), args.out / "tradeoff.png")
     print("\n".join(lines))
     return 0
 
 
 def _report(args, base, uncontrolled, cells, seconds) -> list[str]:
+    marked = presets_on_grid(base)
     labels = [label for _, label, _ in CHECKS if args.optimality_members or label[0] != "l"]
     checked = len(labels)
     best = max(cells, key=lambda c: (len(c["met"]), c["ratio"]))
@@ -293,6 +330,13 @@ def _report(args, base, uncontrolled, cells, seconds) -> list[str]:
     def f(stat):
         return f"{stat['mean']:.3g} +- {stat['sd']:.2g}"
 
+    timed = [c["seconds"] for c in cells if "seconds" in c]
+    if not timed:
+        timing = "; every cell was measured by an earlier run, which kept no times"
+    else:
+        timing = f"; the cells, measured over one or more runs, took {sum(timed):.0f} s"
+        if len(timed) < len(cells):
+            timing += f" ({len(cells) - len(timed)} more measured before times were kept)"
     grid = ""
     if tuple(args.units) != UNITS or tuple(args.end_ratios) != END_RATIOS:
         grid = f" --units {','.join(map(str, args.units))} --end-ratios " + ",".join(
@@ -304,7 +348,7 @@ def _report(args, base, uncontrolled, cells, seconds) -> list[str]:
         f"Written by `python -m studies.chen2019_v2_tradeoff --preset {args.preset} --members "
         f"{args.members} --optimality-members {args.optimality_members} --recheck-seed "
         f"{args.recheck_seed} --recheck-members {args.recheck_members}{grid} --out {args.out}` in "
-        f"{seconds:.0f} s (cells kept from an earlier run count their own time). Ensembles of "
+        f"{seconds:.0f} s{timing}. Ensembles of "
         f"{args.members} start-noise members (seeds 1..{args.members}), mean +- sd; every "
         f"field but `stiffness_unit` and `band_end_ratio` is the preset's (stitch lag "
         f"{base.stitch_lag:g}, Cs / Ks {base.band_damping_time:.3g} s, L0 "
@@ -319,12 +363,8 @@ def _report(args, base, uncontrolled, cells, seconds) -> list[str]:
     ]
     for c in cells:
         z = f"{c['largest_z']:+.1f} ({c['best_move']})" if "largest_z" in c else ""
-        mark = (
-            " (preset)"
-            if (c["stiffness_unit"], c["band_end_ratio"])
-            == (base.stiffness_unit, base.band_end_ratio)
-            else ""
-        )
+        names = marked.get((c["stiffness_unit"], c["band_end_ratio"]), [])
+        mark = f" ({', '.join(names)})" if names else ""
         if c["dt"] != base.dt:
             mark += f" (dt {c['dt']:g} s)"
         lines.append(

@@ -112,7 +112,7 @@ def test_tradeoff_keeps_measured_cells_when_its_grid_grows(tmp_path, monkeypatch
     # a larger unit at the same LN holds the band's stitches longer: fewer break
     assert cells[1]["broken"] < cells[0]["broken"]
     report = (tmp_path / "tradeoff.md").read_text()
-    assert "| 4.54 (preset) | 0.413 |" in report and "| 8 | 0.413 |" in report
+    assert "| 4.54 (chen2019-v2) | 0.413 |" in report and "| 8 | 0.413 |" in report
     assert (tmp_path / "tradeoff.png").stat().st_size > 0
 
 
