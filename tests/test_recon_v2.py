@@ -47,6 +47,29 @@ def test_v1_keeps_the_first_reconstruction():
     assert cfg.band_damping_time == 0.0304
 
 
+def test_v3_is_v2_with_its_two_band_values_and_is_the_default():
+    """chen2019-v3 differs from v2 in the unit of x and LN alone, so it keeps v2's materials,
+    mass budget and tested stitches; chen2019 is v3 under another name; v2 keeps the values
+    its published numbers were computed with (docs/parameters.md)."""
+    v2, v3 = tg.get_preset("chen2019-v2"), tg.get_preset("chen2019-v3")
+    assert (v2.stiffness_unit, v2.band_end_ratio) == (4.54, 0.413)
+    assert (v3.stiffness_unit, v3.band_end_ratio) == (1.5, 0.9)
+    assert v3.replace(name=v2.name, stiffness_unit=4.54, band_end_ratio=0.413) == v2
+    assert tg.get_preset("chen2019") == v3.replace(name="chen2019")
+
+
+@pytest.mark.slow
+def test_the_papers_x_star_is_a_local_optimum_of_the_default(x_star):
+    """The paper presents x* as its optimiser's optimum; on the default no single-coordinate
+    move of one stiffness unit raises the 16-member ensemble-mean de by more than 2 standard
+    errors (results/chen2019/targets.md: largest z -0.1; chen2019-v2 fails it, z 4.0). A
+    kernel or preset change that moves x* off the optimum fails here."""
+    from studies.ensembles import local_optimality
+
+    result = local_optimality(tg.get_preset("chen2019"), x_star, members=16)
+    assert result["locally_optimal"], result["best_move"]
+
+
 def test_band_damping_from_snapshots_matches_the_kernel():
     """With every thread undamped, the kernel's dissipation column is the stitches' damping
     alone: the ledger's band damping, integrated from snapshot band lengths, must agree.
