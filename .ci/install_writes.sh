@@ -50,10 +50,12 @@ run refinement_report --members 1 --out "$out/refinement_report"
 verdict jade_check --runs 1 --out "$out/jade_check"
 verdict optimizer_overhead --iterations --optimizers random --repeats 1 --out "$out/optimizer_overhead"
 run published_comparison --quick --optimizers random,rbfbs --seeds 1 --workers 1 --out "$out/published_comparison"
-run recommendation_check --store "$repo/results/benchmark-robust-q4" --optimizers random --validation-k 1 --out "$out/recommendation_check"
 run optimizer_ablation --study rbfbs-form --seeds 1 --problems sphere-3d --variants "paper form, unit c" --out "$out/optimizer_ablation"
 run discrepancy_eval --quick --no-single-call --workers 1 --out "$out/discrepancy_eval"
 run run_committed --quick --workers 2 --out "$out/run_committed"
+# a store of today's problem (a committed one may predate a preset change, which the replay refuses)
+run run_committed --quick --suite robust-q4 --workers 2 --out "$out/run_committed_robust"
+run recommendation_check --store "$out/run_committed_robust" --optimizers random --validation-k 1 --out "$out/recommendation_check"
 [ "${SKIP_PAPER_STUDY:-0}" = 1 ] || run paper_study --quick --workers 2 --out "$out/paper_study"
 echo "files written under $out:"
 find "$out" -type f | sed "s#^$out/##" | cut -d/ -f1 | sort | uniq -c

@@ -58,12 +58,9 @@ def merge(stored: dict[str, Any], requested: BenchmarkConfig, out: Any) -> Bench
             f"budgets: the stored runs end at {old.max_budget} evaluations; a budget "
             f"of {requested.max_budget} needs longer runs"
         )
-    configurations = stored.get("problem_configurations") or {}
-    current = requested.payload()["problem_configurations"]
-    changed = sorted(
-        p
-        for p in set(configurations) & set(current)
-        if _canonical(configurations[p]) != _canonical(current[p])
+    changed = changed_problems(
+        stored.get("problem_configurations") or {},
+        requested.payload()["problem_configurations"],
     )
     if changed:
         raise refuse(
@@ -91,6 +88,14 @@ def merge(stored: dict[str, Any], requested: BenchmarkConfig, out: Any) -> Bench
         heldout_k=old.heldout_k,
         heldout_seed=old.heldout_seed,
         plugins=_union(old.plugins, requested.plugins),
+    )
+
+
+def changed_problems(stored: dict[str, Any], current: dict[str, Any]) -> list[str]:
+    """The problems in both maps whose configuration (``config.json``'s
+    ``problem_configurations``) differs: their stored runs are not runs of today's problem."""
+    return sorted(
+        p for p in set(stored) & set(current) if _canonical(stored[p]) != _canonical(current[p])
     )
 
 

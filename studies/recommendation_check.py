@@ -44,7 +44,8 @@ import numpy as np
 import pandas as pd
 from scipy.stats import wilcoxon
 
-from benchmarks.problems import get_spec
+from benchmarks.growth import changed_problems
+from benchmarks.problems import describe, get_spec
 from benchmarks.tethernet_problems import MAX_INSTANCE
 from optimizers.gp_nugget import NuggetGP
 from optimizers.rbfbs_plus_surrogate import fit_surrogate
@@ -110,6 +111,16 @@ def replay(
         raise ValueError(
             f"--store: {store} holds the batch tracks q = {tracks}; this study reads a store "
             "of one track"
+        )
+    stored = (config.get("problem_configurations") or {}).get(problem)
+    current = dict(describe(problem).configuration)
+    if stored is None or changed_problems({problem: stored}, {problem: current}):
+        # rescoring would judge the runs' recommendations on another problem than they saw
+        raise ValueError(
+            f"--store: the configuration of {problem} in {store} differs from today's "
+            f"(stored preset {stored.get('preset') if stored else None!r}, fields changed "
+            "since its runs, e.g. a recalibrated preset); replay it from a checkout of the "
+            "code its runs were made with"
         )
     budget = int(summary["budget"].max())
     final = summary[summary["budget"] == budget].set_index("run_id")

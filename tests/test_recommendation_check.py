@@ -37,3 +37,29 @@ def test_units_do_not_change_the_pick():
     Xs = lo + X * (hi - lo)
     for rule in ("mean", "gp_mean+sd"):
         assert pick(rule, Xs, f, lo, hi) == pick(rule, X, f, np.zeros(2), np.ones(2))
+
+
+def test_a_store_whose_problem_changed_since_its_runs_is_refused(tmp_path, capsys):
+    """Replaying a store scores its runs' recommendations on today's problem; after the default
+    preset changed (v2 -> v3) that judged v2 runs on v3's net and exited 0. A store whose
+    recorded problem configuration differs from today's is refused now, naming --store."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    from studies.recommendation_check import STORE_FILES, main
+
+    source = Path(__file__).resolve().parents[1] / "results" / "benchmark-robust-q4"
+    store = tmp_path / "store"
+    store.mkdir()
+    for name in STORE_FILES:
+        shutil.copy(source / name, store / name)
+    config = json.loads((store / "config.json").read_text())
+    problem = config["config"]["problems"][0]
+    config["config"]["problem_configurations"][problem]["config"]["stiffness_unit"] = 99.0
+    (store / "config.json").write_text(json.dumps(config))
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as exc:
+        main(["--store", str(store), "--optimizers", "random", "--out", str(out)])
+    assert exc.value.code == 2
+    assert "--store" in capsys.readouterr().err and not out.exists()
