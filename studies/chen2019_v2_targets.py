@@ -40,6 +40,18 @@ UNCONTROLLED_TARGETS = (
 REPORTED = ("max_tension", "max_tension_distance", "opening_peak", "w_max", "corner_w_max")
 
 
+def xstar_met(ratio: float, peak_ratio: float, flight: float, rebound: float) -> dict:
+    """The reconstruction issue's targets for x*, from ensemble means: the gain de(x*) / de(0)
+    >= 2.5, the peak force below the uncontrolled net's, the flight within 30 % of the
+    paper's about 120 m and the rebound speed at most twice its 1.03 m/s."""
+    return {
+        "ratio": ratio >= 2.5,
+        "peak_ratio": peak_ratio < 1.0,
+        "flight": abs(flight / OPTIMUM["flight_distance"] - 1) <= 0.30,
+        "rebound": rebound <= 2.0 * OPTIMUM["rebound_pilot_vxy"],
+    }
+
+
 def _fmt(stat: dict) -> str:
     return f"{stat['mean']:.4g} +- {stat['sd']:.2g}"
 
@@ -80,23 +92,24 @@ def targets(cfg: tg.NetConfig, members: int) -> tuple[dict, list[str]]:
             lines.append(f"| {key} | {_fmt(s0[key])} | | | | |")
     ratio = s1["de"]["mean"] / s0["de"]["mean"]
     peak_ratio = s1["max_tension"]["mean"] / s0["max_tension"]["mean"]
-    checks["xstar_ratio"] = {"value": ratio, "paper": RATIOS["de"], "met": ratio >= 2.5}
+    fl = s1["flight_distance"]["mean"]
+    vr = s1["rebound_pilot_vxy"]["mean"]
+    met = xstar_met(ratio, peak_ratio, fl, vr)
+    checks["xstar_ratio"] = {"value": ratio, "paper": RATIOS["de"], "met": met["ratio"]}
     checks["xstar_peak_below"] = {
         "value": peak_ratio,
         "paper": RATIOS["max_tension"],
-        "met": peak_ratio < 1.0,
+        "met": met["peak_ratio"],
     }
-    fl = s1["flight_distance"]["mean"]
     checks["xstar_flight"] = {
         "value": fl,
         "paper": OPTIMUM["flight_distance"],
-        "met": abs(fl / OPTIMUM["flight_distance"] - 1) <= 0.30,
+        "met": met["flight"],
     }
-    vr = s1["rebound_pilot_vxy"]["mean"]
     checks["xstar_rebound"] = {
         "value": vr,
         "paper": OPTIMUM["rebound_pilot_vxy"],
-        "met": vr <= 2.0 * OPTIMUM["rebound_pilot_vxy"],
+        "met": met["rebound"],
     }
     lines += [
         "",
@@ -106,7 +119,7 @@ def targets(cfg: tg.NetConfig, members: int) -> tuple[dict, list[str]]:
         "|---|---|---|---|---|",
         f"| de (m) | {_fmt(s1['de'])} | {OPTIMUM['de']:g} | | |",
         f"| de(x*) / de(0) | {ratio:.2f} | {RATIOS['de']:g} | >= 2.5 | "
-        f"{'yes' if ratio >= 2.5 else '**no**'} |",
+        f"{'yes' if met['ratio'] else '**no**'} |",
         f"| flight distance (m) | {_fmt(s1['flight_distance'])} | about 120 | +-30 % | "
         f"{'yes' if checks['xstar_flight']['met'] else '**no**'} |",
         f"| rebound speed (m/s) | {_fmt(s1['rebound_pilot_vxy'])} | 1.03 | <= 2.06 | "

@@ -36,29 +36,23 @@ from pathlib import Path
 import numpy as np
 
 import tethernet_gym as tg
+from studies.chen2019_v2_targets import xstar_met
 from studies.ensembles import ensemble, local_optimality, summary
-from studies.paper_values import OPTIMUM, X_STAR
+from studies.paper_values import X_STAR
 from tethernet_gym.cli._common import ArgumentParser, float_list, nonnegative_int, positive_int
 from tethernet_gym.config import ConfigError
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 
 UNITS = (0.75, 1.0, 1.25, 1.5, 2.0, 3.0, 4.54, 6.0, 8.0, 11.0, 15.0, 20.0)
 END_RATIOS = (0.2, 0.3, 0.413, 0.5, 0.6, 0.75, 0.9, 0.97)
-#: The x* targets of the reconstruction issue: (key, label, test on the cell's numbers).
+#: The x* targets of the reconstruction issue (``chen2019_v2_targets.xstar_met``) and the
+#: local-optimality check, in the report's order: (key, label).
 CHECKS = (
-    ("ratio", "gain >= 2.5", lambda c: c["ratio"] >= 2.5),
-    ("peak_ratio", "peak below x = 0's", lambda c: c["peak_ratio"] < 1.0),
-    (
-        "flight",
-        "flight 120 m +-30 %",
-        lambda c: abs(c["flight"]["mean"] / OPTIMUM["flight_distance"] - 1.0) <= 0.30,
-    ),
-    (
-        "rebound",
-        "rebound <= 2.06 m/s",
-        lambda c: c["rebound"]["mean"] <= 2.0 * OPTIMUM["rebound_pilot_vxy"],
-    ),
-    ("largest_z", "largest z <= 2", lambda c: c.get("largest_z", math.inf) <= 2.0),
+    ("ratio", "gain >= 2.5"),
+    ("peak_ratio", "peak below x = 0's"),
+    ("flight", "flight 120 m +-30 %"),
+    ("rebound", "rebound <= 2.06 m/s"),
+    ("largest_z", "largest z <= 2"),
 )
 
 
@@ -105,7 +99,9 @@ def _cell(cfg: tg.NetConfig, uncontrolled: dict, members: int, optimality_member
         best = opt["best_move"]
         out["largest_z"] = opt["largest_z"]
         out["best_move"] = f"x[{best['coordinate']}] {best['step']:+.0f}"
-    out["met"] = [key for key, _, test in CHECKS if test(out)]
+    met = xstar_met(out["ratio"], out["peak_ratio"], out["flight"]["mean"], out["rebound"]["mean"])
+    met["largest_z"] = out.get("largest_z", math.inf) <= 2.0
+    out["met"] = [key for key, _ in CHECKS if met[key]]
     return out
 
 
@@ -314,16 +310,16 @@ def main(argv: list[str] | None = None) -> int:
                 }
                 save()
         save()
-    lines = _report(args, base, uncontrolled, cells, time.time() - tic)
+    marked = presets_on_grid(base)
+    lines = _report(args, base, marked, uncontrolled, cells, time.time() - tic)
     write_text_atomic(args.out / "tradeoff.md", "\n".join(lines) + "\n")
-    _figure(cells, args.units, args.end_ratios, presets_on_grid(base), args.out / "tradeoff.png")
+    _figure(cells, args.units, args.end_ratios, marked, args.out / "tradeoff.png")
     print("\n".join(lines))
     return 0
 
 
-def _report(args, base, uncontrolled, cells, seconds) -> list[str]:
-    marked = presets_on_grid(base)
-    labels = [label for _, label, _ in CHECKS if args.optimality_members or label[0] != "l"]
+def _report(args, base, marked, uncontrolled, cells, seconds) -> list[str]:
+    labels = [label for key, label in CHECKS if args.optimality_members or key != "largest_z"]
     checked = len(labels)
     best = max(cells, key=lambda c: (len(c["met"]), c["ratio"]))
 
