@@ -1,7 +1,7 @@
 """Throughput of the batched vector env against Gymnasium's SyncVectorEnv, same run.
 
     python -m studies.vector_env_speed [--num-envs 8] [--repeats 7] [--preset chen2019]
-                                          [--out results/env]
+                                          [--out results/env] [--no-frame | --frame-only]
 
 Both vector envs come from ``gym.make_vec("TetherNet-v0", num_envs=N, ...)``, one with
 ``vectorization_mode="vector_entry_point"`` (the N deployments of a step in one
@@ -119,6 +119,7 @@ def write_frame(out: Path, preset: str) -> Path:
     env.reset(seed=0)
     env.step(X_STAR)
     rgb = env.render()
+    out.mkdir(parents=True, exist_ok=True)
     path = out / "frame_x_star.png"
     tmp = out / ".frame_x_star.tmp.png"
     Image.fromarray(rgb).save(tmp)
@@ -168,11 +169,20 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=positive_int, default=7)
     p.add_argument("--preset", default="chen2019", choices=tg.PRESETS)
     p.add_argument("--out", default="results/env")
-    p.add_argument("--no-frame", action="store_true", help="skip the rendered frame PNG")
+    frame = p.add_mutually_exclusive_group()
+    frame.add_argument("--no-frame", action="store_true", help="skip the rendered frame PNG")
+    frame.add_argument(
+        "--frame-only",
+        action="store_true",
+        help="write the rendered frame PNG only (no timing: the speed files stay as they are)",
+    )
     args = p.parse_args(argv)
     import numba  # noqa: PLC0415
 
     out = Path(args.out)
+    if args.frame_only:
+        print(f"wrote {write_frame(out, args.preset)}")
+        return 0
     res = measure(args.num_envs, args.repeats, args.preset)
     machine = {
         "cpus": os.cpu_count(),

@@ -159,6 +159,7 @@ def test_figure_file_names_are_short_and_titles_plain(run, tmp_path):
     assert all("__" not in n and len(n) <= 40 for n in names), names
     title = render.design_title(run)
     assert title.startswith("design [0.5, 0.5, 0.5], de = ") and "array" not in title
+    assert title.endswith(" m (one run)"), title  # a single deployment, not an ensemble
 
 
 def test_pilot_trajectories_have_a_legend(run):
@@ -202,3 +203,13 @@ def test_animate_reports_progress(tmp_path, capsys):
     assert code == 0, err
     assert "simulating the deployment" in err
     assert "frames" in err and "100%" in err
+
+
+def test_frame_only_writes_the_frame_and_no_timing(tmp_path):
+    """``--frame-only`` renders the committed frame without rewriting the speed files (whose
+    numbers need a quiet machine)."""
+    pytest.importorskip("PIL")
+    from studies import vector_env_speed
+
+    assert vector_env_speed.main(["--frame-only", "--out", str(tmp_path / "env")]) == 0
+    assert sorted(p.name for p in (tmp_path / "env").iterdir()) == ["frame_x_star.png"]

@@ -193,9 +193,16 @@ def _rgb(fig: Figure) -> np.ndarray:
 
 
 def design_title(run: Deployment) -> str:
-    """``design [0.5, 2.29, ...], de = 45.12 m``: plain numbers, never a numpy repr."""
+    """``design [0.5, 2.29, ...], de = 45.12 m (one run)``: plain numbers, never a numpy repr.
+
+    The deployment is chaotic in its start noise, so a frame's de is marked as one run: a
+    design is judged by an ensemble's mean +- sd, which one frame does not show."""
     de = run.metrics.get("de")
-    tail = "" if de is None else (f", de = {de:.2f} m" if math.isfinite(de) else ", diverged")
+    tail = (
+        ""
+        if de is None
+        else (f", de = {de:.2f} m (one run)" if math.isfinite(de) else ", diverged")
+    )
     return design_label(run.design) + tail
 
 
