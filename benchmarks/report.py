@@ -20,6 +20,7 @@ Writes into ``DIR``:
 from __future__ import annotations
 
 import base64
+import dataclasses
 import html
 import os
 from pathlib import Path
@@ -36,6 +37,7 @@ from benchmarks.figures import (
     plot_final,
     plot_scores,
 )
+from benchmarks.growth import changed_problems
 from benchmarks.store import load_finished, write_csv_atomic, write_text_atomic
 from benchmarks.tables import (
     _fmt,
@@ -57,6 +59,43 @@ def _heldout_text(c: dict[str, Any]) -> str:
     return f"K = {h['k']} scenarios drawn from seed {h['seed']}, the same for every run"
 
 
+def recorded_specs(payload: dict[str, Any]) -> dict[str, Any]:
+    """Today's spec of each problem of a store's configuration, carrying the configuration
+    its runs recorded: the held-out scores are filed under that configuration's key, so a
+    store of a since-recalibrated preset keeps its held-out scores (its record of the problem
+    its runs saw) instead of falling back to the best values seen."""
+    stored = payload.get("problem_configurations") or {}
+    specs = {}
+    for name in payload["problems"]:
+        try:
+            spec = problems.describe(name)
+        except ValueError:
+            continue
+        if name in stored and changed_problems(
+            {name: stored[name]}, {name: dict(spec.configuration)}
+        ):
+            spec = dataclasses.replace(spec, configuration=stored[name])
+        specs[name] = spec
+    return specs
+
+
+def configuration_warnings(payload: dict[str, Any]) -> list[str]:
+    """One line per problem whose recorded configuration is not today's."""
+    stored = payload.get("problem_configurations") or {}
+    current = {}
+    for name in stored:
+        try:
+            current[name] = dict(problems.describe(name).configuration)
+        except ValueError:
+            continue
+    return [
+        f"the configuration of {name} differs from today's (recorded preset "
+        f"{stored[name].get('preset')!r}): this directory is the record of the problem its "
+        "runs saw, not of today's; rerun it to judge today's"
+        for name in changed_problems(stored, current)
+    ]
+
+
 def load_summary(out: Path) -> tuple[Any, dict[str, Any], pd.DataFrame, pd.DataFrame]:
     """The store, config.json, evaluations and summary (held-out scores from the store's
     cache) of benchmark directory ``out``."""
@@ -67,12 +106,7 @@ def load_summary(out: Path) -> tuple[Any, dict[str, Any], pd.DataFrame, pd.DataF
         plugins.load(with_plugins.plugins)
     except ValueError:
         pass  # a plugin's problems then keep f, not de, labels
-    specs = {}
-    for name in payload["problems"]:
-        try:
-            specs[name] = problems.describe(name)
-        except ValueError:
-            continue
+    specs = recorded_specs(payload)
     summary = analysis.summarize(
         evaluations,
         with_plugins.budgets,
@@ -175,6 +209,7 @@ def write_report(
         "scores": analysis.score_table(analysis.normalized_scores(summary, baseline, value=value)),
     }
     warnings_ = analysis.significance_warnings(summary, alpha)
+    warnings_ += configuration_warnings(config["config"])
     if value != "heldout_f":
         warnings_.append(
             "no held-out scores in this directory (first store format): tables "

@@ -85,3 +85,36 @@ def test_an_incompatible_request_is_refused_and_nothing_changes(tmp_path, change
     with pytest.raises(StoreError, match=reason):
         run_benchmark(request, tmp_path, progress=False)
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
+
+
+def test_report_keeps_the_heldout_scores_of_a_since_changed_problem(tmp_path, monkeypatch):
+    """A store is the record of the problem its runs saw. After a preset was recalibrated,
+    ``report`` looked its held-out scores up under today's configuration, found none and
+    judged the runs by their best values seen, under the warning "first store format"
+    (fails before: value best_f). It must keep the held-out verdicts and say the problem
+    changed."""
+    import dataclasses
+
+    from benchmarks import cli
+    from benchmarks import problems as bench_problems
+    from benchmarks.report import write_report
+
+    out = tmp_path / "store"
+    argv = ["run", "--problems", "sphere-2d", "--optimizers", "random", "--budgets", "4"]
+    argv += ["--seeds", "2", "--heldout-k", "2", "--no-progress", "--out", str(out)]
+    assert cli.main(argv) == 0
+    before = write_report(out, figures=False)
+    assert before["value"] == "heldout_f"
+
+    describe = bench_problems.describe
+
+    def recalibrated(name):
+        spec = describe(name)
+        return dataclasses.replace(spec, configuration={**spec.configuration, "recalibrated": 1})
+
+    monkeypatch.setattr(bench_problems, "describe", recalibrated)
+    after = write_report(out, figures=False)
+    assert after["value"] == "heldout_f"
+    assert after["budget_table"] == before["budget_table"]
+    assert any("sphere-2d differs from today's" in w for w in after["warnings"])
+    assert not any("first store format" in w for w in after["warnings"])
