@@ -7,6 +7,7 @@
     python -m studies.run_committed --suite robust-q4    # results/benchmark-robust-q4
     python -m studies.run_committed --suite robust-q1    # results/benchmark-robust-q1
     python -m studies.run_committed --report-only        # rebuild report and README.md only
+    python -m studies.run_committed --publish STORE      # a finished run made with --out
     python -m studies.run_committed --quick --out /tmp/rehearsal   # a few-minute rehearsal
 
 Each suite is one ``tethernet-bench run`` (the exact command is printed into the suite's
@@ -37,6 +38,7 @@ from __future__ import annotations
 
 import json
 import shlex
+import shutil
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -223,8 +225,8 @@ def write_summary(out: Path, suite: Suite, command: str) -> str:
     extra = runs["recommend_seconds"].sum() if "recommend_seconds" in runs else float("nan")
     times = pd.read_parquet(out / "evaluations.parquet", columns=["started_at", "finished_at"])
     first, last = (
-        pd.Timestamp(times["started_at"].min(), unit="s"),
-        pd.Timestamp(times["finished_at"].max(), unit="s"),
+        pd.Timestamp(times["started_at"].min()),
+        pd.Timestamp(times["finished_at"].max()),
     )
     lines += [
         "## Cost",
@@ -263,6 +265,92 @@ def write_summary(out: Path, suite: Suite, command: str) -> str:
     return text
 
 
+#: What a finished store keeps in ``results/``. The rest (``segments/``, the run markers in
+#: ``runs/``, the evaluation ``cache/``) is the runner's working state: ``runs.csv`` and
+#: ``evaluations.parquet`` hold what the report reads, and the raw files would only bloat the
+#: repository.
+PUBLISHED = (
+    "config.json",
+    "evaluations.parquet",
+    "evaluations.parquet.sha256",
+    "heldout",
+    "runs.csv",
+    "versions.json",
+)
+
+
+def publish(store: Path, suite: Suite, out: Path) -> None:
+    """Copy a finished run of ``suite`` made elsewhere (``--out`` on scratch space, e.g. from a
+    snapshot worktree so that every run has one code hash) into ``out``, its committed folder.
+
+    Refused (``ValueError`` naming ``--publish``, ``out`` untouched) unless the store is this
+    suite's (problems, optimisers, budgets, batch tracks, seeds, held-out K), of today's problem
+    configuration (a store of a recalibrated preset is another problem's record), and complete:
+    a partial suite would publish a verdict on the optimisers that happened to finish. ``out``
+    is replaced as a whole: the copy is made beside it and swapped in.
+    """
+    from benchmarks.growth import changed_problems  # noqa: PLC0415
+    from benchmarks.problems import describe  # noqa: PLC0415
+
+    def refuse(why: str) -> ValueError:
+        return ValueError(f"--publish {store}: {why}")
+
+    try:
+        config = json.loads((store / "config.json").read_text())
+        runs = pd.read_csv(store / "runs.csv")
+    except (OSError, ValueError) as exc:
+        raise refuse(f"not a benchmark store ({exc})") from None
+    cfg = config.get("config", {})
+    want = {
+        "problems": sorted(suite.problems),
+        "optimizers": sorted(suite.optimizers),
+        "budgets": list(suite.budgets),
+        "batch_sizes": list(suite.batch_sizes),
+        "seeds": suite.seeds,
+        "heldout_k": suite.heldout_k,
+    }
+    have = {
+        "problems": sorted(cfg.get("problem_configurations") or {}),
+        "optimizers": sorted(cfg.get("optimizers") or []),
+        "budgets": cfg.get("budgets"),
+        "batch_sizes": cfg.get("batch_sizes"),
+        "seeds": cfg.get("seeds"),
+        "heldout_k": (cfg.get("heldout") or {}).get("k"),
+    }
+    differ = [f"{k} {have[k]} (the suite's: {want[k]})" for k in want if have[k] != want[k]]
+    if differ:
+        raise refuse("not a run of this suite: " + "; ".join(differ))
+    current = {p: dict(describe(p).configuration) for p in suite.problems}
+    changed = changed_problems(cfg["problem_configurations"], current)
+    if changed:
+        raise refuse(
+            f"the configuration of {', '.join(changed)} differs from today's (its runs are "
+            "another problem's record, e.g. of a recalibrated preset)"
+        )
+    expected = len(suite.problems) * len(suite.optimizers) * len(suite.batch_sizes) * suite.seeds
+    finished = runs["run_id"].nunique()
+    if finished != expected:
+        raise refuse(f"{finished} of the suite's {expected} runs finished: resume it first")
+    missing = [name for name in PUBLISHED if not (store / name).exists()]
+    if missing:
+        raise refuse(f"missing {', '.join(missing)}")
+    staging = out.with_name(f".{out.name}.publishing")
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir(parents=True)
+    for name in PUBLISHED:
+        source = store / name
+        if source.is_dir():
+            shutil.copytree(source, staging / name)
+        else:
+            shutil.copy2(source, staging / name)
+    retired = out.with_name(f".{out.name}.retired")
+    shutil.rmtree(retired, ignore_errors=True)
+    if out.exists():
+        out.rename(retired)
+    staging.rename(out)
+    shutil.rmtree(retired, ignore_errors=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = ArgumentParser(
         prog="python -m studies.run_committed", description=__doc__.split("\n")[0]
@@ -286,6 +374,15 @@ def main(argv: list[str] | None = None) -> int:
         help="do not run anything; rebuild the report and README.md",
     )
     parser.add_argument(
+        "--publish",
+        type=Path,
+        default=None,
+        metavar="STORE",
+        help="do not run anything; copy the finished suite run in STORE (made with --out "
+        "elsewhere) into the suite's folder without the runner's working files, then rebuild "
+        "the report and README.md",
+    )
+    parser.add_argument(
         "--quick",
         action="store_true",
         help="a rehearsal: the suite's first problem, 3 optimisers, budget 12, 2 seeds "
@@ -296,7 +393,14 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out or suite.out
     if args.quick and out.resolve() in {s.out.resolve() for s in SUITES.values()}:
         parser.error("--quick needs --out elsewhere than the committed results")
-    if not args.report_only:
+    if args.publish is not None:
+        if args.quick or args.report_only:
+            parser.error("--publish runs nothing: not with --quick or --report-only")
+        try:
+            publish(args.publish, suite, out)
+        except ValueError as exc:
+            parser.error(str(exc))
+    elif not args.report_only:
         code = cli.main(run_arguments(out, args.workers, suite, args.quick))
         if code != 0:
             return code
