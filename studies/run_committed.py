@@ -287,7 +287,8 @@ def publish(store: Path, suite: Suite, out: Path) -> None:
     suite's (problems, optimisers, budgets, batch tracks, seeds, held-out K), of today's problem
     configuration (a store of a recalibrated preset is another problem's record), and complete:
     a partial suite would publish a verdict on the optimisers that happened to finish. ``out``
-    is replaced as a whole: the copy is made beside it and swapped in.
+    is replaced as a whole (its ``.gitignore`` kept): the copy is made beside it and swapped
+    in.
     """
     from benchmarks.growth import changed_problems  # noqa: PLC0415
     from benchmarks.problems import describe  # noqa: PLC0415
@@ -343,6 +344,8 @@ def publish(store: Path, suite: Suite, out: Path) -> None:
             shutil.copytree(source, staging / name)
         else:
             shutil.copy2(source, staging / name)
+    if (out / ".gitignore").exists():  # the folder's own rule, not the store's
+        shutil.copy2(out / ".gitignore", staging / ".gitignore")
     retired = out.with_name(f".{out.name}.retired")
     shutil.rmtree(retired, ignore_errors=True)
     if out.exists():

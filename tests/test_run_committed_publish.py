@@ -35,8 +35,10 @@ def test_publish_copies_what_the_report_reads_and_nothing_else(store, tmp_path):
     out = tmp_path / "results" / "benchmark-x"
     out.mkdir(parents=True)
     (out / "stale.md").write_text("from an older run\n")
+    (out / ".gitignore").write_text("index.html\n")
     rc.publish(store, SUITE, out)
-    assert sorted(p.name for p in out.iterdir()) == sorted(rc.PUBLISHED)
+    assert sorted(p.name for p in out.iterdir()) == sorted([*rc.PUBLISHED, ".gitignore"])
+    assert (out / ".gitignore").read_text() == "index.html\n"
     assert (out / "runs.csv").read_bytes() == (store / "runs.csv").read_bytes()
     assert not list(tmp_path.joinpath("results").glob(".*"))  # no staging left behind
     assert cli.main(["report", str(out)]) == 0
