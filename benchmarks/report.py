@@ -59,21 +59,32 @@ def _heldout_text(c: dict[str, Any]) -> str:
     return f"K = {h['k']} scenarios drawn from seed {h['seed']}, the same for every run"
 
 
+def changed_configurations(payload: dict[str, Any]) -> list[str]:
+    """The problems of a store's configuration whose recorded configuration is not today's."""
+    stored = payload.get("problem_configurations") or {}
+    current = {}
+    for name in stored:
+        try:
+            current[name] = dict(problems.describe(name).configuration)
+        except ValueError:
+            continue
+    return changed_problems(stored, current)
+
+
 def recorded_specs(payload: dict[str, Any]) -> dict[str, Any]:
     """Today's spec of each problem of a store's configuration, carrying the configuration
     its runs recorded: the held-out scores are filed under that configuration's key, so a
     store of a since-recalibrated preset keeps its held-out scores (its record of the problem
     its runs saw) instead of falling back to the best values seen."""
     stored = payload.get("problem_configurations") or {}
+    changed = set(changed_configurations(payload))
     specs = {}
     for name in payload["problems"]:
         try:
             spec = problems.describe(name)
         except ValueError:
             continue
-        if name in stored and changed_problems(
-            {name: stored[name]}, {name: dict(spec.configuration)}
-        ):
+        if name in changed:
             spec = dataclasses.replace(spec, configuration=stored[name])
         specs[name] = spec
     return specs
@@ -82,17 +93,11 @@ def recorded_specs(payload: dict[str, Any]) -> dict[str, Any]:
 def configuration_warnings(payload: dict[str, Any]) -> list[str]:
     """One line per problem whose recorded configuration is not today's."""
     stored = payload.get("problem_configurations") or {}
-    current = {}
-    for name in stored:
-        try:
-            current[name] = dict(problems.describe(name).configuration)
-        except ValueError:
-            continue
     return [
         f"the configuration of {name} differs from today's (recorded preset "
         f"{stored[name].get('preset')!r}): this directory is the record of the problem its "
         "runs saw, not of today's; rerun it to judge today's"
-        for name in changed_problems(stored, current)
+        for name in changed_configurations(payload)
     ]
 
 

@@ -121,9 +121,9 @@ def targets(cfg: tg.NetConfig, members: int) -> tuple[dict, list[str]]:
         f"| de(x*) / de(0) | {ratio:.2f} | {RATIOS['de']:g} | >= 2.5 | "
         f"{'yes' if met['ratio'] else '**no**'} |",
         f"| flight distance (m) | {_fmt(s1['flight_distance'])} | about 120 | +-30 % | "
-        f"{'yes' if checks['xstar_flight']['met'] else '**no**'} |",
+        f"{'yes' if met['flight'] else '**no**'} |",
         f"| rebound speed (m/s) | {_fmt(s1['rebound_pilot_vxy'])} | 1.03 | <= 2.06 | "
-        f"{'yes' if checks['xstar_rebound']['met'] else '**no**'} |",
+        f"{'yes' if met['rebound'] else '**no**'} |",
         f"| peak force (N) | {_fmt(s1['max_tension'])} | 443.2 | | |",
         f"| peak against the uncontrolled | {peak_ratio:.1%} | 78.3 % | < 100 % | "
         f"{'yes' if peak_ratio < 1 else '**no**'} |",

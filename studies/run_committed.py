@@ -302,8 +302,8 @@ def publish(store: Path, suite: Suite, out: Path) -> None:
     is replaced as a whole (its ``.gitignore`` kept): the copy is made beside it and swapped
     in.
     """
-    from benchmarks.growth import changed_problems  # noqa: PLC0415
-    from benchmarks.problems import describe  # noqa: PLC0415
+    from benchmarks.config import BenchmarkConfig  # noqa: PLC0415
+    from benchmarks.report import changed_configurations  # noqa: PLC0415
 
     def refuse(why: str) -> ValueError:
         return ValueError(f"--publish {store}: {why}")
@@ -333,17 +333,18 @@ def publish(store: Path, suite: Suite, out: Path) -> None:
     differ = [f"{k} {have[k]} (the suite's: {want[k]})" for k in want if have[k] != want[k]]
     if differ:
         raise refuse("not a run of this suite: " + "; ".join(differ))
-    current = {p: dict(describe(p).configuration) for p in suite.problems}
-    changed = changed_problems(cfg["problem_configurations"], current)
+    changed = changed_configurations(cfg)
     if changed:
         raise refuse(
             f"the configuration of {', '.join(changed)} differs from today's (its runs are "
             "another problem's record, e.g. of a recalibrated preset)"
         )
-    expected = len(suite.problems) * len(suite.optimizers) * len(suite.batch_sizes) * suite.seeds
-    finished = runs["run_id"].nunique()
+    expected = {spec.run_id for spec in BenchmarkConfig.from_payload(cfg).runs()}
+    finished = expected & set(runs["run_id"])
     if finished != expected:
-        raise refuse(f"{finished} of the suite's {expected} runs finished: resume it first")
+        raise refuse(
+            f"{len(finished)} of the suite's {len(expected)} runs finished: resume it first"
+        )
     missing = [name for name in PUBLISHED if not (store / name).exists()]
     if missing:
         raise refuse(f"missing {', '.join(missing)}")

@@ -19,6 +19,7 @@ optimum x*, the net at its widest.
 
 from __future__ import annotations
 
+import io
 import os
 import platform
 import time
@@ -118,14 +119,9 @@ def write_frame(out: Path, preset: str) -> Path:
     env = gym.make("TetherNet-v0", preset=preset, render_mode="rgb_array")
     env.reset(seed=0)
     env.step(X_STAR)
-    rgb = env.render()
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "frame_x_star.png"
-    tmp = out / ".frame_x_star.tmp.png"
-    Image.fromarray(rgb).save(tmp)
-    write_bytes_atomic(path, tmp.read_bytes())
-    tmp.unlink()
-    return path
+    png = io.BytesIO()
+    Image.fromarray(env.render()).save(png, format="PNG")
+    return write_bytes_atomic(out / "frame_x_star.png", png.getvalue())
 
 
 def markdown(res: dict, machine: dict) -> str:

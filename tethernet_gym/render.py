@@ -198,12 +198,11 @@ def design_title(run: Deployment) -> str:
     The deployment is chaotic in its start noise, so a frame's de is marked as one run: a
     design is judged by an ensemble's mean +- sd, which one frame does not show."""
     de = run.metrics.get("de")
-    tail = (
-        ""
-        if de is None
-        else (f", de = {de:.2f} m (one run)" if math.isfinite(de) else ", diverged")
+    if de is None:
+        return design_label(run.design)
+    return design_label(run.design) + (
+        f", de = {de:.2f} m (one run)" if math.isfinite(de) else ", diverged"
     )
-    return design_label(run.design) + tail
 
 
 def frame(
