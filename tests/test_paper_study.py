@@ -205,10 +205,10 @@ def test_quick_form_runs_the_whole_pipeline(tmp_path):
     assert (tmp_path / "runs_log.json").stat().st_size > 0
 
 
-def _bench_tables(root, medians, p_holm):
+def _bench_tables(root, medians, p_holm, batch_size=None, quantity=None):
     tables = root / "tables"
-    tables.mkdir(parents=True)
-    pd.DataFrame(
+    tables.mkdir(parents=True, exist_ok=True)
+    budget = pd.DataFrame(
         {
             "problem": "tethernet-v0",
             "optimizer": list(medians),
@@ -216,8 +216,8 @@ def _bench_tables(root, medians, p_holm):
             "runs": 10,
             "median": [-v for v in medians.values()],
         }
-    ).to_csv(tables / "budget_table.csv", index=False)
-    pd.DataFrame(
+    )
+    tests = pd.DataFrame(
         {
             "problem": "tethernet-v0",
             "budget": 100,
@@ -225,21 +225,63 @@ def _bench_tables(root, medians, p_holm):
             "optimizer_b": "rbfbs",
             "p_holm": list(p_holm.values()),
         }
-    ).to_csv(tables / "pairwise_tests.csv", index=False)
+    )
+    if batch_size is not None:
+        budget["batch_size"] = tests["batch_size"] = batch_size
+    if quantity is not None:
+        budget["quantity"] = quantity
+    for frame, name in ((budget, "budget_table.csv"), (tests, "pairwise_tests.csv")):
+        path = tables / name
+        if path.exists():
+            frame = pd.concat([pd.read_csv(path), frame], ignore_index=True)
+        frame.to_csv(path, index=False)
 
 
 def test_committed_benchmark_is_read_as_de_and_stated_plainly(tmp_path):
     _bench_tables(
         tmp_path, {"rbfbs": 68.0, "nsga2": 72.5, "random": 61.0}, {"nsga2": 0.28, "random": 1.0}
     )
-    bench = ps.committed_benchmark(100, root=tmp_path)
+    (bench,) = ps.committed_benchmark(100, roots=[tmp_path])
     assert bench["optimizers"]["nsga2"] == {"median_de": 72.5, "runs": 10, "p_holm": 0.28}
-    text = pr._committed_benchmark_sentence(bench)
+    text = pr._committed_benchmark_sentence([bench])
     assert "beaten by NSGA-II by 4.5 m (72.5 m, Holm p = 0.28)" in text
     assert "at least as high as random" in text
-    assert ps.committed_benchmark(50, root=tmp_path) is None  # no such budget
-    assert ps.committed_benchmark(100, root=tmp_path / "missing") is None
-    assert "no TetherNet-v0 results" in pr._committed_benchmark_sentence(None)
+    assert ps.committed_benchmark(50, roots=[tmp_path]) == []  # no such budget
+    assert ps.committed_benchmark(100, roots=[tmp_path / "missing"]) == []
+    assert "no TetherNet-v0 results" in pr._committed_benchmark_sentence([])
+
+
+def test_committed_benchmark_keeps_batch_tracks_apart_and_names_the_quantity(tmp_path):
+    # two tracks of one store: pooled, the q = 4 row overwrote the q = 1 row of each optimiser
+    # and its p-value came from whichever track's test came first
+    held_out = "held-out de (m), larger is better"
+    _bench_tables(tmp_path, {"rbfbs": 40.0, "random": 38.0}, {"random": 0.5}, 1, held_out)
+    _bench_tables(tmp_path, {"rbfbs": 36.0, "random": 41.0}, {"random": 0.02}, 4, held_out)
+    tracks = ps.committed_benchmark(100, roots=[tmp_path])
+    assert [t["batch_size"] for t in tracks] == [1, 4]
+    assert tracks[0]["optimizers"]["random"] == {"median_de": 38.0, "runs": 10, "p_holm": 0.5}
+    assert tracks[1]["optimizers"]["random"] == {"median_de": 41.0, "runs": 10, "p_holm": 0.02}
+    text = pr._committed_benchmark_sentence(tracks)
+    assert "q = 1, 10 seeds) RBFBS's median held-out de at 100 evaluations is 40.0 m" in text
+    assert "q = 4, 10 seeds) RBFBS's median held-out de at 100 evaluations is 36.0 m" in text
+    assert "beaten by random by 5.0 m (41.0 m, Holm p = 0.02)" in text
+
+
+def test_committed_benchmark_passes_over_a_store_of_a_recalibrated_preset(tmp_path):
+    import json
+
+    from benchmarks import problems
+
+    _bench_tables(tmp_path, {"rbfbs": 40.0, "random": 38.0}, {"random": 0.5})
+    today = dict(problems.describe("tethernet-v0").configuration)
+    config = {"problems": ["tethernet-v0"], "problem_configurations": {"tethernet-v0": today}}
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    assert len(ps.committed_benchmark(100, roots=[tmp_path])) == 1
+    stale = json.loads(json.dumps(today))
+    stale["config"]["stiffness_unit"] *= 2  # as chen2019 moved from v2 to v3
+    config["problem_configurations"]["tethernet-v0"] = stale
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    assert ps.committed_benchmark(100, roots=[tmp_path]) == []
 
 
 def test_noise_floor_is_twice_the_standard_error_of_a_difference():

@@ -281,23 +281,36 @@ def _note(label: str, which: str, paper: float, ours: float, lever: dict, summar
     )
 
 
-def _committed_benchmark_sentence(bench: dict | None) -> str:
-    if bench is None:
+def _committed_benchmark_sentence(tracks: list[dict] | dict | None) -> str:
+    """RBFBS in the committed benchmark, one sentence per store and batch track
+    (``studies.paper_study.committed_benchmark``; a summary written before the tracks were
+    told apart holds one dict, or ``None``)."""
+    if isinstance(tracks, dict):
+        tracks = [tracks]
+    if not tracks:
         return (
-            " The committed benchmark (`results/benchmark/`) has no TetherNet-v0 results at "
+            " The committed benchmark stores have no TetherNet-v0 results with RBFBS at "
             "this budget to compare with."
         )
+    return "".join(_committed_track_sentence(bench) for bench in tracks)
+
+
+def _committed_track_sentence(bench: dict) -> str:
     opts = bench["optimizers"]
     rbm = opts["rbfbs"]["median_de"]
     n = bench["evaluations"]
+    track = bench.get("batch_size")
+    where = f"`{bench['path']}/`"
+    if track:
+        where += f", batch size q = {track}"
     above = sorted(
         ((o, v) for o, v in opts.items() if o != "rbfbs" and v["median_de"] > rbm),
         key=lambda kv: -kv[1]["median_de"],
     )
     below = [LABELS.get(o, o) for o, v in opts.items() if o != "rbfbs" and v["median_de"] <= rbm]
     text = (
-        f" In the committed benchmark (`{bench['path']}/`, {opts['rbfbs']['runs']} seeds) "
-        f"RBFBS's median best de at {n} evaluations is {rbm:.1f} m"
+        f" In the committed benchmark ({where}, {opts['rbfbs']['runs']} seeds) "
+        f"RBFBS's median {bench.get('quantity', 'best de')} at {n} evaluations is {rbm:.1f} m"
     )
     if above:
         text += ", beaten by " + "; ".join(

@@ -11,6 +11,7 @@ from pathlib import Path
 from benchmarks.store import StoreError
 from studies.paper_study.settings import FULL, QUICK
 from studies.paper_study.study import _clean, _log, run_study
+from studies.paper_study.tables import COMMITTED_BENCHMARKS
 from tethernet_gym.cli._common import ArgumentParser
 
 PROG = "python -m studies.paper_study"
@@ -33,8 +34,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--benchmark",
         type=Path,
-        default=Path("results/benchmark"),
-        help="the committed benchmark to compare RBFBS with, read only (default results/benchmark)",
+        action="append",
+        default=None,
+        metavar="DIR",
+        help="a committed benchmark store to compare RBFBS with, read only; repeat for "
+        "several (default: "
+        + ", ".join(p.as_posix() for p in COMMITTED_BENCHMARKS)
+        + ", those with RBFBS at the comparison budget)",
     )
     ap.add_argument(
         "--workers",
@@ -68,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
             workers=args.workers,
             fresh=args.fresh,
             command=command,
-            benchmark=args.benchmark,
+            benchmarks=tuple(args.benchmark or COMMITTED_BENCHMARKS),
         )
     except StoreError as exc:  # a corrupt or foreign store under OUT/cache: bad input
         ap.error(str(exc))

@@ -18,8 +18,10 @@ from studies.paper_figures import (
     fig_sensitivity,
     fig_single_vs_ensemble,
 )
+from studies.paper_study.optimisation import nominal_problem
 from studies.paper_study.settings import METRICS, Settings
 from studies.paper_study.tables import (
+    COMMITTED_BENCHMARKS,
     _item,
     _noise_floor,
     _stats,
@@ -76,7 +78,7 @@ def _series_facts(run) -> dict[str, float]:
 
 
 def write_outputs(
-    study: Study, out: Path, benchmark: Path = Path("results/benchmark")
+    study: Study, out: Path, benchmarks: tuple[Path, ...] = COMMITTED_BENCHMARKS
 ) -> dict[str, Any]:
     """Tables and figures; returns the summary the report is written from."""
     import tethernet_gym as tg
@@ -266,7 +268,9 @@ def write_outputs(
         },
         "sensitivity": sens,
         "sensitivity_noise_floor": _noise_floor(study.sweep, s.sweep_members),
-        "committed_benchmark": committed_benchmark(at["evaluations"], benchmark),
+        "committed_benchmark": committed_benchmark(
+            at["evaluations"], benchmarks, nominal_problem(s.preset)
+        ),
         "tensile": {
             k: tensile[k]
             for k in ("mean_force_N", "quasi_static_mean_force_N", "max_force_N", "energy_J")

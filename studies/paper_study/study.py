@@ -20,7 +20,13 @@ from studies.paper_study.assessment import assess, assessment_jobs, sweep_jobs
 from studies.paper_study.optimisation import run_parts
 from studies.paper_study.outputs import Study, write_outputs
 from studies.paper_study.settings import Settings
-from studies.paper_study.tables import _item, convergence_table, optima_table, sweep_table
+from studies.paper_study.tables import (
+    COMMITTED_BENCHMARKS,
+    _item,
+    convergence_table,
+    optima_table,
+    sweep_table,
+)
 from studies.paper_values import X_STAR
 from tethernet_gym.io import write_json_atomic, write_text_atomic
 
@@ -36,11 +42,12 @@ def run_study(
     fresh: bool = False,
     log: Callable[[str], None] = _log,
     command: str = "python -m studies.paper_study",
-    benchmark: Path = Path("results/benchmark"),
+    benchmarks: tuple[Path, ...] = COMMITTED_BENCHMARKS,
 ) -> dict[str, Any]:
     """Run (or resume) the study and write the report into ``out``; returns the summary.
 
-    ``benchmark`` is the committed benchmark the report compares RBFBS against (read only)."""
+    ``benchmarks`` are the committed benchmark stores the report compares RBFBS against
+    (read only; those without RBFBS at the comparison budget are passed over)."""
     import tethernet_gym as tg
 
     d = tg.get_preset(settings.preset).design_length
@@ -104,7 +111,7 @@ def run_study(
         command,
         timings,
     )
-    summary = write_outputs(study, out, benchmark)
+    summary = write_outputs(study, out, benchmarks)
     timings["figures_s"] = time.perf_counter() - t
     timings["wall_s"] = time.perf_counter() - tic
     timings["load_average_end"] = list(os.getloadavg())

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Iterable
 from pathlib import Path
@@ -216,34 +217,65 @@ def _noise_floor(sweep: pd.DataFrame, members: int) -> float:
     return float(2 * math.sqrt(2 / members) * row.de_std / row.de_mean)
 
 
-def committed_benchmark(evaluations: int, root: Path = Path("results/benchmark")) -> dict | None:
-    """TetherNet-v0's medians and RBFBS's pairwise tests at ``evaluations`` from the committed
-    benchmark in ``root`` (``python -m studies.run_committed``), which issue 7 asks RBFBS to be
-    judged against; ``None`` when it has not been run or has no such budget. Its values are
-    -de."""
-    tables = root / "tables"
-    try:
-        budget = pd.read_csv(tables / "budget_table.csv")
-        tests = pd.read_csv(tables / "pairwise_tests.csv")
-    except FileNotFoundError:
-        return None
-    rows = budget[(budget.problem == "tethernet-v0") & (budget.budget == evaluations)]
-    if "rbfbs" not in set(rows.optimizer):
-        return None
-    tests = tests[(tests.problem == "tethernet-v0") & (tests.budget == evaluations)]
-    out = {
-        "path": Path(root).as_posix(),
-        "evaluations": int(evaluations),
-        "optimizers": {},
-    }
-    for r in rows.itertuples():
-        pair = tests[
-            ((tests.optimizer_a == r.optimizer) & (tests.optimizer_b == "rbfbs"))
-            | ((tests.optimizer_a == "rbfbs") & (tests.optimizer_b == r.optimizer))
-        ]
-        out["optimizers"][r.optimizer] = {
-            "median_de": float(-r.median),
-            "runs": int(r.runs),
-            "p_holm": float(pair.p_holm.iloc[0]) if len(pair) else math.nan,
-        }
+#: The committed TetherNet-v0 benchmark suites (``python -m studies.run_committed --suite S``)
+#: the report looks in for RBFBS at the study's comparison budget.
+COMMITTED_BENCHMARKS: tuple[Path, ...] = tuple(
+    Path("results") / name
+    for name in ("benchmark", "benchmark-100", "benchmark-100-q1", "benchmark-200")
+)
+
+
+def committed_benchmark(
+    evaluations: int,
+    roots: Iterable[Path] = COMMITTED_BENCHMARKS,
+    problem: str = "tethernet-v0",
+) -> list[dict[str, Any]]:
+    """RBFBS against the other optimisers at ``evaluations`` in the committed benchmark
+    stores ``roots``, one entry per store and batch-size track (the tracks are separate
+    experiments, so their medians are never pooled). A store is skipped when it is missing,
+    has no RBFBS run of ``problem`` at that budget, or was run on a configuration of
+    ``problem`` other than today's (a preset recalibrated since: its numbers are another
+    problem's). Values are read as de (the tables store -de); ``quantity`` says whether the
+    medians are held-out scores or the best values seen."""
+    from benchmarks.report import changed_configurations
+
+    out = []
+    for root in roots:
+        tables = Path(root) / "tables"
+        try:
+            budget = pd.read_csv(tables / "budget_table.csv")
+            tests = pd.read_csv(tables / "pairwise_tests.csv")
+        except FileNotFoundError:
+            continue
+        config = Path(root) / "config.json"
+        if config.exists() and problem in changed_configurations(json.loads(config.read_text())):
+            continue
+        # a store from before the batch tracks ran each optimiser's own batch: track 0
+        budget = budget.assign(batch_size=budget.get("batch_size", 0))
+        tests = tests.assign(batch_size=tests.get("batch_size", 0))
+        rows = budget[(budget.problem == problem) & (budget.budget == evaluations)]
+        tests = tests[(tests.problem == problem) & (tests.budget == evaluations)]
+        for track, track_rows in rows.groupby("batch_size", sort=True):
+            if "rbfbs" not in set(track_rows.optimizer):
+                continue
+            track_tests = tests[tests.batch_size == track]
+            quantity = str(track_rows["quantity"].iloc[0]) if "quantity" in track_rows else ""
+            entry = {
+                "path": Path(root).as_posix(),
+                "evaluations": int(evaluations),
+                "batch_size": int(track),
+                "quantity": "held-out de" if quantity.startswith("held-out") else "best de",
+                "optimizers": {},
+            }
+            for r in track_rows.itertuples():
+                a, b = track_tests.optimizer_a, track_tests.optimizer_b
+                pair = track_tests[
+                    ((a == r.optimizer) & (b == "rbfbs")) | ((a == "rbfbs") & (b == r.optimizer))
+                ]
+                entry["optimizers"][r.optimizer] = {
+                    "median_de": float(-r.median),
+                    "runs": int(r.runs),
+                    "p_holm": float(pair.p_holm.iloc[0]) if len(pair) else math.nan,
+                }
+            out.append(entry)
     return out
