@@ -18,6 +18,11 @@ LABELS = {
     "nsga2": "NSGA-II",
     "optuna-tpe": "Optuna TPE",
     "ppo": "PPO",
+    "rbfbs-plus": "rbfbs-plus",
+    "botorch-qlognei": "BoTorch qLogNEI",
+    "turbo": "TuRBO",
+    "pysot-dycors": "pySOT DYCORS",
+    "optuna-gp": "Optuna GP",
 }
 
 

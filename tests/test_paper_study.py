@@ -214,7 +214,8 @@ def _bench_tables(root, medians, p_holm, batch_size=None, quantity=None):
             "optimizer": list(medians),
             "budget": 100,
             "runs": 10,
-            "median": [-v for v in medians.values()],
+            # today's tables are in de and say so; the first ones had -de and no quantity
+            "median": [v if quantity else -v for v in medians.values()],
         }
     )
     tests = pd.DataFrame(

@@ -235,8 +235,8 @@ def committed_benchmark(
     experiments, so their medians are never pooled). A store is skipped when it is missing,
     has no RBFBS run of ``problem`` at that budget, or was run on a configuration of
     ``problem`` other than today's (a preset recalibrated since: its numbers are another
-    problem's). Values are read as de (the tables store -de); ``quantity`` says whether the
-    medians are held-out scores or the best values seen."""
+    problem's). Values are read as de; ``quantity`` says whether the medians are held-out
+    scores or the best values seen."""
     from benchmarks.report import changed_configurations
 
     out = []
@@ -259,7 +259,9 @@ def committed_benchmark(
             if "rbfbs" not in set(track_rows.optimizer):
                 continue
             track_tests = tests[tests.batch_size == track]
+            # tables with a quantity column are in de for TetherNet problems; before it, -de
             quantity = str(track_rows["quantity"].iloc[0]) if "quantity" in track_rows else ""
+            sign = 1.0 if "de (m)" in quantity else -1.0
             entry = {
                 "path": Path(root).as_posix(),
                 "evaluations": int(evaluations),
@@ -273,7 +275,7 @@ def committed_benchmark(
                     ((a == r.optimizer) & (b == "rbfbs")) | ((a == "rbfbs") & (b == r.optimizer))
                 ]
                 entry["optimizers"][r.optimizer] = {
-                    "median_de": float(-r.median),
+                    "median_de": float(sign * r.median),
                     "runs": int(r.runs),
                     "p_holm": float(pair.p_holm.iloc[0]) if len(pair) else math.nan,
                 }
