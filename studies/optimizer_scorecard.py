@@ -9,7 +9,12 @@ A cell is one (store, problem, batch track, budget) of a committed store's table
 median, rank and gap to the leader (in the problem's units, positive = behind), the peers it
 is significantly better and worse than after Holm's correction over the cell's pairs, the
 seeds' detectable difference (80 % power), and for a minimised problem the ratio of its
-median to the best (issue 15's "within a factor of 2" on the noiseless functions). A store
+median to the best (issue 15's "within a factor of 2" on the noiseless functions). Where it
+leads but does not separate from every peer, ``seeds_to_separate`` says how many seeds per
+optimiser the closest such peer would take: the pair's detectable difference shrinks as
+``1 / sqrt(n)`` (``benchmarks.statistics.detectable_difference``), so the observed median gap
+``g`` becomes detectable at 80 % power with ``n (delta / g)^2`` seeds. The observed gap is
+itself a noisy estimate, so this is an order of magnitude, not a plan. A store
 run on a problem configuration other than today's (a preset recalibrated since) is listed
 with ``stale`` set: its numbers are the record of another problem. Nothing is rerun; the
 tables are the judge. Writes ``scorecard.csv`` and ``scorecard.md`` into ``--out``.
@@ -19,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -47,6 +53,8 @@ COLUMNS = [
     "worse_than",
     "not_separated",
     "detectable_difference",
+    "closest_peer",
+    "seeds_to_separate",
     "stale",
 ]
 
@@ -95,10 +103,21 @@ def store_cells(store: Path, optimizer: str) -> list[dict]:
             & ((tests.optimizer_a == optimizer) | (tests.optimizer_b == optimizer))
         ]
         better, worse, level = [], [], []
+        closest, seeds = "", float("nan")
         for p in pairs.itertuples():
             other = p.optimizer_b if p.optimizer_a == optimizer else p.optimizer_a
             target = better if p.better == optimizer else worse if p.significant else level
             target.append(other)
+            if lead["optimizer"] == optimizer and target is level:
+                n = min(p.n_a, p.n_b)
+                gap = abs(p.median_a - p.median_b)
+                needed = (
+                    math.ceil(n * (p.detectable_difference / gap) ** 2)
+                    if gap > 0 and math.isfinite(p.detectable_difference)
+                    else math.inf
+                )
+                if math.isnan(seeds) or needed > seeds:  # the first, or a harder pair
+                    closest, seeds = other, float(needed)
         ratio = (
             float(mine["median"] / lead["median"])
             if not larger and lead["median"] > 0
@@ -126,6 +145,8 @@ def store_cells(store: Path, optimizer: str) -> list[dict]:
                 "detectable_difference": float(pairs.detectable_difference.median())
                 if len(pairs)
                 else float("nan"),
+                "closest_peer": closest,
+                "seeds_to_separate": seeds,
                 "stale": problem in stale,
             }
         )
@@ -145,19 +166,24 @@ def markdown(card: pd.DataFrame, optimizer: str, command: str) -> str:
         "seeds; Holm-corrected two-sided Mann-Whitney U per pair within a cell, alpha = 0.05). "
         "`gap`: behind the leader, in the problem's units (0 when it leads); `ratio`: its "
         "median over the best, minimised problems only; `stale`: run on a problem "
-        "configuration other than today's.",
+        "configuration other than today's; `seeds to separate`: where it leads without separating "
+        "from every peer, the seeds per optimiser at which the closest peer's observed gap "
+        "would be detectable at 80 % power (an order of magnitude).",
         "",
         "| store | problem | q | budget | rank | its median | leader (median) | gap | ratio "
-        "| better than (Holm) | worse than (Holm) | detectable | stale |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| better than (Holm) | worse than (Holm) | detectable | seeds to separate | stale |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in card.itertuples():
         ratio = "" if pd.isna(r.ratio_to_best) else f"{r.ratio_to_best:.2f}"
+        separate = (
+            "" if pd.isna(r.seeds_to_separate) else f"{r.seeds_to_separate:.0f} ({r.closest_peer})"
+        )
         lines.append(
             f"| {r.store} | {r.problem} | {r.batch_size} | {r.budget} | {r.rank} of {r.of} "
             f"| {r.median:.4g} | {r.leader} ({r.leader_median:.4g}) | {r.gap:.3g} | {ratio} "
             f"| {r.better_than or '-'} | {r.worse_than or '-'} "
-            f"| {r.detectable_difference:.3g} | {'yes' if r.stale else ''} |"
+            f"| {r.detectable_difference:.3g} | {separate} | {'yes' if r.stale else ''} |"
         )
     current = card[~card.stale]
     lines += [
@@ -166,6 +192,17 @@ def markdown(card: pd.DataFrame, optimizer: str, command: str) -> str:
         f"{len(current)} cells and is significantly better than every other optimiser of "
         f"the cell in {int((current.not_separated.eq('') & current.worse_than.eq('')).sum())}.",
     ]
+    needed = current[current.leads & current.seeds_to_separate.notna()]
+    if len(needed):
+
+        def span(values: pd.Series) -> str:
+            return "-".join(f"{v:.0f}" for v in sorted({values.min(), values.max()}))
+
+        lines[-1] += (
+            f" Where it leads without that, the closest peer's gap would need "
+            f"{span(needed.seeds_to_separate)} seeds per optimiser to be detectable "
+            f"(80 % power), against {span(needed.runs)} run."
+        )
     return "\n".join(lines) + "\n"
 
 
