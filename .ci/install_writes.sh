@@ -57,6 +57,7 @@ run run_committed --quick --workers 2 --out "$out/run_committed"
 run run_committed --quick --suite robust-q4 --workers 2 --out "$out/run_committed_robust"
 run recommendation_check --store "$out/run_committed_robust" --optimizers random --validation-k 1 --out "$out/recommendation_check"
 run optimizer_scorecard --stores "$out/run_committed_robust" --optimizer random --out "$out/optimizer_scorecard"
+run ask_replay --store "$out/run_committed_robust" --optimizers random --seeds 1 --out "$out/ask_replay"
 [ "${SKIP_PAPER_STUDY:-0}" = 1 ] || run paper_study --quick --workers 2 --out "$out/paper_study"
 echo "files written under $out:"
 find "$out" -type f | sed "s#^$out/##" | cut -d/ -f1 | sort | uniq -c
