@@ -1,8 +1,11 @@
-"""What made a benchmark's numbers: the package version and a hash of the code behind them."""
+"""What made a benchmark's numbers: the package version, a hash of the code behind them and
+the machine's vectorised math."""
 
 from __future__ import annotations
 
 import hashlib
+import os
+import platform
 import re
 from pathlib import Path
 
@@ -53,3 +56,36 @@ def code_hash() -> str:
             digest.update(path.read_bytes())
         _CODE_HASH = digest.hexdigest()[:12]
     return _CODE_HASH
+
+
+def machine_numerics() -> dict[str, str]:
+    """What decides the last bits of the optimisers' arithmetic on this machine.
+
+    numpy picks its vectorised exp, log, ... by the CPU's instruction set at import
+    (``simd``: the dispatch targets in use; ``NPY_DISABLE_CPU_FEATURES`` turns some off), and
+    they round differently in the last bit: on the chaotic TetherNet objective two machines
+    then give the same seed different runs (``studies.ask_replay`` finds where).
+    """
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__ as targets
+        from numpy._core._multiarray_umath import __cpu_features__ as features
+
+        simd = " ".join(k for k in targets if features.get(k)) or "baseline only"
+    except ImportError:  # a numpy without these private tables: say so rather than guess
+        simd = "unknown"
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numpy as np
+
+    return {
+        "cpu": cpu,
+        "numpy": np.__version__,
+        "numpy_simd": simd,
+        "NPY_DISABLE_CPU_FEATURES": os.environ.get("NPY_DISABLE_CPU_FEATURES", ""),
+    }

@@ -21,7 +21,7 @@ numpy dispatches its vectorised math (exp, log, ...) by the CPU's instruction se
 made on a machine without AVX-512 is reproduced here only with that dispatch turned off
 (``NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL"`` in the environment; docs/benchmarks.md,
 "Reproducing a store on another machine"). The report records this machine's numpy SIMD
-features, so the two are read side by side.
+features (``benchmarks.provenance.machine_numerics``), so the two are read side by side.
 
 Writes ``replay.csv`` (one row per replayed run) and ``replay.md`` (per optimiser: runs, runs
 reproduced to the last replayed evaluation, the earliest and median first difference) into
@@ -31,8 +31,6 @@ reproduced to the last replayed evaluation, the earliest and median first differ
 from __future__ import annotations
 
 import json
-import os
-import platform
 import sys
 from pathlib import Path
 from typing import Any
@@ -41,6 +39,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.config import BenchmarkConfig
+from benchmarks.provenance import machine_numerics
 from studies.recommendation_check import store_dir
 from tethernet_gym.cli._common import ArgumentParser, output_dir, positive_int
 from tethernet_gym.io import write_text_atomic
@@ -119,31 +118,6 @@ def replay_run(spec: Any, run: pd.DataFrame, bounds: Any, max_evals: int | None)
         "first_recommendation_difference": (
             recommendation_differences[0] if recommendation_differences else NO_DIFFERENCE
         ),
-    }
-
-
-def machine() -> dict[str, str]:
-    """What decides the last bits here: the CPU, numpy's SIMD dispatch, the override."""
-    try:
-        from numpy._core._multiarray_umath import __cpu_dispatch__ as targets
-        from numpy._core._multiarray_umath import __cpu_features__ as features
-
-        simd = " ".join(k for k in targets if features.get(k)) or "baseline only"
-    except ImportError:  # a numpy without that private table: say so rather than guess
-        simd = "unknown"
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "numpy": np.__version__,
-        "numpy_simd_in_use": simd,
-        "NPY_DISABLE_CPU_FEATURES": os.environ.get("NPY_DISABLE_CPU_FEATURES", ""),
     }
 
 
@@ -238,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    info = machine()
+    info = machine_numerics()
     command = "python -m studies.ask_replay " + " ".join(argv if argv is not None else sys.argv[1:])
     if info["NPY_DISABLE_CPU_FEATURES"]:
         command = f'NPY_DISABLE_CPU_FEATURES="{info["NPY_DISABLE_CPU_FEATURES"]}" {command}'

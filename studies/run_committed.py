@@ -46,10 +46,12 @@ import shutil
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
 from benchmarks import cli
+from benchmarks.provenance import machine_numerics
 from benchmarks.store import write_text_atomic
 from benchmarks.tables import budget_pivot, markdown_table
 from tethernet_gym.cli._common import ArgumentParser, positive_int
@@ -180,11 +182,17 @@ def run_arguments(out: Path, workers: int, suite: Suite, quick: bool = False) ->
     ]
 
 
-def write_versions(out: Path) -> dict[str, str]:
-    """``out/versions.json``: the library versions of the optimisers this process imports."""
+def write_versions(out: Path) -> dict[str, Any]:
+    """``out/versions.json``: the library versions of the optimisers this process imports and,
+    under ``machine``, the vectorised math of the machine the suite finished on (runs made on
+    a machine with other numpy dispatch differ in the last bits: ``studies.ask_replay``)."""
     import optimizers
 
-    versions = {"python": sys.version.split()[0], **optimizers.versions()}
+    versions = {
+        "python": sys.version.split()[0],
+        **optimizers.versions(),
+        "machine": machine_numerics(),
+    }
     write_text_atomic(out / "versions.json", json.dumps(versions, indent=2) + "\n")
     return versions
 
@@ -265,11 +273,19 @@ def write_summary(out: Path, suite: Suite, command: str) -> str:
         ),
         "",
     ]
+    machine = versions.pop("machine", None)
     if versions:
         lines += [
             "## Library versions (`versions.json`)",
             "",
             ", ".join(f"{k} {v}" for k, v in versions.items()),
+            "",
+        ]
+    if machine:
+        lines += [
+            "The machine the suite finished on (a store resumed across machines may hold runs "
+            "of others; `python -m studies.ask_replay --store DIR` tells which runs this "
+            "machine reproduces): " + ", ".join(f"{k} `{v}`" for k, v in machine.items()) + ".",
             "",
         ]
     text = "\n".join(lines)

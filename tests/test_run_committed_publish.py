@@ -81,3 +81,19 @@ def test_publish_on_the_command_line_exits_2_naming_the_store(tmp_path, capsys):
     assert exc.value.code == 2
     assert "--publish" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_versions_record_the_machine_numerics_and_the_readme_names_them(store, tmp_path):
+    """A store's numbers depend on the machine's vectorised math (studies.ask_replay found
+    two machines giving one seed different runs): versions.json names it, apart from the
+    library versions, and the README says which machine the suite finished on."""
+    versions = json.loads((store / "versions.json").read_text())
+    assert set(versions["machine"]) == {"cpu", "numpy", "numpy_simd", "NPY_DISABLE_CPU_FEATURES"}
+    out = tmp_path / "results" / "benchmark-y"
+    out.mkdir(parents=True)
+    rc.publish(store, SUITE, out)
+    assert cli.main(["report", str(out)]) == 0
+    text = rc.write_summary(out, SUITE, "python -m studies.run_committed")
+    library_line = next(line for line in text.splitlines() if line.startswith("python "))
+    assert "numpy_simd" not in library_line
+    assert f"numpy_simd `{versions['machine']['numpy_simd']}`" in text
