@@ -21,6 +21,8 @@ only, so the rest of ``optimizers`` works without them.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -28,6 +30,25 @@ import numpy as np
 from optimizers.base import AskTellOptimizer, Recommendation, positive_int
 from optimizers.global_rng import PrivateGlobalRNG
 from optimizers.problems import Problem, ProblemEnv
+
+
+@contextlib.contextmanager
+def _one_torch_thread(torch: Any) -> Iterator[None]:
+    """Run torch with one intra-op thread, then give the caller's setting back.
+
+    With two threads some of PPO's float32 updates come out in other last bits than with
+    one, so the same seed gave other runs under ``--workers 1`` and ``--workers 2`` (the
+    runner gives each worker ``cores // K`` threads; the stores made with two workers on
+    two cores ran PPO with one, which this reproduces).
+    """
+    outer = torch.get_num_threads()
+    if outer != 1:
+        torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        if outer != 1:
+            torch.set_num_threads(outer)
 
 
 def _no_objective(X: np.ndarray) -> np.ndarray:  # the env is never stepped: ask/tell instead
@@ -113,7 +134,7 @@ class PPO(AskTellOptimizer):
         kwargs = {"net_arch": [32, 32], "log_std_init": float(np.log(2.0 * sigma0))}
         kwargs.update(policy_kwargs or {})
         u0 = self.rng.random(self.dim) if x0 is None else self.to_unit(x0)
-        with self._global_rng:
+        with self._global_rng, _one_torch_thread(torch):
             self.model = stable_baselines3.PPO(
                 "MlpPolicy",
                 self._env,
@@ -144,7 +165,7 @@ class PPO(AskTellOptimizer):
         buf = self.model.rollout_buffer
         q = min(self.batch_size, self.n_steps - buf.pos)
         obs = self._torch.as_tensor(np.zeros((q, 1), dtype=np.float32))
-        with self._global_rng, self._torch.no_grad():
+        with self._global_rng, _one_torch_thread(self._torch), self._torch.no_grad():
             self.model.policy.set_training_mode(False)
             actions, values, log_probs = self.model.policy(obs)
         actions = actions.cpu().numpy()
@@ -178,7 +199,7 @@ class PPO(AskTellOptimizer):
         self.model.num_timesteps += len(y)
         self._pending = None
         if buf.full:
-            with self._global_rng:
+            with self._global_rng, _one_torch_thread(self._torch):
                 last_values = self._torch.zeros((1, 1))
                 buf.compute_returns_and_advantage(
                     last_values=last_values, dones=np.ones(1, dtype=bool)
@@ -192,7 +213,7 @@ class PPO(AskTellOptimizer):
 
     def recommend(self) -> Recommendation:
         """The final policy's mean design (deterministic action)."""
-        with self._global_rng:
+        with self._global_rng, _one_torch_thread(self._torch):
             action, _ = self.model.predict(self._obs, deterministic=True)
         x = np.clip(
             self._policy_to_design(np.asarray(action).reshape(1, -1))[0], self.lower, self.upper

@@ -332,6 +332,31 @@ def test_nsga2_and_tpe_improve_on_random():
         assert med < rand, name
 
 
+def test_ppo_history_does_not_depend_on_torch_threads():
+    """The runner gives each worker cores // K threads, so `--workers 1` and `--workers 2`
+    ran PPO with 2 and 1 torch threads, and its float32 updates came out in other last bits:
+    a replay of results/benchmark-100-q1 with 2 threads parted from the stored runs at the
+    first update (evaluation 32). PPO now computes with one thread whatever the process has,
+    and gives the caller's setting back."""
+    require_extra("rl", "torch", "stable_baselines3")
+    import torch
+
+    f = get_function("ellipsoid-5d")
+    outer = torch.get_num_threads()
+    try:
+        for seed in range(6):  # before the fix seed 2 parted at the first update
+            runs = []
+            for threads in (1, 2):
+                torch.set_num_threads(threads)
+                res = optimizers.minimize(f, budget=40, optimizer="ppo", seed=seed, batch_size=1)
+                assert torch.get_num_threads() == threads
+                runs.append((np.stack(res.history.x.to_numpy()), res.recommendation.x))
+            assert np.array_equal(runs[0][0], runs[1][0]), seed
+            assert np.array_equal(runs[0][1], runs[1][1]), seed
+    finally:
+        torch.set_num_threads(outer)
+
+
 def test_ppo_policy_learns_and_reports_its_mean():
     require_extra("rl", "torch", "stable_baselines3")
     f = get_function("ellipsoid-5d")
