@@ -16,7 +16,8 @@ differ from the stored ``recommended_x``.
 
 Why it matters: TetherNet's de is chaotic in the design (docs/model.md), so a difference in
 the last bit of one proposal becomes metres a few evaluations later. The optimisers are
-deterministic per seed and the runner's results do not depend on the number of workers, but
+deterministic per seed and the runner's results depend neither on the number of workers nor
+(since PPO computes with one torch thread) on the threads, but
 numpy dispatches its vectorised math (exp, log, ...) by the CPU's instruction set: a store
 made on a machine without AVX-512 is reproduced here only with that dispatch turned off
 (``NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL"`` in the environment; docs/benchmarks.md,
@@ -54,8 +55,8 @@ class _Diverged(Exception):
 class _StoredObjective:
     """Answers the stored values for the stored points, evaluation by evaluation."""
 
-    def __init__(self, X: np.ndarray, f: np.ndarray, limit: int) -> None:
-        self.X, self.f, self.limit = X, f, limit
+    def __init__(self, X: np.ndarray, f: np.ndarray) -> None:
+        self.X, self.f = X, f
         self.next = 0
         self.first_difference = NO_DIFFERENCE
         self.difference = 0.0
@@ -84,7 +85,7 @@ def replay_run(spec: Any, run: pd.DataFrame, bounds: Any, max_evals: int | None)
     f = run["f"].to_numpy(float)
     recommended = np.stack(run["recommended_x"].to_numpy()).astype(float)
     limit = len(run) if max_evals is None else min(max_evals, len(run))
-    objective = _StoredObjective(X, f, limit)
+    objective = _StoredObjective(X, f)
     recommendation_differences: list[int] = []
 
     def callback(rows: pd.DataFrame) -> bool:
