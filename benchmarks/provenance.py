@@ -62,7 +62,7 @@ def machine_numerics() -> dict[str, str]:
     """What decides the last bits of the optimisers' arithmetic on this machine.
 
     numpy picks its vectorised exp, log, ... by the CPU's instruction set at import
-    (``simd``: the dispatch targets in use; ``NPY_DISABLE_CPU_FEATURES`` turns some off), and
+    (``numpy_simd``: the dispatch targets in use; ``NPY_DISABLE_CPU_FEATURES`` turns some off), and
     they round differently in the last bit: on the chaotic TetherNet objective two machines
     then give the same seed different runs (``studies.ask_replay`` finds where).
     """
