@@ -106,6 +106,49 @@ def test_writes_the_report_tables_and_figures(tiny):
     assert summary["factor_target"] > 1  # the paper's x* against x = 0 in our model
 
 
+def test_peak_force_facts_say_in_which_phase_the_peak_came(tiny):
+    # the kernel keeps the largest tension over every step; the samples keep the largest
+    # since the previous sample, so the window of the peak's phase holds the same number
+    _, summary = tiny
+    for name, f in summary["figure_runs"]["facts"].items():
+        assert f["max_tension_phase"] in ("launch", "opening", "rebound"), name
+        assert f["rebound_window_peak"] <= f["max_tension"] * (1 + 1e-12), name
+        if f["max_tension_phase"] == "rebound":
+            assert f["rebound_window_peak"] == pytest.approx(f["max_tension"], rel=1e-12), name
+        if f["max_tension_phase"] == "launch":
+            assert f["launch_peak"] == pytest.approx(f["max_tension"], rel=1e-12), name
+
+
+def test_peak_force_is_explained_by_where_it_came():
+    # x*'s peak in the launch snap is explained by the launch, with the bands' rebound
+    # pulse beside the uncontrolled one; a rebound peak by the rebound pulse
+    def facts(phase, peak, at, launch, rebound):
+        return {
+            "max_tension_phase": phase,
+            "max_tension": peak,
+            "max_tension_distance": at,
+            "launch_peak": launch,
+            "rebound_window_peak": rebound,
+        }
+
+    summary = {
+        "figure_runs": {
+            "names": ["x0", "xstar"],
+            "facts": {
+                "x0": facts("rebound", 546.0, 12.0, 312.0, 546.0),
+                "xstar": facts("launch", 356.0, 2.3, 356.0, 236.0),
+            },
+        }
+    }
+    xstar = pr.comparison.peak_force_why(summary, "x*")
+    assert "launch peak (356 N at 2.3 m" in xstar
+    assert "312 N" in xstar and "546 N" in xstar and "236 N" in xstar
+    assert "rebound as" not in xstar
+    x0 = pr.comparison.peak_force_why(summary, "x = 0")
+    assert "rebound as the paper's does (546 N at 12.0 m" in x0
+    assert "x*" not in x0
+
+
 def test_best_design_is_reported_as_the_paper_would(tiny):
     # the single TetherNet-v0 step of each nominal optimum gives exactly the de the
     # optimiser saw: the table's "single run" is the paper's deterministic run

@@ -22,6 +22,12 @@ def _f(v: float, nd: int = 3) -> str:
     return f"{v:.{nd}g}"
 
 
+def _ens(stats: dict) -> str:
+    """An ensemble as mean +- sd (the design is chaotic: one run is one draw)."""
+    mean, sd = stats["mean"], stats.get("std", math.nan)
+    return f"{_f(mean)} +- {_f(sd, 2)}" if math.isfinite(sd) else _f(mean)
+
+
 def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
     """The table of every number of docs/reconstruction.md section 2 beside ours, and the notes
     on each that differs by more than 15 % (why, and which reconstructed assumption it rests on)."""
@@ -30,7 +36,7 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
     s0, sx, sb = refs["x0"]["single"], refs["xstar"]["single"], refs["best"]["single"]
     nb = refs["best"]["noise"]
     lever = _levers(summary)
-    rows: list[tuple[str, float | None, float, float | None, float, float, str]] = [
+    rows: list[tuple[str, float | None, float, float | None, float, float, float | str]] = [
         # label, paper x=0, ours x=0, paper x*, ours x*, ours best (single), best ens. mean
         (
             "de (m)",
@@ -39,7 +45,7 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
             PAPER_XSTAR["de"],
             sx["de"],
             sb["de"],
-            nb["de"]["mean"],
+            _ens(nb["de"]),
         ),
         (
             "de / de(x = 0)",
@@ -57,7 +63,7 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
             PAPER_XSTAR["flight_distance"],
             sx["flight_distance"],
             sb["flight_distance"],
-            nb["flight_distance"]["mean"],
+            _ens(nb["flight_distance"]),
         ),
         (
             "flight distance / that of x = 0",
@@ -75,7 +81,7 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
             PAPER_XSTAR["max_tension"],
             sx["max_tension"],
             sb["max_tension"],
-            nb["max_tension"]["mean"],
+            _ens(nb["max_tension"]),
         ),
         (
             "peak force / that of x = 0",
@@ -93,7 +99,7 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
             None,
             sx["max_tension_distance"],
             sb["max_tension_distance"],
-            nb["max_tension_distance"]["mean"],
+            _ens(nb["max_tension_distance"]),
         ),
         (
             "pilot speed in the xy plane at launch (m/s)",
@@ -120,7 +126,7 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
             PAPER_XSTAR["rebound_pilot_vxy"],
             sx["rebound_pilot_vxy"],
             sb["rebound_pilot_vxy"],
-            nb["rebound_pilot_vxy"]["mean"],
+            _ens(nb["rebound_pilot_vxy"]),
         ),
         (
             "final pilot speed along oz (m/s)",
@@ -129,7 +135,7 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
             PAPER_XSTAR["final_pilot_vz"],
             sx["final_pilot_vz"],
             sb["final_pilot_vz"],
-            nb["final_pilot_vz"]["mean"],
+            _ens(nb["final_pilot_vz"]),
         ),
         (
             "largest w (paper: smaller with control)",
@@ -138,12 +144,12 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
             None,
             sx["w_max"],
             sb["w_max"],
-            nb["w_max"]["mean"],
+            _ens(nb["w_max"]),
         ),
     ]
     lines = [
         "| quantity | paper, x = 0 | ours, x = 0 | diff. | paper, x* | ours, x* | diff. | "
-        "our best, single run | our best, ensemble mean |",
+        f"our best, single run | our best, ensemble mean +- sd ({nb['de'].get('n', '')} runs) |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     notes = []
@@ -153,7 +159,7 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
         lines.append(
             f"| {label} | {_f(p0) if p0 is not None else ''} | {_f(o0)} | {d0} | "
             f"{_f(px) if px is not None else ''} | {_f(ox)} | {dx} | {_f(ob)} | "
-            f"{_f(ne)} |"
+            f"{ne if isinstance(ne, str) else _f(ne)} |"
         )
         for which, paper, ours in (("x = 0", p0, o0), ("x*", px, ox)):
             if paper and math.isfinite(ours) and abs(ours / paper - 1) > 0.15:
@@ -170,22 +176,54 @@ def side_by_side(summary: dict) -> tuple[list[str], list[str]]:
 #: Why each quantity that misses the paper by more than 15 % misses it, and which
 #: reconstructed value it rests on (the sweep names the strongest lever).
 WHY = {
-    "peak internal force (N)": (
-        "A 566 N peak needs lines about ten times stiffer than the rest of the paper's "
-        "numbers allow at a 1e-4 s step (docs/parameters.md): the calibration traded the peak "
-        "force for de and the rebound. It rests on diagonal_EA and riser_EA (calibrated) and "
-        "the 0.21 kg net mass (inferred); chen2019-stiff reaches the paper's peak with lines "
-        "too heavy for the net. The ratio to the uncontrolled peak, the paper's own measure, "
-        "agrees."
-    ),
     "flight distance / that of x = 0": "Follows from the two flight distances.",
 }
+
+
+def peak_force_why(summary: dict, which: str) -> str:
+    """Why a design's peak force misses the paper's, from where the peak comes in our run."""
+    facts = summary["figure_runs"]["facts"]
+    f0, fx = (facts[n] for n in summary["figure_runs"]["names"][:2])
+    f = f0 if which == "x = 0" else fx
+    phase = f.get("max_tension_phase")
+    if phase is None:  # a summary written before the phase was recorded
+        return ""
+    where = f"{f['max_tension']:.0f} N at {f['max_tension_distance']:.1f} m"
+    if phase == "rebound":
+        like_paper = " as the paper's does" if which == "x = 0" else ""
+        return (
+            f"Ours comes in the rebound{like_paper} ({where}): the pulse of the "
+            "diagonal lines and risers snapping straight when the net flattens, which grows "
+            "with their stiffness and with the pilots' approach speed (diagonal_EA and "
+            "riser_EA, calibrated; docs/parameters.md) and is resolved by a few time steps."
+        )
+    parts = [f"Our largest force is not the rebound's but the {phase} peak ({where})"]
+    if which == "x*":
+        parts.append(
+            f"; the uncontrolled net's {phase} peak is {f0[phase + '_peak']:.0f} N and its "
+            f"rebound pulse {f0['rebound_window_peak']:.0f} N, which the bands take down to "
+            f"{fx['rebound_window_peak']:.0f} N"
+            if f"{phase}_peak" in f0
+            else ""
+        )
+    parts.append(
+        ". That peak rests on the lines' stiffness and mass (diagonal_EA, calibrated)"
+        + (
+            " and on the stitches that act from the stowed state (band_start_ratio; "
+            "docs/parameters.md). The paper does not say where its x*'s peak comes."
+            if which == "x*"
+            else "; docs/parameters.md."
+        )
+    )
+    return "".join(parts)
 
 
 def _why(label: str, which: str, summary: dict) -> str:
     """Why a quantity misses the paper, from our own runs where the numbers can say it."""
     if label in WHY:
         return WHY[label]
+    if label.startswith("peak internal force"):
+        return peak_force_why(summary, which)
     facts = summary["figure_runs"]["facts"]
     f0, fx = (facts[n] for n in summary["figure_runs"]["names"][:2])
     if label.startswith("flight distance") and which == "x = 0":
@@ -213,8 +251,9 @@ def _why(label: str, which: str, summary: dict) -> str:
             f"1.03 m/s: closing {ratio:.2f} times slower would take {closing * ratio:.0f} m, a "
             f"flight of {fx['close_distance'] + closing * ratio:.0f} m. The flight shortfall "
             "and the rebound excess are one discrepancy: the energy left in the net once the "
-            "stitches are spent, which rests on the band geometry (band_end_ratio, stitch_lag, "
-            "band_start_ratio) and band_damping_time, all calibrated."
+            "stitches are spent, which rests on the band geometry and the unit of x "
+            "(band_end_ratio, band_start_ratio, stiffness_unit: calibrated in the default; "
+            "its stitch_lag and band_damping_time are the tested band's, docs/parameters.md)."
         )
     if label.startswith("pilot rebound") and which == "x = 0":
         return (
@@ -230,7 +269,7 @@ def _why(label: str, which: str, summary: dict) -> str:
             "the paper's qualitative claim (rebound tamed) holds, the absolute number is small "
             "beside the launch speed. It is the energy left in the net once "
             "the stitches are spent, the same discrepancy as the flight distance (see there); "
-            "it rests on the calibrated band geometry and damping."
+            "it rests on the calibrated band geometry and unit of x."
         )
     return ""
 

@@ -271,14 +271,32 @@ SHORT_WHY = {
     "than the paper's, so the flight shortfall and the rebound excess are one discrepancy "
     "(calibrated band geometry)",
     "flight distance / that of x = 0": "follows from the flight distances",
-    "peak internal force (N)": "a 566 N peak needs lines about ten times stiffer than a net of "
-    "0.21 kg allows (diagonal_EA, riser_EA calibrated; chen2019-stiff reaches it); the ratio "
-    "to the uncontrolled peak agrees",
     "pilot rebound speed in the xy plane (m/s)": "x = 0, where over 15 %: within the "
     "reconstruction's +-25 % target for it; x*: a small residual of the 14.14 m/s "
     "launch speed (rebound tamed, as the paper says), the same discrepancy as its flight "
     "distance",
 }
+
+
+PEAK = "peak internal force (N)"
+
+
+def _short_peak_why(summary: dict, notes: list[str]) -> str:
+    """The README's line on the peak force: where ours comes, for each design that misses."""
+    facts = summary["figure_runs"]["facts"]
+    parts = []
+    for which, name in zip(("x = 0", "x*"), summary["figure_runs"]["names"][:2], strict=False):
+        f = facts[name]
+        if f"**{PEAK}, {which}**" not in " ".join(notes) or "max_tension_phase" not in f:
+            continue
+        text = f"{which}: in the {f['max_tension_phase']} at {f['max_tension_distance']:.1f} m"
+        if which == "x*" and f["max_tension_phase"] != "rebound":
+            text += (
+                f" (the bands take the rebound pulse down to {f['rebound_window_peak']:.0f} N, "
+                f"below that {f['max_tension_phase']} peak)"
+            )
+        parts.append(text)
+    return "; ".join(parts)
 
 
 def render_readme_section(summary: dict) -> str:
@@ -287,8 +305,9 @@ def render_readme_section(summary: dict) -> str:
     verdict = _verdicts(summary)
     s = summary["settings"]
     misses = []
-    for label, why in SHORT_WHY.items():
-        if any(f"**{label}," in n for n in side_by_side(summary)[1]):
+    notes = side_by_side(summary)[1]
+    for label, why in {**SHORT_WHY, PEAK: _short_peak_why(summary, notes)}.items():
+        if why and any(f"**{label}," in n for n in notes):
             misses.append(f"{label.split(' (')[0]}: {why}")
     lines = [
         "## The paper's study, reproduced",

@@ -62,18 +62,29 @@ def _launch(study: Study, name: str) -> dict:
     return _stats(_item(study.assessed[name])["launches"]["de"])
 
 
-def _series_facts(run) -> dict[str, float]:
-    """Numbers the paper reads off Figs. 22-23: the xy speed's dip before the rebound."""
+def _series_facts(run) -> dict[str, float | str]:
+    """Numbers the paper reads off Figs. 22-23 (the xy speed's dip before the rebound), and
+    where the peak force comes: its phase and the largest force of the rebound window, so
+    that a design whose bands tame the rebound pulse is told from one whose lines are soft."""
     ts = run.timeseries
     vxy = ts["pilot_vxy"].to_numpy()
     m = run.metrics
     t_open = m.get("open_time")
     k_min = int(np.argmin(vxy))
+    t = ts["t"].to_numpy()
+    tension = ts["max_tension"].to_numpy()
+    t_rebound = m.get("rebound_start_time", math.nan)
+    in_rebound = t >= t_rebound
+    # metrics.tension_phase's launch: before w first reaches w_open and before the rebound
+    in_launch = ~in_rebound & ~(t >= m.get("open_time", math.nan))
     return {
         "initial_pilot_vxy": float(vxy[0]),
         "min_pilot_vxy": float(vxy[k_min]),
         "min_pilot_vxy_distance": float(ts["distance"].iloc[k_min]),
         "open_time": float(t_open) if t_open is not None else math.nan,
+        "max_tension_phase": str(m["max_tension_phase"]),
+        "launch_peak": float(tension[in_launch].max()) if in_launch.any() else math.nan,
+        "rebound_window_peak": float(tension[in_rebound].max()) if in_rebound.any() else math.nan,
     }
 
 
