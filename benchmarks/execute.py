@@ -24,7 +24,7 @@ import pandas as pd
 
 from benchmarks import heldout, plugins
 from benchmarks.config import RunSpec
-from benchmarks.provenance import code_hash, package_version
+from benchmarks.provenance import code_hash, machine_numerics, package_version
 from benchmarks.store import Store, point_key
 
 _WARM: dict[str, float] = {}
@@ -241,6 +241,8 @@ def execute_run(
         "host": socket.gethostname(),
         "package_version": version,
         "code_hash": code_hash(),
+        # the worker's own dispatch: on a mixed cluster two runs of one seed may differ
+        "numpy_simd": machine_numerics()["numpy_simd"],
     }
     writer.finish(marker)
     return marker

@@ -220,12 +220,22 @@ def write_report(
             "no held-out scores in this directory (first store format): tables "
             "and verdicts use the best value seen"
         )
-    codes = store.runs()["code_hash"].dropna().unique()
+    runs = store.runs()
+    codes = runs["code_hash"].dropna().unique()
     if len(codes) > 1:
         warnings_.append(
             f"the runs were made by {len(codes)} different versions of the code "
             f"(code_hash {', '.join(sorted(map(str, codes)))} in runs.csv): their "
             "results may not be comparable"
+        )
+    dispatch = runs["numpy_simd"].dropna().unique()
+    if len(dispatch) > 1:
+        warnings_.append(
+            f"the runs were made under {len(dispatch)} numpy SIMD dispatch settings "
+            f"({'; '.join(sorted(map(str, dispatch)))}: numpy_simd in runs.csv): they round "
+            "exp, log, ... differently in the last bit, so on a chaotic objective a seed's run "
+            "is reproduced only under its own setting (docs/benchmarks.md, 'Reproducing a "
+            "store on another machine')"
         )
     if tables["scores"].empty:
         warnings_.append(f"no normalised scores: the baseline {baseline!r} was not run")

@@ -79,6 +79,7 @@ RUN_COLUMNS: tuple[str, ...] = (
     "host",
     "package_version",
     "code_hash",
+    "numpy_simd",
 )
 
 _TIME_COLUMNS = ("started_at", "finished_at", "written_at")

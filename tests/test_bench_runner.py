@@ -293,3 +293,29 @@ def test_a_dead_worker_loses_no_finished_run_and_its_run_is_retried(tmp_path, re
     assert proc.returncode == 0, stderr
     assert "retrying" in stderr
     same_results(out, reference)
+
+
+def test_each_run_records_its_dispatch_and_a_mixed_store_is_warned_of(tmp_path, monkeypatch):
+    # numpy's exp, log, ... round differently under AVX-512 and AVX2 dispatch: a store whose
+    # runs come from workers of both must say so, one of a single machine must not
+    import benchmarks.execute as execute
+    from benchmarks.provenance import machine_numerics
+    from benchmarks.report import write_report
+
+    config = BenchmarkConfig.create("sphere-2d", "random", "5", 2)
+    run_benchmark(config, tmp_path / "one", progress=False)
+    runs = Store(tmp_path / "one").runs()
+    assert list(runs["numpy_simd"]) == [machine_numerics()["numpy_simd"]] * 2
+    assert not any("dispatch" in w for w in write_report(tmp_path / "one")["warnings"])
+
+    settings = iter(["X86_V3", "X86_V3 X86_V4 AVX512_ICL"])
+    monkeypatch.setattr(
+        execute, "machine_numerics", lambda: {**machine_numerics(), "numpy_simd": next(settings)}
+    )
+    run_benchmark(config, tmp_path / "mixed", progress=False)
+    assert sorted(Store(tmp_path / "mixed").runs()["numpy_simd"]) == [
+        "X86_V3",
+        "X86_V3 X86_V4 AVX512_ICL",
+    ]
+    warned = [w for w in write_report(tmp_path / "mixed")["warnings"] if "dispatch" in w]
+    assert len(warned) == 1 and "2 numpy SIMD dispatch settings" in warned[0]
