@@ -7,6 +7,7 @@
     python -m studies.run_committed --suite robust-q4    # results/benchmark-robust-q4
     python -m studies.run_committed --suite robust-q1    # results/benchmark-robust-q1
     python -m studies.run_committed --suite main-200     # results/benchmark-200
+    python -m studies.run_committed --suite main-200-q1  # results/benchmark-200-q1
     python -m studies.run_committed --report-only        # rebuild report and README.md only
     python -m studies.run_committed --publish STORE      # a finished run made with --out
     python -m studies.run_committed --quick --out /tmp/rehearsal   # a few-minute rehearsal
@@ -28,10 +29,10 @@ the test functions run at q = 4 only, and the robust suite is defined but not pa
 committed results (run it with ``--suite robust``: about four hours here). The 100-evaluation
 budget is its own suite, ``main-100``: the q = 4 track only (the q = 1 track at 100 would
 take about four hours more: it is ``main-100-q1``), budgets 50 and 100 read off the same runs;
-``main-200`` runs the q = 4 track to 200 evaluations (about three hours, estimated from
-``main-100``'s run times: each run twice as long, the GP optimisers' fits growing faster;
-not yet run; 50 and 100 are then checkpoints of 200-evaluation runs, unlike ``main`` and
-``main-100``, whose runs plan for their own budget). ``robust-q4`` is the
+``main-200`` runs the q = 4 track to 200 evaluations (measured 146 minutes on v3 with two
+workers; 50 and 100 are then checkpoints of 200-evaluation runs, unlike ``main`` and
+``main-100``, whose runs plan for their own budget); ``main-200-q1`` is its q = 1 track (about
+4-5 hours with two workers, estimated from ``main-100-q1``'s run times). ``robust-q4`` is the
 robust suite's q = 4 track alone (about two hours, measured 228 minutes), ``robust-q1`` its
 q = 1 track alone. Killed, a suite
 resumes where it stopped when started again; on a shared machine run it at low priority:
@@ -127,6 +128,14 @@ SUITES = {
         (4,),
         16,
         "TetherNet-v0 at 200 evaluations (50 and 100 read off the same runs), the q = 4 track",
+    ),
+    "main-200-q1": Suite(
+        Path("results") / "benchmark-200-q1",
+        ("tethernet-v0",),
+        (50, 100, 200),
+        (1,),
+        16,
+        "TetherNet-v0 at 200 evaluations (50 and 100 read off the same runs), the q = 1 track",
     ),
     "robust-q4": Suite(
         Path("results") / "benchmark-robust-q4",
@@ -392,7 +401,8 @@ def main(argv: list[str] | None = None) -> int:
         choices=sorted(SUITES),
         default="main",
         help="main: results/benchmark; main-100: results/benchmark-100; main-100-q1: "
-        "results/benchmark-100-q1; main-200: results/benchmark-200; functions: "
+        "results/benchmark-100-q1; main-200: results/benchmark-200; main-200-q1: "
+        "results/benchmark-200-q1; functions: "
         "results/benchmark-functions; robust: results/benchmark-robust; robust-q4: "
         "results/benchmark-robust-q4; robust-q1: results/benchmark-robust-q1",
     )
