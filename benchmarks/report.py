@@ -221,22 +221,26 @@ def write_report(
             "and verdicts use the best value seen"
         )
     runs = store.runs()
-    codes = runs["code_hash"].dropna().unique()
-    if len(codes) > 1:
-        warnings_.append(
-            f"the runs were made by {len(codes)} different versions of the code "
-            f"(code_hash {', '.join(sorted(map(str, codes)))} in runs.csv): their "
-            "results may not be comparable"
-        )
-    dispatch = runs["numpy_simd"].dropna().unique()
-    if len(dispatch) > 1:
-        warnings_.append(
-            f"the runs were made under {len(dispatch)} numpy SIMD dispatch settings "
-            f"({'; '.join(sorted(map(str, dispatch)))}: numpy_simd in runs.csv): they round "
-            "exp, log, ... differently in the last bit, so on a chaotic objective a seed's run "
-            "is reproduced only under its own setting (docs/benchmarks.md, 'Reproducing a "
-            "store on another machine')"
-        )
+    for column, made, why in (
+        (
+            "code_hash",
+            "by {n} different versions of the code",
+            "their results may not be comparable",
+        ),
+        (
+            "numpy_simd",
+            "under {n} numpy SIMD dispatch settings",
+            "they round exp, log, ... differently in the last bit, so on a chaotic objective a "
+            "seed's run is reproduced only under its own setting (docs/benchmarks.md, "
+            "'Reproducing a store on another machine')",
+        ),
+    ):
+        values = sorted(map(str, runs[column].dropna().unique()))
+        if len(values) > 1:
+            warnings_.append(
+                f"the runs were made {made.format(n=len(values))} ({column} "
+                f"{'; '.join(values)} in runs.csv): {why}"
+            )
     if tables["scores"].empty:
         warnings_.append(f"no normalised scores: the baseline {baseline!r} was not run")
     files: list[Path] = [out / "summary.csv"]
