@@ -290,7 +290,11 @@ def _short_peak_why(summary: dict, notes: list[str]) -> str:
         if f"**{PEAK}, {which}**" not in " ".join(notes) or "max_tension_phase" not in f:
             continue
         text = f"{which}: in the {f['max_tension_phase']} at {f['max_tension_distance']:.1f} m"
-        if which == "x*" and f["max_tension_phase"] != "rebound":
+        if (
+            which == "x*"
+            and f["max_tension_phase"] != "rebound"
+            and math.isfinite(f["rebound_window_peak"])
+        ):
             text += (
                 f" (the bands take the rebound pulse down to {f['rebound_window_peak']:.0f} N, "
                 f"below that {f['max_tension_phase']} peak)"
