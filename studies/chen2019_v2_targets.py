@@ -271,7 +271,9 @@ def main(argv: list[str] | None = None) -> int:
         f"# `{args.preset}` against the reconstruction targets",
         "",
         f"Written by `python -m studies.chen2019_v2_targets --preset {args.preset} --members "
-        f"{args.members} --out {args.out}` in {time.time() - tic:.0f} s. Ensembles: "
+        f"{args.members} --opt-budget {args.opt_budget} --opt-members {args.opt_members} "
+        f"--ledger-seeds {args.ledger_seeds} --seed {args.seed} --out {args.out}` in "
+        f"{time.time() - tic:.0f} s. Ensembles: "
         f"{args.members} starts with 0.1 mm noise on the stowed knots (seeds 1..{args.members}).",
         "",
         f"**Targets met: {met} of {len(result['checks'])}.**",
