@@ -17,6 +17,8 @@ installed optimiser at 200 evaluated points in 5-D and 500 in 20-D (``ITERATION_
 points they did not ask for (``WARM``) are told that many uniform random points of the
 Ellipsoid; the others run on the Ellipsoid up to that many points (skipped when that takes
 longer than ``--state-seconds``). Median of ``--repeats`` iterations after one warm-up.
+PPO updates its policy once a rollout (``n_steps`` asks), so its median is a policy forward
+pass; the update is the outlier in the row's "all s".
 
 The machine is shared (2 cores); the table records the load average at the start and end.
 """
@@ -161,7 +163,7 @@ def iteration_time(
 
 def iterations_main(args: argparse.Namespace) -> int:
 
-    names = [r["name"] for r in optimizers.describe() if r["installed"] and r["name"] != "ppo"]
+    names = [r["name"] for r in optimizers.describe() if r["installed"]]
     if args.optimizers:
         names = [n for n in names if n in args.optimizers]
     load0 = os.getloadavg()
