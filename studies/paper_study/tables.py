@@ -221,7 +221,13 @@ def _noise_floor(sweep: pd.DataFrame, members: int) -> float:
 #: the report looks in for RBFBS at the study's comparison budget.
 COMMITTED_BENCHMARKS: tuple[Path, ...] = tuple(
     Path("results") / name
-    for name in ("benchmark", "benchmark-100", "benchmark-100-q1", "benchmark-200")
+    for name in (
+        "benchmark",
+        "benchmark-100",
+        "benchmark-100-q1",
+        "benchmark-200",
+        "benchmark-200-q1",
+    )
 )
 
 
