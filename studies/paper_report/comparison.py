@@ -198,13 +198,11 @@ def peak_force_why(summary: dict, which: str) -> str:
             "riser_EA, calibrated; docs/parameters.md) and is resolved by a few time steps."
         )
     parts = [f"Our largest force is not the rebound's but the {phase} peak ({where})"]
-    if which == "x*":
+    if which == "x*" and f"{phase}_peak" in f0:
         parts.append(
             f"; the uncontrolled net's {phase} peak is {f0[phase + '_peak']:.0f} N and its "
             f"rebound pulse {f0['rebound_window_peak']:.0f} N, which the bands take down to "
             f"{fx['rebound_window_peak']:.0f} N"
-            if f"{phase}_peak" in f0
-            else ""
         )
     parts.append(
         ". That peak rests on the lines' stiffness and mass (diagonal_EA, calibrated)"

@@ -285,9 +285,10 @@ def _short_peak_why(summary: dict, notes: list[str]) -> str:
     """The README's line on the peak force: where ours comes, for each design that misses."""
     facts = summary["figure_runs"]["facts"]
     parts = []
+    joined = " ".join(notes)
     for which, name in zip(("x = 0", "x*"), summary["figure_runs"]["names"][:2], strict=False):
         f = facts[name]
-        if f"**{PEAK}, {which}**" not in " ".join(notes) or "max_tension_phase" not in f:
+        if f"**{PEAK}, {which}**" not in joined or "max_tension_phase" not in f:
             continue
         text = f"{which}: in the {f['max_tension_phase']} at {f['max_tension_distance']:.1f} m"
         if (
@@ -305,11 +306,10 @@ def _short_peak_why(summary: dict, notes: list[str]) -> str:
 
 def render_readme_section(summary: dict) -> str:
     """The text proposed for the project README: the side-by-side table and a summary."""
-    table, _ = side_by_side(summary)
+    table, notes = side_by_side(summary)
     verdict = _verdicts(summary)
     s = summary["settings"]
     misses = []
-    notes = side_by_side(summary)[1]
     for label, why in {**SHORT_WHY, PEAK: _short_peak_why(summary, notes)}.items():
         if why and any(f"**{label}," in n for n in notes):
             misses.append(f"{label.split(' (')[0]}: {why}")

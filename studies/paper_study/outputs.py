@@ -69,19 +69,19 @@ def _series_facts(run) -> dict[str, float | str]:
     ts = run.timeseries
     vxy = ts["pilot_vxy"].to_numpy()
     m = run.metrics
-    t_open = m.get("open_time")
+    t_open = m.get("open_time", math.nan)
     k_min = int(np.argmin(vxy))
     t = ts["t"].to_numpy()
     tension = ts["max_tension"].to_numpy()
     t_rebound = m.get("rebound_start_time", math.nan)
     in_rebound = t >= t_rebound
     # metrics.tension_phase's launch: before w first reaches w_open and before the rebound
-    in_launch = ~in_rebound & ~(t >= m.get("open_time", math.nan))
+    in_launch = ~in_rebound & ~(t >= t_open)
     return {
         "initial_pilot_vxy": float(vxy[0]),
         "min_pilot_vxy": float(vxy[k_min]),
         "min_pilot_vxy_distance": float(ts["distance"].iloc[k_min]),
-        "open_time": float(t_open) if t_open is not None else math.nan,
+        "open_time": float(t_open),
         "max_tension_phase": str(m["max_tension_phase"]),
         "launch_peak": float(tension[in_launch].max()) if in_launch.any() else math.nan,
         "rebound_window_peak": float(tension[in_rebound].max()) if in_rebound.any() else math.nan,
