@@ -31,11 +31,11 @@ budget is its own suite, ``main-100``: the q = 4 track only (the q = 1 track at 
 take about four hours more: it is ``main-100-q1``), budgets 50 and 100 read off the same runs;
 ``main-200`` runs the q = 4 track to 200 evaluations (measured 146 minutes on v3 with two
 workers; 50 and 100 are then checkpoints of 200-evaluation runs, unlike ``main`` and
-``main-100``, whose runs plan for their own budget); ``main-200-q1`` is its q = 1 track (measured
-about 4 hours with two workers: 475 minutes of run time summed over its 220 runs). ``robust-q4`` is the
-robust suite's q = 4 track alone (about two hours, measured 228 minutes), ``robust-q1`` its
-q = 1 track alone. Killed, a suite
-resumes where it stopped when started again; on a shared machine run it at low priority:
+``main-100``, whose runs plan for their own budget); ``main-200-q1`` is its q = 1 track
+(measured about 4 hours with two workers: 475 minutes of run time summed over its 220 runs).
+``robust-q4`` is the robust suite's q = 4 track alone (about two hours, measured 228
+minutes), ``robust-q1`` its q = 1 track alone. Killed, a suite resumes where it stopped
+when started again; on a shared machine run it at low priority:
 ``nohup nice -n 5 python -m studies.run_committed > benchmark.log 2>&1 &``.
 """
 
