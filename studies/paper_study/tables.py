@@ -13,6 +13,7 @@ import pandas as pd
 
 from studies.paper_study.assessment import sweep_values
 from studies.paper_study.settings import Settings
+from studies.run_committed import SUITES
 
 
 def _stats(values: Iterable[float]) -> dict[str, float]:
@@ -218,16 +219,10 @@ def _noise_floor(sweep: pd.DataFrame, members: int) -> float:
 
 
 #: The committed TetherNet-v0 benchmark suites (``python -m studies.run_committed --suite S``)
-#: the report looks in for RBFBS at the study's comparison budget.
+#: the report looks in for RBFBS at the study's comparison budget; read off the suites' own
+#: table, so a new TetherNet-v0 suite is quoted without being listed twice.
 COMMITTED_BENCHMARKS: tuple[Path, ...] = tuple(
-    Path("results") / name
-    for name in (
-        "benchmark",
-        "benchmark-100",
-        "benchmark-100-q1",
-        "benchmark-200",
-        "benchmark-200-q1",
-    )
+    suite.out for suite in SUITES.values() if "tethernet-v0" in suite.problems
 )
 
 
